@@ -1,0 +1,175 @@
+"""Planner parameters: one immutable object, units in the names' docs, ranges checked.
+
+Fields left at ``None`` are *derived* from the world by :meth:`PlannerParams.resolve`
+so that the same defaults serve a 10 m room and a 1 km city (see ``docs/model.md``,
+"Defaults"). A resolved object has every field set.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any, Literal
+
+Vehicle = Literal["gradient", "heading"]
+VEHICLES: tuple[str, ...] = ("gradient", "heading")
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Parameters of the APF planners and of their RRT pre-planner.
+
+    Attributes
+    ----------
+    k_att : attraction gain (paper: 5), 1/s^2 per metre of force unit.
+    k_rep : repulsion gain (paper: 3).
+    rho0 : obstacle influence radius rho0, m (paper: 0.5). None: max(0.5, E/40, 5 c)
+        with E the largest side of the bounds and c the clearance.
+    speed : constant UAV speed v, m/s. None: 2 rho0 per second.
+    dt : time step, s. None: rho0 / (10 v), so the field is sampled ten times across
+        the influence radius.
+    max_turn_rate : heading kinematics turn-rate limit, rad/s. None: 2 v / rho0
+        (turning radius rho0 / 2, inside the repulsion zone).
+    vehicle : kinematics, "gradient" or "heading"; None: the planner's default.
+    goal_tolerance : reached when within this distance of the goal, m.
+    max_steps : step budget before ``timeout``. None: 10 sqrt(3) E / (v dt).
+    stuck_window : path length over which progress is judged, m. None: 4 rho0.
+    stuck_progress : a window is "no progress" when the distance to the attractor shrank
+        by less than this fraction of the path flown in it.
+    force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
+    goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
+        so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
+    rrt_step : RRT extension step Delta, m. None: max(rho0, E / 20).
+    rrt_goal_bias : probability of sampling the goal itself.
+    rrt_goal_range : RRT stops when a new node is this close to the goal, m. None: rrt_step.
+    rrt_max_iter : RRT iteration budget (samples drawn).
+    rrt_batch : samples extended per vectorised batch.
+    waypoint_spacing : spacing of the waypoints cut from the RRT path, m. None: 2 rho0.
+    """
+
+    k_att: float = 5.0
+    k_rep: float = 3.0
+    rho0: float | None = None
+    speed: float | None = None
+    dt: float | None = None
+    max_turn_rate: float | None = None
+    vehicle: Vehicle | None = None
+    goal_tolerance: float = 0.2
+    max_steps: int | None = None
+    stuck_window: float | None = None
+    stuck_progress: float = 0.1
+    force_floor: float = 0.05
+    goal_shield: float | None = None
+    rrt_step: float | None = None
+    rrt_goal_bias: float = 0.05
+    rrt_goal_range: float | None = None
+    rrt_max_iter: int = 5000
+    rrt_batch: int = 16
+    waypoint_spacing: float | None = None
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if value is None:
+                continue
+            if f.name == "vehicle":
+                if value not in VEHICLES:
+                    raise ParameterError(f.name, f"must be one of {', '.join(VEHICLES)}")
+                continue
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ParameterError(f.name, f"must be a number, got {type(value).__name__}")
+            if not math.isfinite(value):
+                raise ParameterError(f.name, "must be finite")
+            if f.name in _INTEGER and (not float(value).is_integer()):
+                raise ParameterError(f.name, "must be an integer")
+            lo, lo_open = _RANGES.get(f.name, (0.0, True))
+            if value < lo or (lo_open and value == lo):
+                raise ParameterError(f.name, f"must be {'>' if lo_open else '>='} {lo:g}")
+            if f.name in _PROBABILITY and value > 1:
+                raise ParameterError(f.name, "must be <= 1")
+            if f.name in _INTEGER:
+                object.__setattr__(self, f.name, int(value))
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        """Every parameter name."""
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def from_mapping(cls, values: dict[str, Any]) -> PlannerParams:
+        """Build from a mapping, rejecting unknown names with a did-you-mean hint."""
+        known = cls.names()
+        for key in values:
+            if key not in known:
+                raise ParameterError(key, "unknown planner parameter" + did_you_mean(key, known))
+        return cls(**values)
+
+    def with_overrides(self, values: dict[str, Any]) -> PlannerParams:
+        """A copy with ``values`` replaced (validated like :meth:`from_mapping`)."""
+        merged = {**asdict(self), **values}
+        return PlannerParams.from_mapping(merged)
+
+    def resolve(self, extent: float, clearance: float, default_vehicle: Vehicle) -> PlannerParams:
+        """Every ``None`` replaced by its derived default.
+
+        ``extent`` is the largest side of the flight bounds (m), ``clearance`` the
+        scenario's free margin (m).
+
+        >>> p = PlannerParams().resolve(10.0, 0.1, "heading")
+        >>> p.rho0, p.speed, p.dt, p.rrt_step, p.waypoint_spacing
+        (0.5, 1.0, 0.05, 0.5, 1.0)
+        """
+        rho0 = self.rho0 if self.rho0 is not None else max(0.5, extent / 40.0, 5.0 * clearance)
+        speed = self.speed if self.speed is not None else 2.0 * rho0
+        dt = self.dt if self.dt is not None else rho0 / (10.0 * speed)
+        rrt_step = self.rrt_step if self.rrt_step is not None else max(rho0, extent / 20.0)
+        step_len = speed * dt
+        return replace(
+            self,
+            rho0=rho0,
+            speed=speed,
+            dt=dt,
+            max_turn_rate=self.max_turn_rate or 2.0 * speed / rho0,
+            vehicle=self.vehicle or default_vehicle,
+            max_steps=self.max_steps or math.ceil(10.0 * math.sqrt(3.0) * extent / step_len),
+            stuck_window=self.stuck_window or 4.0 * rho0,
+            goal_shield=self.goal_shield or 2.0 * rho0,
+            rrt_step=rrt_step,
+            rrt_goal_range=self.rrt_goal_range or rrt_step,
+            waypoint_spacing=self.waypoint_spacing or 2.0 * rho0,
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form (for result files)."""
+        return asdict(self)
+
+
+class ParameterError(ValueError):
+    """An invalid planner parameter: ``field`` names it, ``problem`` says what is wrong."""
+
+    def __init__(self, field: str, problem: str) -> None:
+        super().__init__(f"{field}: {problem}")
+        self.field = field
+        self.problem = problem
+
+
+def did_you_mean(word: str, choices: tuple[str, ...] | list[str]) -> str:
+    """`` (did you mean 'x'?)`` for the closest choice, or an empty string.
+
+    >>> did_you_mean("radus", ["radius", "center"])
+    " (did you mean 'radius'?)"
+    """
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+_INTEGER = {"max_steps", "rrt_max_iter", "rrt_batch"}
+_PROBABILITY = {"rrt_goal_bias", "stuck_progress", "force_floor"}
+# (lower limit, exclusive?) -- everything else must be > 0
+_RANGES: dict[str, tuple[float, bool]] = {
+    "k_att": (0.0, False),
+    "k_rep": (0.0, False),
+    "rrt_goal_bias": (0.0, False),
+    "stuck_progress": (0.0, False),
+}

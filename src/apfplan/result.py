@@ -1,0 +1,122 @@
+"""Planning results: values with a status, never exceptions for expected failures."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from apfplan.geometry import FloatArray
+from apfplan.params import PlannerParams
+
+
+class Status(enum.StrEnum):
+    """How a planning run ended."""
+
+    REACHED = "reached"
+    STUCK = "stuck"
+    COLLIDED = "collided"
+    OUT_OF_BOUNDS = "out_of_bounds"
+    TIMEOUT = "timeout"
+    NO_PREPLAN = "no_preplan"
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Scalar figures of a trajectory.
+
+    Attributes
+    ----------
+    length : flown path length, m.
+    min_clearance : smallest distance from the trajectory (every segment, exact) to a
+        real obstacle surface, m (``inf`` without obstacles).
+    turns : number of heading changes over 15 degrees between consecutive segments.
+    max_curvature : largest discrete curvature (turn angle / mean segment length), 1/m.
+    planning_time : wall time of the whole plan (RRT and roll-out), s.
+    steps : number of simulation steps.
+    """
+
+    length: float
+    min_clearance: float
+    turns: int
+    max_curvature: float
+    planning_time: float
+    steps: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form; infinities become None so that JSON stays valid."""
+        out: dict[str, Any] = {}
+        for k, v in self.__dict__.items():
+            out[k] = None if isinstance(v, float) and not np.isfinite(v) else v
+        return out
+
+
+@dataclass(frozen=True)
+class RRTResult:
+    """Outcome of the RRT pre-planner.
+
+    Attributes
+    ----------
+    success : a path from start to goal was found.
+    nodes : (T, 3) tree nodes, m; ``parents`` (T,) index of each node's parent (-1: root).
+    raw_path : (P, 3) backtracked path, m (empty on failure).
+    path : (Q, 3) shortcut path, m (empty on failure).
+    waypoints : (W, 3) waypoints cut from ``path`` at the spacing; the last is the goal.
+    iterations : samples drawn.
+    """
+
+    success: bool
+    nodes: FloatArray
+    parents: np.ndarray[Any, np.dtype[np.intp]]
+    raw_path: FloatArray
+    path: FloatArray
+    waypoints: FloatArray
+    iterations: int
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """Outcome of one planning run.
+
+    Attributes
+    ----------
+    status : how the run ended.
+    planner : planner name.
+    times : (N,) time of each sample, s.
+    positions : (N, 3) UAV positions, m.
+    velocities : (N, 3) UAV velocities, m/s (speed exactly ``params.speed``).
+    rrt : the pre-planner's outcome (None for planners that use none).
+    metrics : scalar figures.
+    params : the resolved parameters used.
+    seed : the seed used.
+    scenario : scenario name.
+    """
+
+    status: Status
+    planner: str
+    times: FloatArray
+    positions: FloatArray
+    velocities: FloatArray
+    rrt: RRTResult | None
+    metrics: Metrics
+    params: PlannerParams
+    seed: int
+    scenario: str
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def reached(self) -> bool:
+        """True when the goal was reached."""
+        return self.status is Status.REACHED
+
+    @property
+    def waypoints(self) -> FloatArray:
+        """(W, 3) waypoints of the pre-plan (empty without one), m."""
+        return self.rrt.waypoints if self.rrt is not None else np.zeros((0, 3))
+
+    @property
+    def rrt_path(self) -> FloatArray:
+        """(Q, 3) shortcut RRT path (empty without one), m."""
+        return self.rrt.path if self.rrt is not None else np.zeros((0, 3))

@@ -1,0 +1,238 @@
+"""The world: flight bounds, static obstacles and the queries planners need.
+
+Every query treats obstacles as *inflated* by ``clearance`` (the UAV's required free
+margin, m) unless stated otherwise: a point is free when its distance to every real
+obstacle surface is greater than ``clearance``.
+
+Nearest-obstacle queries scale with a k-d tree (``scipy.spatial.cKDTree``) over the
+obstacles' bounding-sphere centres: only obstacles whose bounding sphere can lie within
+the asked radius are evaluated exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
+
+from apfplan.geometry import (
+    FloatArray,
+    Obstacle,
+    ShapeArrays,
+    pack,
+    paired_signed_distance_and_gradient,
+    segment_distance,
+    signed_distance_and_gradient,
+)
+
+#: below this many obstacles brute force beats a k-d tree query
+_BRUTE_FORCE_MAX = 48
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Axis-aligned flight volume from ``min`` to ``max`` (m)."""
+
+    min: tuple[float, float, float]
+    max: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        lo = tuple(float(v) for v in self.min)
+        hi = tuple(float(v) for v in self.max)
+        if len(lo) != 3 or len(hi) != 3:
+            raise ValueError("bounds need 3 numbers each")
+        if any(a >= b for a, b in zip(lo, hi, strict=True)):
+            raise ValueError("bounds min must be < max on every axis")
+        object.__setattr__(self, "min", lo)
+        object.__setattr__(self, "max", hi)
+
+    @property
+    def lo(self) -> FloatArray:
+        """Lower corner as an array, m."""
+        return np.array(self.min)
+
+    @property
+    def hi(self) -> FloatArray:
+        """Upper corner as an array, m."""
+        return np.array(self.max)
+
+    @property
+    def extent(self) -> float:
+        """Largest side length, m."""
+        return float(np.max(self.hi - self.lo))
+
+    def contains(self, points: ArrayLike) -> NDArray[np.bool_]:
+        """(N,) True where points lie inside the closed volume."""
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        return np.all((p >= self.lo) & (p <= self.hi), axis=1)
+
+
+@dataclass(frozen=True)
+class World:
+    """Bounds, obstacles and clearance, with vectorised free-space queries.
+
+    Parameters
+    ----------
+    bounds : flight volume.
+    obstacles : static obstacles (any objects following :class:`~apfplan.geometry.Obstacle`).
+    clearance : free margin required around the UAV, m (>= 0).
+
+    >>> from apfplan.geometry import Sphere
+    >>> w = World(Bounds((0, 0, 0), (10, 10, 10)), (Sphere((5, 5, 5), 1.0),), clearance=0.5)
+    >>> w.points_free([[5, 5, 6.4], [5, 5, 6.6]]).tolist()
+    [False, True]
+    >>> w.segments_free([[1, 5, 5]], [[9, 5, 5]]).tolist()
+    [False]
+    """
+
+    bounds: Bounds
+    obstacles: tuple[Obstacle, ...] = ()
+    clearance: float = 0.0
+    shapes: ShapeArrays = field(init=False, repr=False, compare=False)
+    _radius: FloatArray = field(init=False, repr=False, compare=False)
+    _tree: cKDTree | None = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.clearance) and self.clearance >= 0):
+            raise ValueError("clearance must be a finite number >= 0")
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        shapes = pack(self.obstacles)
+        object.__setattr__(self, "shapes", shapes)
+        object.__setattr__(self, "_radius", shapes.bounding_radius)
+        tree = cKDTree(shapes.center) if len(shapes) > _BRUTE_FORCE_MAX else None
+        object.__setattr__(self, "_tree", tree)
+
+    @property
+    def max_bounding_radius(self) -> float:
+        """Largest obstacle bounding-sphere radius, m (0 without obstacles)."""
+        return float(self._radius.max()) if len(self._radius) else 0.0
+
+    def obstacles_near(self, point: ArrayLike, radius: float) -> NDArray[np.intp]:
+        """Indices of obstacles whose bounding sphere comes within ``radius`` of ``point``.
+
+        A superset of the obstacles whose surface lies within ``radius`` (m); sorted.
+        """
+        p = np.asarray(point, dtype=np.float64).reshape(3)
+        if self._tree is None:
+            cand = np.arange(len(self.shapes))
+        else:
+            cand = np.asarray(
+                self._tree.query_ball_point(p, radius + self.max_bounding_radius), dtype=np.intp
+            )
+            cand.sort()
+        if len(cand) == 0:
+            return cand
+        gap = np.linalg.norm(self.shapes.center[cand] - p, axis=1) - self._radius[cand]
+        return cand[gap <= radius]
+
+    def signed_distance(self, points: ArrayLike) -> tuple[FloatArray, NDArray[np.intp]]:
+        """Signed distance (N,) to the nearest *real* obstacle surface and its index (N,).
+
+        Metres, negative inside; ``inf`` and index -1 where there are no obstacles.
+        Subtract ``clearance`` for the distance to the inflated surface.
+        """
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        n, m = len(p), len(self.shapes)
+        if m == 0:
+            return np.full(n, np.inf), np.full(n, -1, dtype=np.intp)
+        if self._tree is None:
+            sd, _ = signed_distance_and_gradient(p, self.shapes)
+            idx = np.argmin(sd, axis=1)
+            return sd[np.arange(n), idx], idx.astype(np.intp)
+        # upper bound from the few nearest centres, then every obstacle that may beat it
+        k = min(4, m)
+        _, near = self._tree.query(p, k=k)
+        near = np.asarray(near).reshape(n, k)
+        sd_near = _pointwise_sd(p, self.shapes, near)
+        upper = np.min(sd_near, axis=1)
+        out_d = np.empty(n)
+        out_i = np.empty(n, dtype=np.intp)
+        lists = self._tree.query_ball_point(p, np.maximum(upper, 0.0) + self.max_bounding_radius)
+        for i, cand in enumerate(lists):
+            c = np.asarray(cand, dtype=np.intp) if cand else near[i]
+            d = _pointwise_sd(p[i : i + 1], self.shapes, c[None, :])[0]
+            j = int(np.argmin(d))
+            out_d[i], out_i[i] = d[j], c[j]
+        return out_d, out_i
+
+    def points_free(self, points: ArrayLike) -> NDArray[np.bool_]:
+        """(N,) True where points are in bounds and farther than ``clearance`` from all."""
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        d, _ = self.signed_distance(p)
+        return self.bounds.contains(p) & (d > self.clearance)
+
+    def segment_distances(self, a: ArrayLike, b: ArrayLike) -> FloatArray:
+        """(K,) exact distance from each segment to the nearest real obstacle, m.
+
+        Only obstacles whose bounding sphere comes within ``clearance`` of the segment
+        are examined, so the value is exact whenever it is <= ``clearance``; otherwise
+        it is only guaranteed to be > ``clearance`` (``inf`` when none was examined).
+        """
+        a2 = np.atleast_2d(np.asarray(a, dtype=np.float64))
+        b2 = np.atleast_2d(np.asarray(b, dtype=np.float64))
+        pairs_seg, pairs_obs = self._segment_candidates(a2, b2, self.clearance)
+        out = np.full(len(a2), np.inf)
+        if len(pairs_seg):
+            d = segment_distance(a2[pairs_seg], b2[pairs_seg], self.shapes.take(pairs_obs))
+            np.minimum.at(out, pairs_seg, d)
+        return out
+
+    def segments_free(self, a: ArrayLike, b: ArrayLike) -> NDArray[np.bool_]:
+        """(K,) True where segment ``a[k] -> b[k]`` stays in bounds and clear (exact).
+
+        The bounds are convex, so a segment is inside when both ends are.
+        """
+        a2 = np.atleast_2d(np.asarray(a, dtype=np.float64))
+        b2 = np.atleast_2d(np.asarray(b, dtype=np.float64))
+        inside = self.bounds.contains(a2) & self.bounds.contains(b2)
+        return inside & (self.segment_distances(a2, b2) > self.clearance)
+
+    def path_free(self, path: ArrayLike) -> bool:
+        """True when every segment of the polyline ``path`` (N, 3) is free (exact)."""
+        p = np.atleast_2d(np.asarray(path, dtype=np.float64))
+        if len(p) == 1:
+            return bool(self.points_free(p)[0])
+        return bool(np.all(self.segments_free(p[:-1], p[1:])))
+
+    def _segment_candidates(
+        self, a: FloatArray, b: FloatArray, margin: float
+    ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """(segment, obstacle) pairs whose bounding sphere is within ``margin`` of the segment."""
+        m = len(self.shapes)
+        if m == 0 or len(a) == 0:
+            empty = np.zeros(0, dtype=np.intp)
+            return empty, empty
+        if self._tree is None:
+            seg = np.repeat(np.arange(len(a)), m)
+            obs = np.tile(np.arange(m), len(a))
+        else:
+            mid = 0.5 * (a + b)
+            half = 0.5 * np.linalg.norm(b - a, axis=1)
+            lists = self._tree.query_ball_point(mid, half + margin + self.max_bounding_radius)
+            counts = np.fromiter((len(x) for x in lists), dtype=np.intp, count=len(lists))
+            seg = np.repeat(np.arange(len(a)), counts)
+            obs = (
+                np.concatenate([np.asarray(x, dtype=np.intp) for x in lists if x])
+                if counts.sum()
+                else np.zeros(0, dtype=np.intp)
+            )
+        # exact segment-to-bounding-sphere distance filter
+        c = self.shapes.center[obs]
+        ab = b[seg] - a[seg]
+        ac = c - a[seg]
+        den = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
+        t = np.clip(np.sum(ac * ab, axis=1) / den, 0.0, 1.0)
+        gap = np.linalg.norm(a[seg] + t[:, None] * ab - c, axis=1) - self._radius[obs]
+        keep = gap <= margin
+        return seg[keep], obs[keep]
+
+
+def _pointwise_sd(p: FloatArray, shapes: ShapeArrays, idx: NDArray[np.intp]) -> FloatArray:
+    """Signed distance of point i to obstacles ``idx[i, :]`` (N, K)."""
+    n, k = idx.shape
+    sd, _ = paired_signed_distance_and_gradient(
+        np.repeat(p, k, axis=0), shapes.take(idx.reshape(-1))
+    )
+    return sd.reshape(n, k)
