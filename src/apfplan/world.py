@@ -17,18 +17,18 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
+from apfplan import backend
 from apfplan.geometry import (
     FloatArray,
     Obstacle,
     ShapeArrays,
     pack,
     paired_signed_distance_and_gradient,
-    segment_distance,
     signed_distance_and_gradient,
 )
 
-#: below this many obstacles brute force beats a k-d tree query
-_BRUTE_FORCE_MAX = 48
+#: up to this many obstacles a brute-force scan beats a k-d tree query
+_BRUTE_FORCE_MAX = 2048 if backend.NAME == "numba" else 48
 
 
 @dataclass(frozen=True)
@@ -116,12 +116,11 @@ class World:
         """
         p = np.asarray(point, dtype=np.float64).reshape(3)
         if self._tree is None:
-            cand = np.arange(len(self.shapes))
-        else:
-            cand = np.asarray(
-                self._tree.query_ball_point(p, radius + self.max_bounding_radius), dtype=np.intp
-            )
-            cand.sort()
+            return backend.ACTIVE.near_point(p, self.shapes, self._radius, radius)
+        cand = np.asarray(
+            self._tree.query_ball_point(p, radius + self.max_bounding_radius), dtype=np.intp
+        )
+        cand.sort()
         if len(cand) == 0:
             return cand
         gap = np.linalg.norm(self.shapes.center[cand] - p, axis=1) - self._radius[cand]
@@ -163,31 +162,40 @@ class World:
         d, _ = self.signed_distance(p)
         return self.bounds.contains(p) & (d > self.clearance)
 
-    def segment_distances(self, a: ArrayLike, b: ArrayLike) -> FloatArray:
+    def segment_distances(self, a: ArrayLike, b: ArrayLike, extra: float = 0.0) -> FloatArray:
         """(K,) exact distance from each segment to the nearest real obstacle, m.
 
-        Only obstacles whose bounding sphere comes within ``clearance`` of the segment
-        are examined, so the value is exact whenever it is <= ``clearance``; otherwise
-        it is only guaranteed to be > ``clearance`` (``inf`` when none was examined).
+        Only obstacles whose bounding sphere comes within ``clearance + extra`` (m) of
+        the segment are examined, so the value is exact whenever it is <= that margin;
+        otherwise it is only guaranteed to exceed it (``inf`` when none was examined).
         """
         a2 = np.atleast_2d(np.asarray(a, dtype=np.float64))
         b2 = np.atleast_2d(np.asarray(b, dtype=np.float64))
-        pairs_seg, pairs_obs = self._segment_candidates(a2, b2, self.clearance)
+        margin = self.clearance + extra
+        if self._tree is None:
+            return backend.ACTIVE.segments_min_distance(a2, b2, self.shapes, self._radius, margin)
+        pairs_seg, pairs_obs = self._segment_candidates(a2, b2, margin)
         out = np.full(len(a2), np.inf)
         if len(pairs_seg):
-            d = segment_distance(a2[pairs_seg], b2[pairs_seg], self.shapes.take(pairs_obs))
+            d = backend.ACTIVE.segment_distance_pairs(
+                a2[pairs_seg], b2[pairs_seg], self.shapes.take(pairs_obs)
+            )
             np.minimum.at(out, pairs_seg, d)
         return out
 
-    def segments_free(self, a: ArrayLike, b: ArrayLike) -> NDArray[np.bool_]:
+    def segments_free(
+        self, a: ArrayLike, b: ArrayLike, extra: float = 0.0
+    ) -> NDArray[np.bool_]:
         """(K,) True where segment ``a[k] -> b[k]`` stays in bounds and clear (exact).
 
-        The bounds are convex, so a segment is inside when both ends are.
+        Clear means farther than ``clearance + extra`` (m) from every real obstacle
+        surface. The bounds are convex, so a segment is inside when both ends are.
         """
         a2 = np.atleast_2d(np.asarray(a, dtype=np.float64))
         b2 = np.atleast_2d(np.asarray(b, dtype=np.float64))
         inside = self.bounds.contains(a2) & self.bounds.contains(b2)
-        return inside & (self.segment_distances(a2, b2) > self.clearance)
+        margin = self.clearance + extra
+        return inside & (self.segment_distances(a2, b2, extra) > margin)
 
     def path_free(self, path: ArrayLike) -> bool:
         """True when every segment of the polyline ``path`` (N, 3) is free (exact)."""
@@ -200,24 +208,20 @@ class World:
         self, a: FloatArray, b: FloatArray, margin: float
     ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
         """(segment, obstacle) pairs whose bounding sphere is within ``margin`` of the segment."""
-        m = len(self.shapes)
-        if m == 0 or len(a) == 0:
+        assert self._tree is not None
+        if len(a) == 0:
             empty = np.zeros(0, dtype=np.intp)
             return empty, empty
-        if self._tree is None:
-            seg = np.repeat(np.arange(len(a)), m)
-            obs = np.tile(np.arange(m), len(a))
-        else:
-            mid = 0.5 * (a + b)
-            half = 0.5 * np.linalg.norm(b - a, axis=1)
-            lists = self._tree.query_ball_point(mid, half + margin + self.max_bounding_radius)
-            counts = np.fromiter((len(x) for x in lists), dtype=np.intp, count=len(lists))
-            seg = np.repeat(np.arange(len(a)), counts)
-            obs = (
-                np.concatenate([np.asarray(x, dtype=np.intp) for x in lists if x])
-                if counts.sum()
-                else np.zeros(0, dtype=np.intp)
-            )
+        mid = 0.5 * (a + b)
+        half = 0.5 * np.linalg.norm(b - a, axis=1)
+        lists = self._tree.query_ball_point(mid, half + margin + self.max_bounding_radius)
+        counts = np.fromiter((len(x) for x in lists), dtype=np.intp, count=len(lists))
+        seg = np.repeat(np.arange(len(a)), counts)
+        obs = (
+            np.concatenate([np.asarray(x, dtype=np.intp) for x in lists if x])
+            if counts.sum()
+            else np.zeros(0, dtype=np.intp)
+        )
         # exact segment-to-bounding-sphere distance filter
         c = self.shapes.center[obs]
         ab = b[seg] - a[seg]

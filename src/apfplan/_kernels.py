@@ -1,0 +1,517 @@
+"""Compiled hot loops (numba), behind the same maths as :mod:`apfplan.geometry`.
+
+The planners call these through :mod:`apfplan.backend`; with numba missing, or with
+``APFPLAN_BACKEND=numpy``, the pure-numpy functions of :mod:`apfplan.geometry` are used
+instead. ``tests/test_kernels.py`` checks that both agree.
+
+All arrays are float64; shapes use the packed records of
+:class:`~apfplan.geometry.ShapeArrays` (centre, half extents, rounding, radial flag).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_EPS = 1e-12
+
+
+@njit(cache=True, fastmath=False)
+def sd_grad_point(p, center, half, rounding, radial):  # type: ignore[no-untyped-def]
+    """Signed distance (K,) and outward gradient (K, 3) of one point to K shapes, m."""
+    k = center.shape[0]
+    d = np.empty(k)
+    g = np.empty((k, 3))
+    for i in range(k):
+        ux = p[0] - center[i, 0]
+        uy = p[1] - center[i, 1]
+        uz = p[2] - center[i, 2]
+        dirx, diry = 1.0, 0.0
+        if radial[i]:
+            rho = math.sqrt(ux * ux + uy * uy)
+            if rho > _EPS:
+                dirx, diry = ux / rho, uy / rho
+            f0, f1 = rho, 0.0
+        else:
+            f0, f1 = ux, uy
+        f2 = uz
+        s0 = 1.0 if f0 >= 0.0 else -1.0
+        s1 = 1.0 if f1 >= 0.0 else -1.0
+        s2 = 1.0 if f2 >= 0.0 else -1.0
+        q0 = abs(f0) - half[i, 0]
+        q1 = abs(f1) - half[i, 1]
+        q2 = abs(f2) - half[i, 2]
+        p0, p1, p2 = max(q0, 0.0), max(q1, 0.0), max(q2, 0.0)
+        outside = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+        qmax = max(q0, max(q1, q2))
+        d[i] = outside + min(qmax, 0.0) - rounding[i]
+        if outside > _EPS:
+            g0, g1, g2 = p0 / outside, p1 / outside, p2 / outside
+        else:
+            # argmax with the first index winning ties, as numpy's argmax
+            g0, g1, g2 = 0.0, 0.0, 0.0
+            if q0 >= q1 and q0 >= q2:
+                g0 = 1.0
+            elif q1 >= q2:
+                g1 = 1.0
+            else:
+                g2 = 1.0
+        g0 *= s0
+        g1 *= s1
+        g2 *= s2
+        if radial[i]:
+            g[i, 0] = g0 * dirx
+            g[i, 1] = g0 * diry
+        else:
+            g[i, 0] = g0
+            g[i, 1] = g1
+        g[i, 2] = g2
+    return d, g
+
+
+@njit(cache=True)
+def _quad_min(qa, qb, qc, t0, t1):  # type: ignore[no-untyped-def]
+    best = min(qa * t0 * t0 + qb * t0 + qc, qa * t1 * t1 + qb * t1 + qc)
+    if qa > _EPS:
+        ts = -qb / (2.0 * qa)
+        if t0 < ts < t1:
+            best = min(best, qa * ts * ts + qb * ts + qc)
+    return best
+
+
+@njit(cache=True)
+def _sort_small(x, n):  # type: ignore[no-untyped-def]
+    for i in range(1, n):
+        v = x[i]
+        j = i - 1
+        while j >= 0 and x[j] > v:
+            x[j + 1] = x[j]
+            j -= 1
+        x[j + 1] = v
+
+
+@njit(cache=True)
+def _box_sqdist(a, b, c, h):  # type: ignore[no-untyped-def]
+    """Squared distance from segment a->b to the un-rounded box (c, h)."""
+    ts = np.empty(8)
+    u0 = np.empty(3)
+    du = np.empty(3)
+    for j in range(3):
+        u0[j] = a[j] - c[j]
+        du[j] = b[j] - a[j]
+    n = 0
+    ts[n] = 0.0
+    n += 1
+    ts[n] = 1.0
+    n += 1
+    for j in range(3):
+        if abs(du[j]) > _EPS:
+            for sgn in (1.0, -1.0):
+                t = (sgn * h[j] - u0[j]) / du[j]
+                ts[n] = min(max(t, 0.0), 1.0)
+                n += 1
+    _sort_small(ts, n)
+    best = np.inf
+    for m in range(n - 1):
+        t0, t1 = ts[m], ts[m + 1]
+        tm = 0.5 * (t0 + t1)
+        qa = qb = qc = 0.0
+        for j in range(3):
+            um = u0[j] + tm * du[j]
+            if um > h[j]:
+                side = 1.0
+            elif um < -h[j]:
+                side = -1.0
+            else:
+                continue
+            lin = side * du[j]
+            cst = side * u0[j] - h[j]
+            qa += lin * lin
+            qb += 2.0 * lin * cst
+            qc += cst * cst
+        best = min(best, _quad_min(qa, qb, qc, t0, t1))
+        if best <= 0.0:
+            return 0.0
+    return best
+
+
+@njit(cache=True)
+def _rim_min(qa, qb, qc, radius, w0, dz, t0, t1):  # type: ignore[no-untyped-def]
+    """Min of (sqrt(q(t)) - R)^2 + w(t)^2 over [t0, t1]: convex, so bisect its slope."""
+
+    def f(t):  # type: ignore[no-untyped-def]
+        rho = math.sqrt(max(qa * t * t + qb * t + qc, 0.0))
+        w = w0 + dz * t
+        e = max(rho - radius, 0.0)
+        return e * e + w * w
+
+    def slope(t):  # type: ignore[no-untyped-def]
+        rho = math.sqrt(max(qa * t * t + qb * t + qc, 0.0))
+        dq = 2.0 * qa * t + qb
+        w = w0 + dz * t
+        return (1.0 - radius / max(rho, _EPS)) * dq + 2.0 * w * dz
+
+    lo, hi = t0, t1
+    if slope(lo) >= 0.0:
+        return f(lo)
+    if slope(hi) <= 0.0:
+        return f(hi)
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if slope(mid) > 0.0:
+            hi = mid
+        else:
+            lo = mid
+        if hi - lo <= 1e-15:
+            break
+    return min(f(lo), f(hi))
+
+
+@njit(cache=True)
+def _cylinder_sqdist(a, b, c, radius, hz):  # type: ignore[no-untyped-def]
+    """Squared distance from segment a->b to the vertical cylinder (c, radius, hz)."""
+    px, py = a[0] - c[0], a[1] - c[1]
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    z0 = a[2] - c[2]
+    dz = b[2] - a[2]
+    qa = dx * dx + dy * dy
+    qb = 2.0 * (px * dx + py * dy)
+    qc = px * px + py * py
+    ts = np.empty(6)
+    n = 0
+    ts[n] = 0.0
+    n += 1
+    ts[n] = 1.0
+    n += 1
+    if abs(dz) > _EPS:
+        for zc in (hz, -hz):
+            ts[n] = min(max((zc - z0) / dz, 0.0), 1.0)
+            n += 1
+    disc = qb * qb - 4.0 * qa * (qc - radius * radius)
+    if qa > _EPS and disc >= 0.0:
+        sq = math.sqrt(disc)
+        for sgn in (-1.0, 1.0):
+            ts[n] = min(max((-qb + sgn * sq) / (2.0 * qa), 0.0), 1.0)
+            n += 1
+    _sort_small(ts, n)
+    r2 = radius * radius
+    best = np.inf
+    for m in range(n - 1):
+        t0, t1 = ts[m], ts[m + 1]
+        tm = 0.5 * (t0 + t1)
+        rho2 = qa * tm * tm + qb * tm + qc
+        zm = z0 + dz * tm
+        in_disk = rho2 <= r2
+        if -hz <= zm <= hz:
+            if in_disk:
+                return 0.0
+            val = math.sqrt(max(_quad_min(qa, qb, qc, t0, t1), 0.0)) - radius
+            val = val * val
+        else:
+            cap = hz if zm > hz else -hz
+            if in_disk:
+                w0 = z0 + dz * t0 - cap
+                w1 = z0 + dz * t1 - cap
+                val = min(w0 * w0, w1 * w1)
+            else:
+                val = _rim_min(qa, qb, qc, radius, z0 - cap, dz, t0, t1)
+        best = min(best, val)
+    return best
+
+
+@njit(cache=True)
+def segment_distance_pairs(a, b, center, half, rounding, radial):  # type: ignore[no-untyped-def]
+    """Exact distance (K,) from segment ``a[k] -> b[k]`` to shape ``k``, m (0 if hit)."""
+    k = a.shape[0]
+    out = np.empty(k)
+    for i in range(k):
+        if radial[i]:
+            sq = _cylinder_sqdist(a[i], b[i], center[i], half[i, 0], half[i, 2])
+        else:
+            sq = _box_sqdist(a[i], b[i], center[i], half[i])
+        out[i] = max(math.sqrt(max(sq, 0.0)) - rounding[i], 0.0)
+    return out
+
+
+@njit(cache=True)
+def segments_min_distance(a, b, center, half, rounding, radial, brad, margin):  # type: ignore[no-untyped-def]
+    """Per segment (S,), the exact distance to the nearest shape within ``margin`` (m).
+
+    Shapes whose bounding sphere (radius ``brad``) stays farther than ``margin`` from a
+    segment are skipped; ``inf`` when every shape is.
+    """
+    s = a.shape[0]
+    m = center.shape[0]
+    out = np.full(s, np.inf)
+    for i in range(s):
+        ab0, ab1, ab2 = b[i, 0] - a[i, 0], b[i, 1] - a[i, 1], b[i, 2] - a[i, 2]
+        den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+        for j in range(m):
+            ac0 = center[j, 0] - a[i, 0]
+            ac1 = center[j, 1] - a[i, 1]
+            ac2 = center[j, 2] - a[i, 2]
+            t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
+            e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
+            if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] > margin:
+                continue
+            if radial[j]:
+                sq = _cylinder_sqdist(a[i], b[i], center[j], half[j, 0], half[j, 2])
+            else:
+                sq = _box_sqdist(a[i], b[i], center[j], half[j])
+            dist = max(math.sqrt(max(sq, 0.0)) - rounding[j], 0.0)
+            if dist < out[i]:
+                out[i] = dist
+    return out
+
+
+@njit(cache=True)
+def obstacles_near_point(p, center, brad, radius):  # type: ignore[no-untyped-def]
+    """Indices of shapes whose bounding sphere comes within ``radius`` of ``p`` (brute force)."""
+    m = center.shape[0]
+    keep = np.empty(m, dtype=np.intp)
+    n = 0
+    for j in range(m):
+        e0 = p[0] - center[j, 0]
+        e1 = p[1] - center[j, 1]
+        e2 = p[2] - center[j, 2]
+        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] <= radius:
+            keep[n] = j
+            n += 1
+    return keep[:n]
+
+
+@njit(cache=True)
+def _segment_min_dist_one(a, b, center, half, rounding, radial, brad, idx, margin):  # type: ignore[no-untyped-def]
+    """Exact distance from one segment to the nearest of shapes ``idx`` within ``margin``."""
+    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    best = np.inf
+    for jj in range(idx.shape[0]):
+        j = idx[jj]
+        ac0, ac1, ac2 = center[j, 0] - a[0], center[j, 1] - a[1], center[j, 2] - a[2]
+        t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
+        e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
+        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] > margin:
+            continue
+        if radial[j]:
+            sq = _cylinder_sqdist(a, b, center[j], half[j, 0], half[j, 2])
+        else:
+            sq = _box_sqdist(a, b, center[j], half[j])
+        best = min(best, max(math.sqrt(max(sq, 0.0)) - rounding[j], 0.0))
+    return best
+
+
+@njit(cache=True)
+def _eta(d, rho0):  # type: ignore[no-untyped-def]
+    if d < 0.0:
+        return 0.0
+    if d < rho0:
+        return 0.5 * (math.sin(math.pi * d / rho0 - math.pi / 2.0) + 1.0)
+    return 1.0
+
+
+@njit(cache=True)
+def _lam(d, rho0):  # type: ignore[no-untyped-def]
+    if d < rho0:
+        return 1.0
+    if d <= 2.0 * rho0:
+        return 0.5 * (math.cos(math.pi * (d - rho0) / rho0) + 1.0)
+    return 0.0
+
+
+@njit(cache=True)
+def _rep_mag(d, k_rep, radius, floor):  # type: ignore[no-untyped-def]
+    de = max(d, floor)
+    if de < radius:
+        return 2.0 * k_rep * (1.0 / de - 1.0 / radius) / (de * de)
+    return 0.0
+
+
+@njit(cache=True)
+def _norm3(x):  # type: ignore[no-untyped-def]
+    return math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
+
+
+@njit(cache=True)
+def _perpendicular(u):  # type: ignore[no-untyped-def]
+    c = np.array([u[1], -u[0], 0.0])  # u x e_z
+    if c[0] * c[0] + c[1] * c[1] + c[2] * c[2] < 1e-6:
+        c = np.array([0.0, u[2], -u[1]])  # u x e_x
+    return c / _norm3(c)
+
+
+@njit(cache=True)
+def _heading_turn(heading, force, speed, dt, max_turn):  # type: ignore[no-untyped-def]
+    along = force[0] * heading[0] + force[1] * heading[1] + force[2] * heading[2]
+    fp = force - along * heading
+    n_perp = _norm3(fp)
+    fmag = _norm3(force)
+    if n_perp <= 1e-9 * max(fmag, 1e-12):
+        if along >= 0.0 or fmag <= 1e-12:
+            return heading.copy()
+        e_perp = _perpendicular(heading)
+        target = math.pi
+        rate = max_turn
+    else:
+        e_perp = fp / n_perp
+        target = math.atan2(n_perp, along)
+        rate = max_turn if along < 0.0 else min(n_perp / speed, max_turn)
+    theta = min(rate * dt, target)
+    u = math.cos(theta) * heading + math.sin(theta) * e_perp
+    return u / _norm3(u)
+
+
+@njit(cache=True)
+def rollout(  # type: ignore[no-untyped-def]
+    start, goal, waypoints, center, half, rounding, radial, brad, lo, hi, clearance,
+    k_att, k_rep, rho0, floor, shield, speed, dt, max_turn, goal_tol, max_steps,
+    window, stuck_progress, reach_wp, improved, guided, use_heading,
+):
+    """Compiled twin of :func:`apfplan.planners.rollout_numpy` (same steps, same order).
+
+    Returns ``(status_code, positions, velocities)`` with status codes 0 reached,
+    1 stuck, 2 collided, 3 out_of_bounds, 4 timeout.
+    """
+    step_len = speed * dt
+    influence = 2.0 * rho0 if improved else rho0
+    skin = max(influence, 10.0 * step_len)
+    all_idx = np.arange(center.shape[0])
+    cand = all_idx[:0]
+    cache_at = np.full(3, np.inf)
+    nwp = waypoints.shape[0]
+    positions = np.empty((max_steps + 2, 3))
+    velocities = np.empty((max_steps + 2, 3))
+    att_dist = np.empty(max_steps + 2)
+    p = start.copy()
+    following = False
+    wp = 0
+    attractor = goal.copy()
+    heading = goal - p
+    hn = _norm3(heading)
+    if hn > 0:
+        heading = heading / hn
+    else:
+        heading = np.array([1.0, 0.0, 0.0])
+    positions[0] = p
+    att_dist[0] = _norm3(attractor - p)
+    last_switch = 0
+    escapes = 0
+    max_escapes = nwp + 3
+    status = 4
+    have_first = False
+    first_vel = np.zeros(3)
+    k = 0
+    while k < max_steps:
+        if _norm3(p - cache_at) > skin:
+            cache_at = p.copy()
+            cand = obstacles_near_point(p, center, brad, influence + clearance + skin)
+        nc = cand.shape[0]
+        force = np.zeros(3)
+        dmin = np.inf
+        if nc > 0:
+            d, g = sd_grad_point(p, center[cand], half[cand], rounding[cand], radial[cand])
+            for i in range(nc):
+                d[i] -= clearance
+                dmin = min(dmin, d[i])
+            if improved:
+                dg = _norm3(p - goal)
+                r = min(dg / shield, 1.0)
+                scale = r * r
+                rep = np.zeros(3)
+                for i in range(nc):
+                    m = _lam(d[i], rho0) * _rep_mag(d[i], k_rep, 2.0 * rho0, floor)
+                    rep += m * g[i]
+                force = (_eta(dmin, rho0) * k_att) * (attractor - p) + scale * rep
+            else:
+                rep = np.zeros(3)
+                for i in range(nc):
+                    rep += _rep_mag(d[i], k_rep, rho0, floor) * g[i]
+                force = 2.0 * k_att * (attractor - p) + rep
+        else:
+            force = (k_att if improved else 2.0 * k_att) * (attractor - p)
+        if use_heading:
+            heading = _heading_turn(heading, force, speed, dt, max_turn)
+        else:
+            fn = _norm3(force)
+            if fn > 1e-12:
+                heading = force / fn
+        p_new = p + (speed * dt) * heading
+        if not have_first:
+            first_vel = speed * heading
+            have_first = True
+        inside = True
+        for j in range(3):
+            if p_new[j] < lo[j] or p_new[j] > hi[j]:
+                inside = False
+        if not inside:
+            status = 3
+            break
+        if nc > 0 and dmin <= step_len:
+            dist = _segment_min_dist_one(
+                p, p_new, center, half, rounding, radial, brad, cand, clearance
+            )
+            if not dist > clearance:
+                status = 2
+                break
+        k += 1
+        velocities[k] = speed * heading
+        seg = p_new - p
+        t = ((goal - p) @ seg) / (seg @ seg)
+        t = min(max(t, 0.0), 1.0)
+        closest = p + t * seg
+        if _norm3(goal - closest) <= goal_tol:
+            positions[k] = closest
+            status = 0
+            break
+        p = p_new
+        positions[k] = p
+        if guided and following:
+            while wp < nwp - 1 and _norm3(waypoints[wp] - p) < reach_wp:
+                wp += 1
+                last_switch = k
+            attractor = waypoints[wp].copy()
+            if k % 5 == 0:
+                dist = _segment_min_dist_one(
+                    p, goal, center, half, rounding, radial, brad, all_idx, clearance + influence
+                )
+                if dist > clearance + influence:
+                    following = False
+                    attractor = goal.copy()
+                    last_switch = k
+                elif wp == nwp - 1:
+                    following = False
+                    attractor = goal.copy()
+            elif wp == nwp - 1:
+                following = False
+                attractor = goal.copy()
+        att_dist[k] = _norm3(attractor - p)
+        if k - last_switch >= window:
+            progress = att_dist[k - window] - att_dist[k]
+            if progress < stuck_progress * window * step_len:
+                if (not guided) or escapes >= max_escapes or nwp == 0:
+                    status = 1
+                    break
+                escapes += 1
+                if following:
+                    wp = min(wp + 1, nwp - 1)
+                else:
+                    best = 0
+                    bestd = np.inf
+                    for i in range(nwp):
+                        dd = _norm3(waypoints[i] - p)
+                        if dd < bestd:
+                            bestd = dd
+                            best = i
+                    wp = min(best + 1, nwp - 1)
+                    following = True
+                attractor = waypoints[wp].copy()
+                last_switch = k
+                att_dist[k] = _norm3(attractor - p)
+    if have_first:
+        velocities[0] = first_vel
+    else:
+        velocities[0] = speed * heading
+    n = k + 1
+    return status, positions[:n].copy(), velocities[:n].copy()

@@ -1,0 +1,191 @@
+"""Potential fields of the paper (eqs 1-10) as pure vectorised functions.
+
+Notation (see ``docs/model.md`` for every reading of the paper):
+
+* ``d``   -- distance from the UAV to an obstacle's *inflated* surface, m
+  (signed distance to the real surface minus the clearance; negative inside);
+* ``n``   -- outward unit normal of that surface at the UAV, shape (..., 3);
+* ``d_g`` -- distance to the current attractor (goal or waypoint), m.
+
+Forces are per unit mass and have no physical unit of their own: the vehicle models use
+only their direction (gradient kinematics) or their normal component (heading
+kinematics). Repulsion is evaluated at ``max(d, floor)`` with ``floor = force_floor *
+rho0``: the force is finite (capped) and still continuous, since the magnitude is
+monotone in ``d``.
+
+References: Traditional APF, eqs 1-5; improved coefficients, eqs 7-10.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from apfplan.geometry import FloatArray
+
+
+def attractive_potential(p: ArrayLike, goal: ArrayLike, k_att: float) -> FloatArray:
+    """Traditional attraction U_att = k_att d_g^2 (eq 1), for points (..., 3).
+
+    >>> float(attractive_potential([3.0, 4.0, 0.0], [0, 0, 0], 5.0))
+    125.0
+    """
+    diff = np.asarray(p, dtype=np.float64) - np.asarray(goal, dtype=np.float64)
+    return np.asarray(k_att * np.sum(diff * diff, axis=-1))
+
+
+def attractive_force(p: ArrayLike, goal: ArrayLike, k_att: float) -> FloatArray:
+    """Traditional attraction force F_att = -grad U_att = 2 k_att (X_g - X_u) (eq 2).
+
+    >>> attractive_force([1.0, 0, 0], [0, 0, 0], 5.0).tolist()
+    [-10.0, 0.0, 0.0]
+    """
+    diff = np.asarray(goal, dtype=np.float64) - np.asarray(p, dtype=np.float64)
+    return 2.0 * k_att * diff
+
+
+def repulsive_potential(d: ArrayLike, k_rep: float, rho0: float) -> FloatArray:
+    """Traditional repulsion U_rep = k_rep (1/d - 1/rho0)^2 for 0 < d < rho0, else 0 (eq 3).
+
+    >>> float(repulsive_potential(0.25, 3.0, 0.5))
+    12.0
+    """
+    d = np.asarray(d, dtype=np.float64)
+    with np.errstate(divide="ignore"):
+        u = k_rep * (1.0 / d - 1.0 / rho0) ** 2
+    return np.where((d > 0) & (d < rho0), u, 0.0)
+
+
+def repulsive_magnitude(d: ArrayLike, k_rep: float, rho0: float, floor: float) -> FloatArray:
+    """|F_rep| = -dU_rep/dd = 2 k_rep (1/d - 1/rho0) / d^2 for d < rho0 (eq 4), capped.
+
+    ``d`` is clamped to ``floor`` (m) from below, which caps the magnitude; zero at and
+    beyond ``rho0``.
+
+    >>> float(repulsive_magnitude(0.25, 3.0, 0.5, 0.025))
+    192.0
+    """
+    de = np.maximum(np.asarray(d, dtype=np.float64), floor)
+    mag = 2.0 * k_rep * (1.0 / de - 1.0 / rho0) / (de * de)
+    return np.where(de < rho0, mag, 0.0)
+
+
+def eta(d: ArrayLike, rho0: float) -> FloatArray:
+    """Dynamic attraction factor eta (eq 8, read with the obstacle distance ``d``).
+
+    0 inside the inflated obstacle (no-attraction zone), ``1/2 [sin(pi d / rho0 - pi/2)
+    + 1]`` on the transition ``0 <= d < rho0``, 1 beyond. Continuous, in [0, 1].
+
+    >>> eta([-0.1, 0.0, 0.25, 0.5, 2.0], 0.5).round(12).tolist()
+    [0.0, 0.0, 0.5, 1.0, 1.0]
+    """
+    d = np.asarray(d, dtype=np.float64)
+    trans = 0.5 * (np.sin(np.pi * d / rho0 - np.pi / 2.0) + 1.0)
+    return np.where(d < 0.0, 0.0, np.where(d < rho0, trans, 1.0))
+
+
+def lam(d: ArrayLike, rho0: float) -> FloatArray:
+    """Dynamic repulsion factor lambda (eq 10, read with the obstacle distance ``d``).
+
+    1 for ``d < rho0``, ``1/2 [cos(pi (d - rho0) / rho0) + 1]`` on ``rho0 <= d <= rho1 =
+    2 rho0`` (the repulsion transition zone), 0 beyond. Continuous, in [0, 1].
+
+    >>> lam([0.1, 0.5, 0.75, 1.0, 3.0], 0.5).round(12).tolist()
+    [1.0, 1.0, 0.5, 0.0, 0.0]
+    """
+    d = np.asarray(d, dtype=np.float64)
+    trans = 0.5 * (np.cos(np.pi * (d - rho0) / rho0) + 1.0)
+    return np.where(d < rho0, 1.0, np.where(d <= 2.0 * rho0, trans, 0.0))
+
+
+def improved_repulsive_potential(d: ArrayLike, k_rep: float, rho0: float) -> FloatArray:
+    """Base of the improved repulsion: k_rep (1/d - 1/rho1)^2 for 0 < d < rho1 = 2 rho0.
+
+    The paper's eq 9 keeps ``1/rho0`` inside the square, which grows again past rho0
+    and would pull the UAV towards the obstacle in the transition zone; this base
+    decreases monotonically to zero at rho1 instead (see docs/model.md).
+
+    >>> float(improved_repulsive_potential(0.5, 3.0, 0.5))
+    3.0
+    """
+    return repulsive_potential(d, k_rep, 2.0 * rho0)
+
+
+def improved_repulsive_magnitude(
+    d: ArrayLike, k_rep: float, rho0: float, floor: float
+) -> FloatArray:
+    """|F_rep| of the improved field: lambda(d) * 2 k_rep (1/d - 1/rho1) / d^2 (eqs 9-10).
+
+    lambda is a gain schedule (not differentiated). Zero for ``d >= rho1``, continuous
+    everywhere, capped by clamping ``d`` to ``floor`` (m).
+
+    >>> float(improved_repulsive_magnitude(0.5, 3.0, 0.5, 0.025))
+    24.0
+    """
+    return lam(d, rho0) * repulsive_magnitude(d, k_rep, 2.0 * rho0, floor)
+
+
+def goal_shield(d_g: ArrayLike, radius: float) -> FloatArray:
+    """Repulsion scale near the goal: min(1, d_g / radius)^2 (Ge & Cui style).
+
+    Makes the goal the field's minimum even when an obstacle sits near it.
+
+    >>> goal_shield([0.0, 0.5, 1.0, 4.0], 1.0).tolist()
+    [0.0, 0.25, 1.0, 1.0]
+    """
+    r = np.minimum(np.asarray(d_g, dtype=np.float64) / radius, 1.0)
+    return np.asarray(r * r)
+
+
+def traditional_force(
+    p: FloatArray,
+    attractor: FloatArray,
+    d: FloatArray,
+    normals: FloatArray,
+    k_att: float,
+    k_rep: float,
+    rho0: float,
+    floor: float,
+) -> FloatArray:
+    """Resultant traditional force (eq 5) at ``p`` (3,) from obstacles ``d`` (K,), ``normals`` (K, 3).
+
+    >>> traditional_force(np.zeros(3), np.array([1.0, 0, 0]), np.array([0.25]),
+    ...                   np.array([[0.0, 1, 0]]), 5.0, 3.0, 0.5, 0.025).tolist()
+    [10.0, 192.0, 0.0]
+    """
+    f = attractive_force(p, attractor, k_att)
+    if len(d):
+        f = f + repulsive_magnitude(d, k_rep, rho0, floor) @ normals
+    return f
+
+
+def improved_force(
+    p: FloatArray,
+    attractor: FloatArray,
+    goal: FloatArray,
+    d: FloatArray,
+    normals: FloatArray,
+    k_att: float,
+    k_rep: float,
+    rho0: float,
+    floor: float,
+    shield: float,
+) -> FloatArray:
+    """Resultant improved force at ``p`` (3,): eta-scaled attraction plus limited repulsion.
+
+    F = eta(d_min) k_att (X_a - X_u)  (from U_att = 1/2 k_att eta d_g^2, eq 7, with eta a
+    coefficient) + goal_shield(d_goal) * sum_i lambda(d_i) |F_rep,i| n_i  (eqs 9-10).
+    ``d_min`` is the distance to the nearest inflated surface.
+
+    >>> improved_force(np.zeros(3), np.array([2.0, 0, 0]), np.array([2.0, 0, 0]),
+    ...                np.array([5.0]), np.array([[0.0, 1, 0]]),
+    ...                5.0, 3.0, 0.5, 0.025, 1.0).tolist()
+    [10.0, 0.0, 0.0]
+    """
+    e = float(eta(np.min(d), rho0)) if len(d) else 1.0
+    f = (e * k_att) * (attractor - p)
+    if len(d):
+        dg = float(np.linalg.norm(p - goal))
+        scale = float(goal_shield(dg, shield))
+        f = f + scale * (improved_repulsive_magnitude(d, k_rep, rho0, floor) @ normals)
+    return f

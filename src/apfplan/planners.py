@@ -1,0 +1,318 @@
+"""The three planners of the paper's Figure 5, behind one interface.
+
+* ``traditional`` -- traditional fields to the goal only, ``gradient`` kinematics.
+* ``guided``      -- traditional fields plus the RRT waypoints, ``gradient`` kinematics.
+* ``improved``    -- guided plus the dynamic coefficients (eta, lambda, goal shield),
+  ``heading`` kinematics.
+
+Local minimum ("shock", paper section 4): over the last ``stuck_window`` metres of
+flight the distance to the attractor shrank by less than ``stuck_progress`` times the
+distance flown. On a shock the guided planners switch the attraction to the waypoint
+ahead of the nearest one (or, already following waypoints, to the next one), follow
+waypoints while they are reached, and return to the goal as soon as the straight line to
+it is clear of every obstacle's influence zone (so no repulsion acts along it).
+
+A run ends with a :class:`~apfplan.result.Status`; a ``reached`` trajectory has passed
+the exact segment check with the clearance on every step.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from apfplan.fields import improved_force, traditional_force
+from apfplan import backend
+from apfplan.geometry import FloatArray
+from apfplan.metrics import compute_metrics
+from apfplan.params import PlannerParams, Vehicle
+from apfplan.result import PlanResult, RRTResult, Status
+from apfplan.rrt import rrt
+from apfplan.scenario import Scenario
+from apfplan.vehicle import gradient_step, heading_step
+from apfplan.world import World
+
+
+@dataclass(frozen=True)
+class Strategy:
+    """What distinguishes the planners."""
+
+    name: str
+    guided: bool
+    improved_fields: bool
+    default_vehicle: Vehicle
+
+
+PLANNERS: dict[str, Strategy] = {
+    "traditional": Strategy("traditional", False, False, "gradient"),
+    "guided": Strategy("guided", True, False, "gradient"),
+    "improved": Strategy("improved", True, True, "heading"),
+}
+
+
+def plan(
+    scenario: Scenario,
+    planner: str = "improved",
+    seed: int | None = None,
+    **overrides: Any,
+) -> PlanResult:
+    """Plan a path for ``scenario`` with ``planner``.
+
+    Parameters
+    ----------
+    scenario : the problem (see :func:`apfplan.load_scenario`).
+    planner : "traditional", "guided" or "improved".
+    seed : seed of the run's ``numpy.random.Generator``; None: the scenario's seed, or 0.
+    overrides : planner parameters (:class:`~apfplan.params.PlannerParams` fields) on
+        top of the scenario's ``planner:`` block.
+
+    Returns
+    -------
+    PlanResult with status, trajectory, RRT pre-plan and metrics.
+    """
+    if planner not in PLANNERS:
+        raise ValueError(f"unknown planner '{planner}' (choose from {', '.join(PLANNERS)})")
+    strategy = PLANNERS[planner]
+    world = scenario.world
+    params = scenario.planner_params(**overrides).resolve(
+        world.bounds.extent, world.clearance, strategy.default_vehicle
+    )
+    run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
+    rng = np.random.default_rng(run_seed)
+    t0 = time.perf_counter()
+    start, goal = scenario.start_array, scenario.goal_array
+    pre: RRTResult | None = None
+    waypoints = np.zeros((0, 3))
+    if strategy.guided:
+        pre = rrt(
+            world,
+            start,
+            goal,
+            rng,
+            step=_f(params.rrt_step),
+            goal_bias=params.rrt_goal_bias,
+            goal_range=params.rrt_goal_range,
+            max_iter=params.rrt_max_iter,
+            batch=params.rrt_batch,
+            spacing=params.waypoint_spacing,
+        )
+        waypoints = pre.waypoints
+    if pre is not None and not pre.success:
+        status, pos, vel = Status.NO_PREPLAN, start[None].copy(), np.zeros((1, 3))
+    else:
+        status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
+    elapsed = time.perf_counter() - t0
+    dt = _f(params.dt)
+    times = np.arange(len(pos)) * dt
+    if status is Status.REACHED and len(pos) > 1:
+        # the last step may be partial: its time follows from the distance at speed v
+        last = float(np.linalg.norm(pos[-1] - pos[-2]))
+        times[-1] = times[-2] + last / _f(params.speed)
+    metrics = compute_metrics(world, pos, elapsed)
+    return PlanResult(
+        status=status,
+        planner=planner,
+        times=times,
+        positions=pos,
+        velocities=vel,
+        rrt=pre,
+        metrics=metrics,
+        params=params,
+        seed=run_seed,
+        scenario=scenario.name,
+    )
+
+
+def _f(x: float | int | None) -> float:
+    assert x is not None, "parameters must be resolved"
+    return float(x)
+
+
+_STATUS_CODES = (
+    Status.REACHED,
+    Status.STUCK,
+    Status.COLLIDED,
+    Status.OUT_OF_BOUNDS,
+    Status.TIMEOUT,
+)
+
+
+def rollout(
+    world: World,
+    start: FloatArray,
+    goal: FloatArray,
+    waypoints: FloatArray,
+    params: PlannerParams,
+    strategy: Strategy,
+    compiled: bool | None = None,
+) -> tuple[Status, FloatArray, FloatArray]:
+    """Fly the field from ``start`` until an outcome; returns (status, positions, velocities).
+
+    ``params`` must be resolved. Velocities have norm ``params.speed`` at every sample.
+    ``compiled``: use the numba twin (default: when that backend is active) or the
+    numpy reference :func:`rollout_numpy`; both take the same steps.
+    """
+    if compiled is None:
+        compiled = backend.NAME == "numba"
+    if not compiled:
+        return rollout_numpy(world, start, goal, waypoints, params, strategy)
+    from apfplan import _kernels
+
+    s = world.shapes
+    rho0 = _f(params.rho0)
+    step_len = _f(params.speed) * _f(params.dt)
+    code, pos, vel = _kernels.rollout(
+        start,
+        goal,
+        np.ascontiguousarray(waypoints, dtype=np.float64).reshape(-1, 3),
+        s.center,
+        s.half,
+        s.rounding,
+        s.radial,
+        np.ascontiguousarray(s.bounding_radius),
+        world.bounds.lo,
+        world.bounds.hi,
+        float(world.clearance),
+        float(params.k_att),
+        float(params.k_rep),
+        rho0,
+        params.force_floor * rho0,
+        _f(params.goal_shield),
+        _f(params.speed),
+        _f(params.dt),
+        _f(params.max_turn_rate),
+        float(params.goal_tolerance),
+        int(_f(params.max_steps)),
+        max(2, math.ceil(_f(params.stuck_window) / step_len)),
+        float(params.stuck_progress),
+        0.5 * _f(params.waypoint_spacing),
+        strategy.improved_fields,
+        strategy.guided,
+        params.vehicle == "heading",
+    )
+    return _STATUS_CODES[int(code)], pos, vel
+
+
+def rollout_numpy(
+    world: World,
+    start: FloatArray,
+    goal: FloatArray,
+    waypoints: FloatArray,
+    params: PlannerParams,
+    strategy: Strategy,
+) -> tuple[Status, FloatArray, FloatArray]:
+    """Pure-numpy roll-out: the reference the compiled twin is tested against."""
+    v, dt = _f(params.speed), _f(params.dt)
+    rho0 = _f(params.rho0)
+    step_len = v * dt
+    floor = params.force_floor * rho0
+    influence = 2.0 * rho0 if strategy.improved_fields else rho0
+    shield = _f(params.goal_shield)
+    clearance = world.clearance
+    max_steps = int(_f(params.max_steps))
+    window = max(2, math.ceil(_f(params.stuck_window) / step_len))
+    reach_wp = 0.5 * _f(params.waypoint_spacing)
+    use_heading = params.vehicle == "heading"
+    max_turn = _f(params.max_turn_rate)
+    sd_grad_point = backend.NumpyBackend.sd_grad_point
+
+    # neighbour list: obstacles within influence + skin of the last query point
+    skin = max(influence, 10.0 * step_len)
+    cache_at = np.full(3, np.inf)
+    cand = world.shapes.take(np.zeros(0, dtype=np.intp))
+
+    positions = np.empty((max_steps + 2, 3))
+    velocities = np.empty((max_steps + 2, 3))
+    att_dist = np.empty(max_steps + 2)
+    p = start.copy()
+    following = False  # attracting to waypoints instead of the goal
+    wp = 0
+    attractor = goal
+    heading = goal - p
+    hn = float(np.linalg.norm(heading))
+    heading = heading / hn if hn > 0 else np.array([1.0, 0.0, 0.0])
+    positions[0] = p
+    att_dist[0] = float(np.linalg.norm(attractor - p))
+    last_switch = 0
+    escapes = 0
+    max_escapes = len(waypoints) + 3
+    status = Status.TIMEOUT
+    first_velocity: FloatArray | None = None
+    k = 0
+    while k < max_steps:
+        if float(np.linalg.norm(p - cache_at)) > skin:
+            cache_at = p.copy()
+            cand = world.shapes.take(world.obstacles_near(p, influence + clearance + skin))
+        if len(cand):
+            sd, normals = sd_grad_point(p, cand)
+            d = sd - clearance
+        else:
+            d, normals = np.zeros(0), np.zeros((0, 3))
+        if strategy.improved_fields:
+            force = improved_force(
+                p, attractor, goal, d, normals, params.k_att, params.k_rep, rho0, floor, shield
+            )
+        else:
+            force = traditional_force(
+                p, attractor, d, normals, params.k_att, params.k_rep, rho0, floor
+            )
+        if use_heading:
+            p_new, heading = heading_step(p, heading, force, v, dt, max_turn)
+        else:
+            p_new, heading = gradient_step(p, heading, force, v, dt)
+        if first_velocity is None:
+            first_velocity = v * heading
+        # exact check only when an obstacle could be within one step (distance is 1-Lipschitz)
+        near = len(d) > 0 and float(np.min(d)) <= step_len
+        if not world.bounds.contains(p_new)[0]:
+            status = Status.OUT_OF_BOUNDS
+            break
+        if near and not world.segments_free(p, p_new)[0]:
+            status = Status.COLLIDED
+            break
+        k += 1
+        velocities[k] = v * heading
+        # reached: the step passes within tolerance of the goal -> end at the closest point
+        seg = p_new - p
+        t = float(np.clip((goal - p) @ seg / (seg @ seg), 0.0, 1.0))
+        closest = p + t * seg
+        if float(np.linalg.norm(goal - closest)) <= params.goal_tolerance:
+            positions[k] = closest
+            status = Status.REACHED
+            break
+        p = p_new
+        positions[k] = p
+        if strategy.guided and following:
+            while wp < len(waypoints) - 1 and np.linalg.norm(waypoints[wp] - p) < reach_wp:
+                wp += 1
+                last_switch = k
+            attractor = waypoints[wp]
+            # back to the goal once the straight line to it feels no repulsion at all
+            if k % 5 == 0 and world.segments_free(p, goal, extra=influence)[0]:
+                following, attractor, last_switch = False, goal, k
+            elif wp == len(waypoints) - 1:
+                following, attractor = False, goal
+        att_dist[k] = float(np.linalg.norm(attractor - p))
+        if k - last_switch >= window:
+            progress = att_dist[k - window] - att_dist[k]
+            if progress < params.stuck_progress * window * step_len:
+                if not strategy.guided or escapes >= max_escapes or len(waypoints) == 0:
+                    status = Status.STUCK
+                    break
+                escapes += 1
+                if following:
+                    wp = min(wp + 1, len(waypoints) - 1)
+                else:
+                    nearest = int(np.argmin(np.linalg.norm(waypoints - p, axis=1)))
+                    wp = min(nearest + 1, len(waypoints) - 1)
+                    following = True
+                attractor = waypoints[wp]
+                last_switch = k
+                att_dist[k] = float(np.linalg.norm(attractor - p))
+    velocities[0] = first_velocity if first_velocity is not None else v * heading
+    n = k + 1
+    return status, positions[:n].copy(), velocities[:n].copy()

@@ -1,0 +1,90 @@
+"""Vehicle kinematics at constant speed: the paper's two ways to follow a force.
+
+* ``gradient`` (classic APF): each step moves ``v dt`` along the resultant force.
+* ``heading`` (paper 3.2, last paragraph): the force component normal to the velocity
+  turns the heading, at most ``max_turn_rate``; the speed never changes.
+
+Both are pure functions of the state; speed is exactly ``v`` after every step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from apfplan.geometry import FloatArray
+
+_TINY = 1e-12
+
+
+def _unit(v: FloatArray) -> FloatArray:
+    return v / math.sqrt(float(v @ v))
+
+
+def gradient_step(
+    p: FloatArray, heading: FloatArray, force: FloatArray, speed: float, dt: float
+) -> tuple[FloatArray, FloatArray]:
+    """One ``gradient`` step: move ``speed * dt`` (m) along the force direction.
+
+    Returns ``(new_position, new_heading)``. A zero force keeps the previous heading.
+
+    >>> p, u = gradient_step(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 2.0, 0]), 1.0, 0.5)
+    >>> p.tolist(), u.tolist()
+    ([0.0, 0.5, 0.0], [0.0, 1.0, 0.0])
+    """
+    norm = math.sqrt(float(force @ force))
+    u = force / norm if norm > _TINY else heading
+    return p + (speed * dt) * u, u
+
+
+def perpendicular(u: FloatArray) -> FloatArray:
+    """A deterministic unit vector normal to unit ``u`` (horizontal when possible).
+
+    >>> perpendicular(np.array([1.0, 0, 0])).tolist()
+    [0.0, -1.0, 0.0]
+    """
+    c = np.cross(u, np.array([0.0, 0.0, 1.0]))
+    if float(c @ c) < 1e-6:
+        c = np.cross(u, np.array([1.0, 0.0, 0.0]))
+    return _unit(c)
+
+
+def heading_step(
+    p: FloatArray,
+    heading: FloatArray,
+    force: FloatArray,
+    speed: float,
+    dt: float,
+    max_turn_rate: float,
+) -> tuple[FloatArray, FloatArray]:
+    """One ``heading`` step: turn by the force's normal component, then fly ``speed * dt``.
+
+    The turn rate is ``|F_perp| / v`` (unit mass: normal acceleration over speed),
+    capped at ``max_turn_rate`` (rad/s) and never past the force direction. A force
+    with a backward component cannot be absorbed at constant speed, so it turns at the
+    full rate; an exactly opposed force turns towards :func:`perpendicular`, so the
+    collinear trap gives a deterministic turn, never NaN.
+
+    >>> p, u = heading_step(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]),
+    ...                     1.0, 0.1, math.pi)
+    >>> round(float(np.degrees(np.arctan2(u[1], u[0]))), 6)
+    5.729578
+    """
+    along = float(force @ heading)
+    f_perp = force - along * heading
+    n_perp = math.sqrt(float(f_perp @ f_perp))
+    fmag = math.sqrt(float(force @ force))
+    if n_perp <= 1e-9 * max(fmag, _TINY):
+        if along >= 0.0 or fmag <= _TINY:
+            return p + (speed * dt) * heading, heading
+        e_perp = perpendicular(heading)
+        target = math.pi
+        rate = max_turn_rate
+    else:
+        e_perp = f_perp / n_perp
+        target = math.atan2(n_perp, along)
+        rate = max_turn_rate if along < 0.0 else min(n_perp / speed, max_turn_rate)
+    theta = min(rate * dt, target)
+    u = _unit(math.cos(theta) * heading + math.sin(theta) * e_perp)
+    return p + (speed * dt) * u, u
