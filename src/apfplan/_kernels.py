@@ -19,7 +19,7 @@ _EPS = 1e-12
 
 
 @njit(cache=True, fastmath=False)
-def sd_grad_point(p, center, half, rounding, radial):  # type: ignore[no-untyped-def]
+def sd_grad_point(p, center, half, rounding, radial):
     """Signed distance (K,) and outward gradient (K, 3) of one point to K shapes, m."""
     k = center.shape[0]
     d = np.empty(k)
@@ -72,7 +72,7 @@ def sd_grad_point(p, center, half, rounding, radial):  # type: ignore[no-untyped
 
 
 @njit(cache=True)
-def _quad_min(qa, qb, qc, t0, t1):  # type: ignore[no-untyped-def]
+def _quad_min(qa, qb, qc, t0, t1):
     best = min(qa * t0 * t0 + qb * t0 + qc, qa * t1 * t1 + qb * t1 + qc)
     if qa > _EPS:
         ts = -qb / (2.0 * qa)
@@ -82,7 +82,7 @@ def _quad_min(qa, qb, qc, t0, t1):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _sort_small(x, n):  # type: ignore[no-untyped-def]
+def _sort_small(x, n):
     for i in range(1, n):
         v = x[i]
         j = i - 1
@@ -93,7 +93,7 @@ def _sort_small(x, n):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _box_sqdist(a, b, c, h):  # type: ignore[no-untyped-def]
+def _box_sqdist(a, b, c, h):
     """Squared distance from segment a->b to the un-rounded box (c, h)."""
     ts = np.empty(8)
     u0 = np.empty(3)
@@ -138,16 +138,16 @@ def _box_sqdist(a, b, c, h):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _rim_min(qa, qb, qc, radius, w0, dz, t0, t1):  # type: ignore[no-untyped-def]
+def _rim_min(qa, qb, qc, radius, w0, dz, t0, t1):
     """Min of (sqrt(q(t)) - R)^2 + w(t)^2 over [t0, t1]: convex, so bisect its slope."""
 
-    def f(t):  # type: ignore[no-untyped-def]
+    def f(t):
         rho = math.sqrt(max(qa * t * t + qb * t + qc, 0.0))
         w = w0 + dz * t
         e = max(rho - radius, 0.0)
         return e * e + w * w
 
-    def slope(t):  # type: ignore[no-untyped-def]
+    def slope(t):
         rho = math.sqrt(max(qa * t * t + qb * t + qc, 0.0))
         dq = 2.0 * qa * t + qb
         w = w0 + dz * t
@@ -170,7 +170,7 @@ def _rim_min(qa, qb, qc, radius, w0, dz, t0, t1):  # type: ignore[no-untyped-def
 
 
 @njit(cache=True)
-def _cylinder_sqdist(a, b, c, radius, hz):  # type: ignore[no-untyped-def]
+def _cylinder_sqdist(a, b, c, radius, hz):
     """Squared distance from segment a->b to the vertical cylinder (c, radius, hz)."""
     px, py = a[0] - c[0], a[1] - c[1]
     dx, dy = b[0] - a[0], b[1] - a[1]
@@ -222,7 +222,7 @@ def _cylinder_sqdist(a, b, c, radius, hz):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def segment_distance_pairs(a, b, center, half, rounding, radial):  # type: ignore[no-untyped-def]
+def segment_distance_pairs(a, b, center, half, rounding, radial):
     """Exact distance (K,) from segment ``a[k] -> b[k]`` to shape ``k``, m (0 if hit)."""
     k = a.shape[0]
     out = np.empty(k)
@@ -236,7 +236,7 @@ def segment_distance_pairs(a, b, center, half, rounding, radial):  # type: ignor
 
 
 @njit(cache=True)
-def segments_min_distance(a, b, center, half, rounding, radial, brad, margin):  # type: ignore[no-untyped-def]
+def segments_min_distance(a, b, center, half, rounding, radial, brad, margin):
     """Per segment (S,), the exact distance to the nearest shape within ``margin`` (m).
 
     Shapes whose bounding sphere (radius ``brad``) stays farther than ``margin`` from a
@@ -267,7 +267,7 @@ def segments_min_distance(a, b, center, half, rounding, radial, brad, margin):  
 
 
 @njit(cache=True)
-def obstacles_near_point(p, center, brad, radius):  # type: ignore[no-untyped-def]
+def obstacles_near_point(p, center, brad, radius):
     """Indices of shapes whose bounding sphere comes within ``radius`` of ``p`` (brute force)."""
     m = center.shape[0]
     keep = np.empty(m, dtype=np.intp)
@@ -283,7 +283,7 @@ def obstacles_near_point(p, center, brad, radius):  # type: ignore[no-untyped-de
 
 
 @njit(cache=True)
-def _segment_min_dist_one(a, b, center, half, rounding, radial, brad, idx, margin):  # type: ignore[no-untyped-def]
+def _segment_min_dist_one(a, b, center, half, rounding, radial, brad, idx, margin):
     """Exact distance from one segment to the nearest of shapes ``idx`` within ``margin``."""
     ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
@@ -304,7 +304,7 @@ def _segment_min_dist_one(a, b, center, half, rounding, radial, brad, idx, margi
 
 
 @njit(cache=True)
-def _eta(d, rho0):  # type: ignore[no-untyped-def]
+def _eta(d, rho0):
     if d < 0.0:
         return 0.0
     if d < rho0:
@@ -313,7 +313,7 @@ def _eta(d, rho0):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _lam(d, rho0):  # type: ignore[no-untyped-def]
+def _lam(d, rho0):
     if d < rho0:
         return 1.0
     if d <= 2.0 * rho0:
@@ -322,7 +322,7 @@ def _lam(d, rho0):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _rep_mag(d, k_rep, radius, floor):  # type: ignore[no-untyped-def]
+def _rep_mag(d, k_rep, radius, floor):
     de = max(d, floor)
     if de < radius:
         return 2.0 * k_rep * (1.0 / de - 1.0 / radius) / (de * de)
@@ -330,12 +330,12 @@ def _rep_mag(d, k_rep, radius, floor):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _norm3(x):  # type: ignore[no-untyped-def]
+def _norm3(x):
     return math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
 
 
 @njit(cache=True)
-def _perpendicular(u):  # type: ignore[no-untyped-def]
+def _perpendicular(u):
     c = np.array([u[1], -u[0], 0.0])  # u x e_z
     if c[0] * c[0] + c[1] * c[1] + c[2] * c[2] < 1e-6:
         c = np.array([0.0, u[2], -u[1]])  # u x e_x
@@ -343,7 +343,7 @@ def _perpendicular(u):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _heading_turn(heading, force, speed, dt, max_turn):  # type: ignore[no-untyped-def]
+def _heading_turn(heading, force, speed, dt, max_turn):
     along = force[0] * heading[0] + force[1] * heading[1] + force[2] * heading[2]
     fp = force - along * heading
     n_perp = _norm3(fp)
@@ -364,10 +364,34 @@ def _heading_turn(heading, force, speed, dt, max_turn):  # type: ignore[no-untyp
 
 
 @njit(cache=True)
-def rollout(  # type: ignore[no-untyped-def]
-    start, goal, waypoints, center, half, rounding, radial, brad, lo, hi, clearance,
-    k_att, k_rep, rho0, floor, shield, speed, dt, max_turn, goal_tol, max_steps,
-    window, stuck_progress, reach_wp, improved, guided, use_heading,
+def rollout(
+    start,
+    goal,
+    waypoints,
+    center,
+    half,
+    rounding,
+    radial,
+    brad,
+    lo,
+    hi,
+    clearance,
+    k_att,
+    k_rep,
+    rho0,
+    floor,
+    shield,
+    speed,
+    dt,
+    max_turn,
+    goal_tol,
+    max_steps,
+    window,
+    stuck_progress,
+    reach_wp,
+    improved,
+    guided,
+    use_heading,
 ):
     """Compiled twin of :func:`apfplan.planners.rollout_numpy` (same steps, same order).
 
@@ -390,10 +414,7 @@ def rollout(  # type: ignore[no-untyped-def]
     attractor = goal.copy()
     heading = goal - p
     hn = _norm3(heading)
-    if hn > 0:
-        heading = heading / hn
-    else:
-        heading = np.array([1.0, 0.0, 0.0])
+    heading = heading / hn if hn > 0 else np.array([1.0, 0.0, 0.0])
     positions[0] = p
     att_dist[0] = _norm3(attractor - p)
     last_switch = 0

@@ -15,7 +15,6 @@ from numpy.typing import NDArray
 from apfplan.geometry import (
     FloatArray,
     ShapeArrays,
-    paired_signed_distance_and_gradient,
     segment_distance,
     signed_distance_and_gradient,
 )
@@ -135,9 +134,7 @@ class NumbaBackend:
         """Indices of shapes whose bounding sphere is within ``radius`` (m) of ``p``."""
         from apfplan import _kernels
 
-        out: NDArray[np.intp] = _kernels.obstacles_near_point(
-            p, shapes.center, brad, float(radius)
-        )
+        out: NDArray[np.intp] = _kernels.obstacles_near_point(p, shapes.center, brad, float(radius))
         return out
 
 

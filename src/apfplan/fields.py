@@ -147,7 +147,7 @@ def traditional_force(
     rho0: float,
     floor: float,
 ) -> FloatArray:
-    """Resultant traditional force (eq 5) at ``p`` (3,) from obstacles ``d`` (K,), ``normals`` (K, 3).
+    """Resultant traditional force (eq 5) at ``p`` (3,), obstacles ``d`` (K,), ``normals`` (K, 3).
 
     >>> traditional_force(np.zeros(3), np.array([1.0, 0, 0]), np.array([0.25]),
     ...                   np.array([[0.0, 1, 0]]), 5.0, 3.0, 0.5, 0.025).tolist()

@@ -67,7 +67,7 @@ class ShapeArrays:
     def bounding_radius(self) -> FloatArray:
         """(M,) radius of a sphere about ``center`` enclosing each obstacle, m."""
         h = np.where(np.isinf(self.half), 0.0, self.half)
-        return np.sqrt(np.sum(h * h, axis=-1)) + self.rounding
+        return np.asarray(np.sqrt(np.sum(h * h, axis=-1)) + self.rounding)
 
     @staticmethod
     def concat(parts: list[ShapeArrays]) -> ShapeArrays:
@@ -94,7 +94,11 @@ def _as_points(points: ArrayLike) -> FloatArray:
 
 
 def _sd_grad_kernel(
-    p: FloatArray, center: FloatArray, half: FloatArray, rounding: FloatArray, radial: NDArray[np.bool_]
+    p: FloatArray,
+    center: FloatArray,
+    half: FloatArray,
+    rounding: FloatArray,
+    radial: NDArray[np.bool_],
 ) -> tuple[FloatArray, FloatArray]:
     """Broadcasting kernel: ``p``/``center``/``half`` (..., 3), ``rounding``/``radial`` (...)."""
     u = p - center
@@ -220,7 +224,7 @@ def _segment_sqdist_box(a: FloatArray, b: FloatArray, s: ShapeArrays) -> FloatAr
     qb = np.sum(2.0 * lin * cst, axis=-1)
     qc = np.sum(cst * cst, axis=-1)
     best = _quadratic_min(qa, qb, qc, t0, t1)
-    return np.min(best, axis=1)
+    return np.asarray(np.min(best, axis=1))
 
 
 def _real_roots_quartic(coef: FloatArray) -> FloatArray:
@@ -314,7 +318,7 @@ def _segment_sqdist_cylinder(a: FloatArray, b: FloatArray, s: ShapeArrays) -> Fl
         best[ii, jj] = _rim_sqdist(
             qa[ii], qb[ii], qc[ii], radius[ii], z0[ii] - cap[ii, jj], dz[ii], t0[ii, jj], t1[ii, jj]
         )
-    return np.min(best, axis=1)
+    return np.asarray(np.min(best, axis=1))
 
 
 def _rim_sqdist(
@@ -362,7 +366,10 @@ def _rim_sqdist(
 class Obstacle(Protocol):
     """What every obstacle answers, vectorised over an (N, 3) array of points (m)."""
 
-    kind: str
+    @property
+    def kind(self) -> str:
+        """Obstacle type name as in scenario files ("sphere", "box", "cylinder")."""
+        ...
 
     def shapes(self) -> ShapeArrays:
         """The obstacle's packed shape record (one row)."""
@@ -376,7 +383,9 @@ class Obstacle(Protocol):
         """(N, 3) outward unit gradient of the signed distance."""
         ...
 
-    def segment_clear(self, a: ArrayLike, b: ArrayLike, clearance: float = 0.0) -> NDArray[np.bool_]:
+    def segment_clear(
+        self, a: ArrayLike, b: ArrayLike, clearance: float = 0.0
+    ) -> NDArray[np.bool_]:
         """(K,) True where segment ``a -> b`` stays farther than ``clearance`` (m)."""
         ...
 
@@ -405,7 +414,9 @@ class _ObstacleBase:
         s = self.shapes().take(np.zeros(len(a2), dtype=np.intp))
         return segment_distance(a2, b, s)
 
-    def segment_clear(self, a: ArrayLike, b: ArrayLike, clearance: float = 0.0) -> NDArray[np.bool_]:
+    def segment_clear(
+        self, a: ArrayLike, b: ArrayLike, clearance: float = 0.0
+    ) -> NDArray[np.bool_]:
         return self.segment_distance(a, b) > clearance
 
 
@@ -426,6 +437,7 @@ class Sphere(_ObstacleBase):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vec(self.center, 3))
+        object.__setattr__(self, "radius", float(self.radius))
         if not self.radius > 0:
             raise ValueError("sphere radius must be > 0")
 
@@ -474,6 +486,8 @@ class Cylinder(_ObstacleBase):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vec(self.center, 2))
+        for name in ("radius", "z_min", "z_max"):
+            object.__setattr__(self, name, float(getattr(self, name)))
         if not self.radius > 0:
             raise ValueError("cylinder radius must be > 0")
         if not self.z_min < self.z_max:

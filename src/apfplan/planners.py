@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from apfplan.fields import improved_force, traditional_force
 from apfplan import backend
+from apfplan.fields import improved_force, traditional_force
 from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
@@ -105,9 +105,14 @@ def plan(
         status, pos, vel = Status.NO_PREPLAN, start[None].copy(), np.zeros((1, 3))
     else:
         status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
+    notes: list[str] = []
+    if status is Status.REACHED and not world.path_free(pos):
+        # the roll-out checks every step exactly; this guards the guarantee itself
+        status = Status.COLLIDED
+        notes.append("certification failed: a segment violates the clearance")
     elapsed = time.perf_counter() - t0
     dt = _f(params.dt)
-    times = np.arange(len(pos)) * dt
+    times = np.arange(len(pos), dtype=np.float64) * dt
     if status is Status.REACHED and len(pos) > 1:
         # the last step may be partial: its time follows from the distance at speed v
         last = float(np.linalg.norm(pos[-1] - pos[-2]))
@@ -124,6 +129,7 @@ def plan(
         params=params,
         seed=run_seed,
         scenario=scenario.name,
+        notes=tuple(notes),
     )
 
 

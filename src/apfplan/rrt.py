@@ -45,7 +45,9 @@ class _NearestIndex:
             self.indexed = n
         if self.tree is None:
             diff = points[:, None, :] - self.nodes[None, :n, :]
-            return np.argmin(np.einsum("ijk,ijk->ij", diff, diff), axis=1).astype(np.intp)
+            return np.asarray(
+                np.argmin(np.einsum("ijk,ijk->ij", diff, diff), axis=1), dtype=np.intp
+            )
         dist, idx = self.tree.query(points)
         tail = self.nodes[self.indexed : n]
         if len(tail):

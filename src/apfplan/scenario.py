@@ -42,7 +42,7 @@ class Scenario:
     seed: int | None = None
     planner: dict[str, Any] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
-    source: str = "<memory>"
+    source: str = field(default="<memory>", compare=False)
 
     @property
     def world(self) -> World:

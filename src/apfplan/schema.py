@@ -27,7 +27,7 @@ from functools import partial
 from importlib.resources import files
 from importlib.resources.abc import Traversable
 from pathlib import Path
-from typing import Annotated, Any, Literal, cast
+from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
@@ -35,7 +35,7 @@ from pydantic_core import ErrorDetails, PydanticCustomError
 
 from apfplan import generators
 from apfplan.errors import ScenarioError
-from apfplan.geometry import Box, Cylinder, Obstacle, Sphere
+from apfplan.geometry import Box, Cylinder, Sphere
 from apfplan.params import ParameterError, PlannerParams, did_you_mean
 from apfplan.scenario import Scenario
 from apfplan.world import Bounds, World
@@ -364,8 +364,7 @@ def _build(spec: ScenarioSpec, source: str) -> Scenario:
         start=spec.start,
         goal=spec.goal,
         clearance=spec.clearance,
-        # cast: Obstacle declares `kind` settable, the frozen shapes have it read-only
-        obstacles=tuple(cast(Obstacle, o.to_obstacle()) for o in spec.obstacles),
+        obstacles=tuple(o.to_obstacle() for o in spec.obstacles),
         seed=spec.seed,
         planner=dict(spec.planner),
         meta=dict(spec.meta),

@@ -66,7 +66,7 @@ class Bounds:
     def contains(self, points: ArrayLike) -> NDArray[np.bool_]:
         """(N,) True where points lie inside the closed volume."""
         p = np.atleast_2d(np.asarray(points, dtype=np.float64))
-        return np.all((p >= self.lo) & (p <= self.hi), axis=1)
+        return np.asarray(np.all((p >= self.lo) & (p <= self.hi), axis=1))
 
 
 @dataclass(frozen=True)
@@ -124,7 +124,7 @@ class World:
         if len(cand) == 0:
             return cand
         gap = np.linalg.norm(self.shapes.center[cand] - p, axis=1) - self._radius[cand]
-        return cand[gap <= radius]
+        return np.asarray(cand[gap <= radius], dtype=np.intp)
 
     def signed_distance(self, points: ArrayLike) -> tuple[FloatArray, NDArray[np.intp]]:
         """Signed distance (N,) to the nearest *real* obstacle surface and its index (N,).
@@ -183,9 +183,7 @@ class World:
             np.minimum.at(out, pairs_seg, d)
         return out
 
-    def segments_free(
-        self, a: ArrayLike, b: ArrayLike, extra: float = 0.0
-    ) -> NDArray[np.bool_]:
+    def segments_free(self, a: ArrayLike, b: ArrayLike, extra: float = 0.0) -> NDArray[np.bool_]:
         """(K,) True where segment ``a[k] -> b[k]`` stays in bounds and clear (exact).
 
         Clear means farther than ``clearance + extra`` (m) from every real obstacle

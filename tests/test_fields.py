@@ -1,0 +1,145 @@
+"""Potential fields, equation by equation (paper eqs 1-10)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from apfplan import fields as F
+
+K_ATT, K_REP, RHO0, FLOOR = 5.0, 3.0, 0.5, 0.025
+
+
+def test_eq1_eq2_attraction_hand_values() -> None:
+    # U = k d_g^2 = 5 * 25; F = 2 k (X_g - X_u)
+    assert F.attractive_potential([3, 4, 0], [0, 0, 0], K_ATT) == pytest.approx(125.0)
+    assert F.attractive_force([3, 4, 0], [0, 0, 0], K_ATT).tolist() == [-30.0, -40.0, 0.0]
+
+
+def test_eq3_eq4_repulsion_hand_values() -> None:
+    # d = 0.25: U = 3 (4 - 2)^2 = 12; |F| = 2*3*(4-2)/0.0625 = 192
+    assert F.repulsive_potential(0.25, K_REP, RHO0) == pytest.approx(12.0)
+    assert F.repulsive_magnitude(0.25, K_REP, RHO0, FLOOR) == pytest.approx(192.0)
+    assert F.repulsive_potential(0.6, K_REP, RHO0) == 0.0
+    assert F.repulsive_magnitude(0.5, K_REP, RHO0, FLOOR) == 0.0
+
+
+def test_eq8_eta_and_eq10_lambda_hand_values() -> None:
+    # sine transition: eta(rho0/2) = 1/2 [sin(0) + 1]; eta(rho0/4) = 1/2 [sin(-pi/4) + 1]
+    assert F.eta(0.25, RHO0) == pytest.approx(0.5)
+    assert F.eta(0.125, RHO0) == pytest.approx(0.5 * (1 - np.sqrt(0.5)))
+    assert F.eta(-0.01, RHO0) == 0.0 and F.eta(0.7, RHO0) == 1.0
+    # cosine transition on [rho0, 2 rho0]
+    assert F.lam(0.75, RHO0) == pytest.approx(0.5)
+    assert F.lam(0.625, RHO0) == pytest.approx(0.5 * (np.cos(np.pi / 4) + 1))
+    assert F.lam(0.3, RHO0) == 1.0 and F.lam(1.01, RHO0) == 0.0
+
+
+def test_eq9_improved_repulsion_hand_values() -> None:
+    # base k (1/d - 1/rho1)^2 with rho1 = 1: d = 0.5 -> 3; |F| at 0.75 = lam * 2k(4/3 - 1)/0.5625
+    assert F.improved_repulsive_potential(0.5, K_REP, RHO0) == pytest.approx(3.0)
+    expect = 0.5 * 2 * K_REP * (1 / 0.75 - 1.0) / 0.75**2
+    assert F.improved_repulsive_magnitude(0.75, K_REP, RHO0, FLOOR) == pytest.approx(expect)
+
+
+@given(st.floats(0.03, 0.49))
+def test_repulsion_is_minus_derivative_of_potential(d: float) -> None:
+    h = 1e-7
+    fd = -(F.repulsive_potential(d + h, K_REP, RHO0) - F.repulsive_potential(d - h, K_REP, RHO0))
+    assert F.repulsive_magnitude(d, K_REP, RHO0, FLOOR) == pytest.approx(fd / (2 * h), rel=1e-5)
+    fd1 = -(
+        F.improved_repulsive_potential(d + h, K_REP, RHO0)
+        - F.improved_repulsive_potential(d - h, K_REP, RHO0)
+    ) / (2 * h)
+    # the improved force is lambda times the base force (lambda = 1 below rho0)
+    assert F.improved_repulsive_magnitude(d, K_REP, RHO0, FLOOR) == pytest.approx(fd1, rel=1e-5)
+
+
+@given(st.lists(st.floats(-5, 5), min_size=6, max_size=6))
+def test_attraction_is_minus_gradient_of_potential(v: list[float]) -> None:
+    p, g = np.array(v[:3]), np.array(v[3:])
+    h = 1e-6
+    fd = np.array(
+        [
+            -(
+                F.attractive_potential(p + h * e, g, K_ATT)
+                - F.attractive_potential(p - h * e, g, K_ATT)
+            )
+            / (2 * h)
+            for e in np.eye(3)
+        ]
+    )
+    assert np.allclose(F.attractive_force(p, g, K_ATT), fd, atol=1e-4)
+
+
+@pytest.mark.parametrize(
+    "fn, at",
+    [
+        (lambda d: F.eta(d, RHO0), 0.0),
+        (lambda d: F.eta(d, RHO0), RHO0),
+        (lambda d: F.lam(d, RHO0), RHO0),
+        (lambda d: F.lam(d, RHO0), 2 * RHO0),
+        (lambda d: F.repulsive_magnitude(d, K_REP, RHO0, FLOOR), RHO0),
+        (lambda d: F.repulsive_magnitude(d, K_REP, RHO0, FLOOR), FLOOR),
+        (lambda d: F.improved_repulsive_magnitude(d, K_REP, RHO0, FLOOR), RHO0),
+        (lambda d: F.improved_repulsive_magnitude(d, K_REP, RHO0, FLOOR), 2 * RHO0),
+        (lambda d: F.improved_repulsive_magnitude(d, K_REP, RHO0, FLOOR), FLOOR),
+        (lambda d: F.goal_shield(d, 1.0), 1.0),
+    ],
+)
+def test_continuous_at_zone_boundaries(fn: object, at: float) -> None:
+    eps = 1e-9
+    left, right = float(fn(at - eps)), float(fn(at + eps))  # type: ignore[operator]
+    assert left == pytest.approx(right, abs=1e-5 * max(1.0, abs(left)))
+
+
+@given(st.floats(-1.0, 3.0))
+def test_improved_repulsion_pushes_away_and_vanishes_beyond_rho1(d: float) -> None:
+    m = float(F.improved_repulsive_magnitude(d, K_REP, RHO0, FLOOR))
+    assert m >= 0.0 and np.isfinite(m)
+    if d >= 2 * RHO0:
+        assert m == 0.0
+    cap = float(F.improved_repulsive_magnitude(FLOOR, K_REP, RHO0, FLOOR))
+    assert m <= cap
+
+
+@given(st.floats(0.0, 0.999), st.floats(0.001, 0.5))
+def test_improved_repulsion_monotone(d: float, dd: float) -> None:
+    a = F.improved_repulsive_magnitude(d, K_REP, RHO0, FLOOR)
+    b = F.improved_repulsive_magnitude(d + dd, K_REP, RHO0, FLOOR)
+    assert b <= a + 1e-12
+
+
+def test_no_attraction_inside_obstacle_zone() -> None:
+    f = F.improved_force(
+        np.zeros(3),
+        np.array([5.0, 0, 0]),
+        np.array([5.0, 0, 0]),
+        np.array([-0.01]),
+        np.array([[0.0, 0, 1]]),
+        K_ATT,
+        K_REP,
+        RHO0,
+        FLOOR,
+        1.0,
+    )
+    assert f[0] == 0.0 and f[2] > 0.0
+
+
+def test_goal_shield_removes_repulsion_at_goal() -> None:
+    goal = np.array([0.0, 0, 0])
+    f = F.improved_force(
+        goal,
+        goal,
+        goal,
+        np.array([0.1]),
+        np.array([[0.0, 0, 1]]),
+        K_ATT,
+        K_REP,
+        RHO0,
+        FLOOR,
+        1.0,
+    )
+    assert np.allclose(f, 0.0)
