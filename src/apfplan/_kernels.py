@@ -536,3 +536,35 @@ def rollout(
         velocities[0] = speed * heading
     n = k + 1
     return status, positions[:n].copy(), velocities[:n].copy()
+
+
+@njit(cache=True)
+def points_min_sd(points, center, half, rounding, radial):
+    """Per point (N,), the signed distance to the nearest shape and its index."""
+    n = points.shape[0]
+    dist = np.full(n, np.inf)
+    idx = np.full(n, -1, dtype=np.intp)
+    for i in range(n):
+        d, _ = sd_grad_point(points[i], center, half, rounding, radial)
+        for j in range(d.shape[0]):
+            if d[j] < dist[i]:
+                dist[i] = d[j]
+                idx[i] = j
+    return dist, idx
+
+
+@njit(cache=True)
+def nearest_nodes(samples, nodes, n):
+    """Index of the nearest of ``nodes[:n]`` for each sample (brute force)."""
+    out = np.empty(samples.shape[0], dtype=np.intp)
+    for i in range(samples.shape[0]):
+        best = np.inf
+        for j in range(n):
+            e0 = samples[i, 0] - nodes[j, 0]
+            e1 = samples[i, 1] - nodes[j, 1]
+            e2 = samples[i, 2] - nodes[j, 2]
+            dd = e0 * e0 + e1 * e1 + e2 * e2
+            if dd < best:
+                best = dd
+                out[i] = j
+    return out

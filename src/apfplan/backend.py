@@ -79,6 +79,22 @@ class NumpyBackend:
         gap = np.linalg.norm(shapes.center - p, axis=1) - brad
         return np.flatnonzero(gap <= radius).astype(np.intp)
 
+    @staticmethod
+    def nearest_shape(
+        points: FloatArray, shapes: ShapeArrays
+    ) -> tuple[FloatArray, NDArray[np.intp]]:
+        """Signed distance (N,) to the nearest shape and its index (N,)."""
+        sd, _ = signed_distance_and_gradient(points, shapes)
+        idx = np.argmin(sd, axis=1)
+        return sd[np.arange(len(points)), idx], idx.astype(np.intp)
+
+    @staticmethod
+    def nearest_nodes(samples: FloatArray, nodes: FloatArray, n: int) -> NDArray[np.intp]:
+        """Index of the nearest of ``nodes[:n]`` (N, 3) for each sample."""
+        diff = samples[:, None, :] - nodes[None, :n, :]
+        d2 = np.einsum("ijk,ijk->ij", diff, diff)
+        return np.asarray(np.argmin(d2, axis=1), dtype=np.intp)
+
 
 class NumbaBackend:
     """Compiled implementation (see :mod:`apfplan._kernels`)."""
@@ -135,6 +151,26 @@ class NumbaBackend:
         from apfplan import _kernels
 
         out: NDArray[np.intp] = _kernels.obstacles_near_point(p, shapes.center, brad, float(radius))
+        return out
+
+    @staticmethod
+    def nearest_shape(
+        points: FloatArray, shapes: ShapeArrays
+    ) -> tuple[FloatArray, NDArray[np.intp]]:
+        """Signed distance (N,) to the nearest shape and its index (N,)."""
+        from apfplan import _kernels
+
+        d, i = _kernels.points_min_sd(
+            np.ascontiguousarray(points), shapes.center, shapes.half, shapes.rounding, shapes.radial
+        )
+        return d, i
+
+    @staticmethod
+    def nearest_nodes(samples: FloatArray, nodes: FloatArray, n: int) -> NDArray[np.intp]:
+        """Index of the nearest of ``nodes[:n]`` (N, 3) for each sample."""
+        from apfplan import _kernels
+
+        out: NDArray[np.intp] = _kernels.nearest_nodes(samples, nodes, n)
         return out
 
 

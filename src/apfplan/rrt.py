@@ -24,11 +24,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
+from apfplan import backend
 from apfplan.geometry import FloatArray
 from apfplan.result import RRTResult
 from apfplan.world import World
 
-_KDTREE_MIN_NODES = 512
+#: below this many nodes a brute-force scan beats a k-d tree query
+_KDTREE_MIN_NODES = 4096 if backend.NAME == "numba" else 512
 
 
 class _NearestIndex:
@@ -44,10 +46,7 @@ class _NearestIndex:
             self.tree = cKDTree(self.nodes[:n])
             self.indexed = n
         if self.tree is None:
-            diff = points[:, None, :] - self.nodes[None, :n, :]
-            return np.asarray(
-                np.argmin(np.einsum("ijk,ijk->ij", diff, diff), axis=1), dtype=np.intp
-            )
+            return backend.ACTIVE.nearest_nodes(points, self.nodes, n)
         dist, idx = self.tree.query(points)
         tail = self.nodes[self.indexed : n]
         if len(tail):

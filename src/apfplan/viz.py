@@ -14,6 +14,7 @@ All coordinates are metres.
 
 from __future__ import annotations
 
+import itertools
 import os
 import pathlib
 from collections.abc import Iterable, Mapping
@@ -198,7 +199,7 @@ def plot_compare(
     """
     fig, ax = _new_axes(scenario)
     draw_obstacles(ax, scenario.obstacles)
-    extra = iter(_EXTRA_COLORS * (1 + len(results) // len(_EXTRA_COLORS)))
+    extra = itertools.cycle(_EXTRA_COLORS)
     for name, res in results.items():
         color = PLANNER_COLORS.get(name) or next(extra)
         p = res.positions

@@ -24,7 +24,6 @@ from apfplan.geometry import (
     ShapeArrays,
     pack,
     paired_signed_distance_and_gradient,
-    signed_distance_and_gradient,
 )
 
 #: up to this many obstacles a brute-force scan beats a k-d tree query
@@ -137,9 +136,7 @@ class World:
         if m == 0:
             return np.full(n, np.inf), np.full(n, -1, dtype=np.intp)
         if self._tree is None:
-            sd, _ = signed_distance_and_gradient(p, self.shapes)
-            idx = np.argmin(sd, axis=1)
-            return sd[np.arange(n), idx], idx.astype(np.intp)
+            return backend.ACTIVE.nearest_shape(p, self.shapes)
         # upper bound from the few nearest centres, then every obstacle that may beat it
         k = min(4, m)
         _, near = self._tree.query(p, k=k)
