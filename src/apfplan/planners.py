@@ -102,7 +102,11 @@ def plan(
         )
         waypoints = pre.waypoints
     if pre is not None and not pre.success:
-        status, pos, vel = Status.NO_PREPLAN, start[None].copy(), np.zeros((1, 3))
+        # no flight: one sample at the start, heading for the goal at the cruise speed
+        heading = goal - start
+        norm = float(np.linalg.norm(heading))
+        heading = heading / norm if norm > 0 else np.array([1.0, 0.0, 0.0])
+        status, pos, vel = Status.NO_PREPLAN, start[None].copy(), _f(params.speed) * heading[None]
     else:
         status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
     notes: list[str] = []

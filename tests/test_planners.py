@@ -1,0 +1,110 @@
+"""The three planners: the paper's trap, guarantees of a reached path, reproducibility."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from apfplan import PLANNERS, Status, plan
+from apfplan.generators import forest
+from apfplan.geometry import Sphere
+from apfplan.scenario import Scenario
+from apfplan.schema import load_scenario
+from apfplan.world import Bounds
+
+
+def check_invariants(r, sc: Scenario) -> None:  # type: ignore[no-untyped-def]
+    """Constant speed always; a reached path ends at the goal and is certified free."""
+    speeds = np.linalg.norm(r.velocities, axis=1)
+    assert np.allclose(speeds, r.params.speed, rtol=0, atol=1e-12), (sc.name, r.seed)
+    steps = np.linalg.norm(np.diff(r.positions, axis=0), axis=1)
+    full = r.params.speed * r.params.dt
+    assert np.allclose(steps[:-1], full, atol=1e-12)
+    assert steps[-1] <= full + 1e-12 if len(steps) else True
+    assert np.all(np.diff(r.times) > 0)
+    if r.status is Status.REACHED:
+        assert np.linalg.norm(r.positions[-1] - sc.goal_array) <= r.params.goal_tolerance + 1e-12
+        assert sc.world.path_free(r.positions), f"reproduce: {sc.name} seed={r.seed}"
+        assert r.metrics.min_clearance > sc.clearance
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_paper_trap(seed: int) -> None:
+    sc = load_scenario("paper")
+    trad = plan(sc, "traditional", seed=seed)
+    assert trad.status is Status.STUCK
+    # it stalls in front of the sphere on the start-goal line
+    centre = np.array([5.0, 5.0, 5.0])
+    assert np.linalg.norm(trad.positions[-1] - centre) < 1.0 + 0.5 + 0.2
+    for name in ("guided", "improved"):
+        r = plan(sc, name, seed=seed)
+        assert r.status is Status.REACHED, (name, seed)
+        check_invariants(r, sc)
+    check_invariants(trad, sc)
+
+
+def test_improved_turns_less_than_guided_on_paper() -> None:
+    sc = load_scenario("paper")
+    g, i = plan(sc, "guided", seed=0), plan(sc, "improved", seed=0)
+    assert i.metrics.turns < g.metrics.turns
+    assert i.metrics.max_curvature <= i.params.max_turn_rate / i.params.speed + 1e-9
+
+
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_same_seed_same_bits(name: str) -> None:
+    sc = load_scenario("forest-60")
+    a, b = plan(sc, name, seed=5), plan(sc, name, seed=5)
+    assert a.status == b.status
+    assert a.positions.tobytes() == b.positions.tobytes()
+    assert a.velocities.tobytes() == b.velocities.tobytes()
+    if a.rrt is not None and b.rrt is not None:
+        assert a.rrt.nodes.tobytes() == b.rrt.nodes.tobytes()
+
+
+def test_sealed_start_fails_within_budget() -> None:
+    sc = load_scenario("sealed")
+    for name in PLANNERS:
+        r = plan(sc, name, seed=0, rrt_max_iter=500, max_steps=2000)
+        assert r.status in (Status.NO_PREPLAN, Status.STUCK, Status.TIMEOUT), name
+        if name != "traditional":
+            assert r.status is Status.NO_PREPLAN and r.rrt is not None
+            assert r.rrt.iterations == 500
+        assert len(r.positions) <= 2001
+        check_invariants(r, sc)
+
+
+def test_goal_next_to_obstacle_is_reachable_with_shield() -> None:
+    # an obstacle 0.35 m from the goal: traditional repulsion would hold the UAV off
+    obs = (Sphere((8.0, 8.0, 8.45), 0.5),)
+    sc = Scenario("near-goal", Bounds((0, 0, 0), (10, 10, 10)), (1, 1, 1), (8, 8, 7.6), 0.1, obs)
+    r = plan(sc, "improved", seed=0)
+    assert r.status is Status.REACHED
+    check_invariants(r, sc)
+    g = plan(sc, "guided", seed=0)
+    assert g.status is not Status.REACHED
+
+
+def test_vehicle_override_changes_kinematics() -> None:
+    sc = load_scenario("paper")
+    r = plan(sc, "improved", seed=0, vehicle="gradient")
+    assert r.params.vehicle == "gradient"
+    assert r.positions.tobytes() != plan(sc, "improved", seed=0).positions.tobytes()
+    check_invariants(r, sc)
+
+
+def test_unknown_planner_and_parameter_are_errors() -> None:
+    sc = load_scenario("paper")
+    with pytest.raises(ValueError, match="unknown planner"):
+        plan(sc, "improvd")
+    with pytest.raises(ValueError, match="did you mean 'k_att'"):
+        plan(sc, "improved", k_at=3)
+
+
+@settings(max_examples=25)
+@given(st.integers(0, 150), st.integers(0, 10_000), st.sampled_from(list(PLANNERS)))
+def test_every_reached_trajectory_is_collision_free(n: int, seed: int, name: str) -> None:
+    sc = forest(n, seed, size=12.0, radius_range=(0.3, 1.5))
+    r = plan(sc, name, seed=seed)
+    check_invariants(r, sc)

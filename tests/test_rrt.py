@@ -1,0 +1,67 @@
+"""RRT pre-planner, shortcutting and waypoints."""
+
+from __future__ import annotations
+
+import numpy as np
+from conftest import obstacles
+from hypothesis import given
+from hypothesis import strategies as st
+
+from apfplan.geometry import Obstacle
+from apfplan.rrt import cut_waypoints, path_length, rrt, shortcut_path
+from apfplan.schema import load_scenario
+from apfplan.world import Bounds, World
+
+B = Bounds((-5, -5, -5), (5, 5, 5))
+START, GOAL = np.array([-4.5, -4.5, -4.5]), np.array([4.5, 4.5, 4.5])
+
+
+def _world(obs: list[Obstacle]) -> World | None:
+    w = World(B, tuple(obs), clearance=0.05)
+    return w if w.points_free(np.stack([START, GOAL])).all() else None
+
+
+@given(st.lists(obstacles(), max_size=6), st.integers(0, 1000))
+def test_rrt_edges_free_and_shortcut_never_longer(obs: list[Obstacle], seed: int) -> None:
+    w = _world(obs)
+    if w is None:
+        return
+    r = rrt(w, START, GOAL, np.random.default_rng(seed), step=1.0, max_iter=3000)
+    child = np.flatnonzero(r.parents >= 0)
+    assert w.segments_free(r.nodes[r.parents[child]], r.nodes[child]).all()
+    if not r.success:
+        assert len(r.path) == 0
+        return
+    assert np.array_equal(r.raw_path[0], START) and np.array_equal(r.raw_path[-1], GOAL)
+    assert w.path_free(r.raw_path) and w.path_free(r.path)
+    assert path_length(r.path) <= path_length(r.raw_path) + 1e-9
+    assert np.array_equal(r.waypoints[-1], GOAL)
+    gaps = np.linalg.norm(np.diff(np.vstack([START, r.waypoints]), axis=0), axis=1)
+    assert np.all(gaps <= 1.0 + 1e-9)
+
+
+def test_shortcut_keeps_a_collision_free_path() -> None:
+    sc = load_scenario("paper")
+    r = rrt(sc.world, sc.start_array, sc.goal_array, np.random.default_rng(0), step=0.5)
+    again = shortcut_path(sc.world, r.raw_path)
+    assert np.array_equal(again, r.path)
+    assert len(r.path) < len(r.raw_path)
+
+
+def test_waypoints_lie_on_path_at_spacing() -> None:
+    path = np.array([[0.0, 0, 0], [3, 0, 0], [3, 4, 0]])
+    w = cut_waypoints(path, 2.0)
+    assert w.tolist() == [[2, 0, 0], [3, 1, 0], [3, 3, 0], [3, 4, 0]]
+
+
+def test_same_seed_same_bits_and_failure_is_a_status() -> None:
+    sc = load_scenario("paper")
+    a = rrt(sc.world, sc.start_array, sc.goal_array, np.random.default_rng(7), step=0.5)
+    b = rrt(sc.world, sc.start_array, sc.goal_array, np.random.default_rng(7), step=0.5)
+    assert np.array_equal(a.nodes, b.nodes) and np.array_equal(a.path, b.path)
+    sealed = load_scenario("sealed")
+    r = rrt(
+        sealed.world, sealed.start_array, sealed.goal_array, np.random.default_rng(0),
+        step=0.5, max_iter=400,
+    )
+    assert not r.success and r.iterations == 400
