@@ -13,7 +13,9 @@ import pytest
 from apfplan.cli import build_parser, main
 
 
-def test_plan_writes_outputs_and_exits_0(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_plan_writes_outputs_and_exits_0(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     code = main(["plan", "paper", "--seed", "1", "--out", str(tmp_path)])
     assert code == 0
     with (tmp_path / "trajectory.csv").open() as fh:

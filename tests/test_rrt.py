@@ -61,7 +61,11 @@ def test_same_seed_same_bits_and_failure_is_a_status() -> None:
     assert np.array_equal(a.nodes, b.nodes) and np.array_equal(a.path, b.path)
     sealed = load_scenario("sealed")
     r = rrt(
-        sealed.world, sealed.start_array, sealed.goal_array, np.random.default_rng(0),
-        step=0.5, max_iter=400,
+        sealed.world,
+        sealed.start_array,
+        sealed.goal_array,
+        np.random.default_rng(0),
+        step=0.5,
+        max_iter=400,
     )
     assert not r.success and r.iterations == 400

@@ -28,7 +28,9 @@ def test_nearest_obstacle_is_the_minimum_over_all(obs: list[Obstacle], seed: int
 def test_spatial_index_path_agrees_with_brute_force() -> None:
     rng = np.random.default_rng(3)
     centers = rng.uniform(0, 100, (3000, 3))
-    obs = tuple(Sphere(tuple(c), r) for c, r in zip(centers, rng.uniform(0.2, 1.5, 3000)))
+    obs = tuple(
+        Sphere(tuple(c), r) for c, r in zip(centers, rng.uniform(0.2, 1.5, 3000), strict=True)
+    )
     w = World(Bounds((0, 0, 0), (100, 100, 100)), obs, clearance=0.2)
     assert w._tree is not None  # more obstacles than the brute-force limit
     p = rng.uniform(0, 100, (50, 3))
@@ -38,7 +40,9 @@ def test_spatial_index_path_agrees_with_brute_force() -> None:
     a, b = rng.uniform(0, 100, (40, 3)), rng.uniform(0, 100, (40, 3))
     b = a + (b - a) * 0.05
     free = w.segments_free(a, b)
-    exact = np.array([min(o.segment_distance(a[k : k + 1], b[k : k + 1])[0] for o in obs) for k in range(40)])
+    exact = np.array(
+        [min(o.segment_distance(a[k : k + 1], b[k : k + 1])[0] for o in obs) for k in range(40)]
+    )
     assert np.array_equal(free, exact > 0.2)
     near = set(w.obstacles_near(p[0], 3.0).tolist())
     truth = {j for j, o in enumerate(obs) if o.signed_distance(p[0])[0] <= 3.0}

@@ -18,7 +18,7 @@ import yaml
 from apfplan import __version__
 from apfplan.errors import ScenarioError
 from apfplan.params import ParameterError, PlannerParams, did_you_mean
-from apfplan.planners import PLANNERS, plan
+from apfplan.planners import PLANNERS, plan, warm_up
 from apfplan.result import PlanResult
 from apfplan.scenario import Scenario
 from apfplan.schema import load_scenario
@@ -114,6 +114,7 @@ def _cmd_plan(
     from apfplan.output import result_summary, write_json, write_trajectory_csv
     from apfplan.viz import plot_plan
 
+    warm_up()
     result = plan(scenario, planner, seed=seed, **overrides)
     out.mkdir(parents=True, exist_ok=True)
     write_trajectory_csv(result, out / "trajectory.csv")
@@ -156,6 +157,7 @@ def _cmd_compare(scenario: Scenario, seed: int | None, overrides: dict[str, Any]
     from apfplan.output import result_summary, write_json, write_trajectory_csv
     from apfplan.viz import plot_compare
 
+    warm_up()  # keep numba's one-off compilation out of the first planner's time
     results = {name: plan(scenario, name, seed=seed, **overrides) for name in PLANNERS}
     out.mkdir(parents=True, exist_ok=True)
     rows = compare_rows(results)

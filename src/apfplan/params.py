@@ -23,7 +23,9 @@ class PlannerParams:
     Attributes
     ----------
     k_att : attraction gain (paper: 5), 1/s^2 per metre of force unit.
-    k_rep : repulsion gain (paper: 3).
+    k_rep : repulsion gain (paper: 3). None: 3 (rho0 / 0.5 m)^3 (E / 10 m), the paper's
+        value carried to other scales so that repulsion at rho0 keeps the same ratio to
+        the attraction across the map (repulsion ~ k_rep / rho0^3, attraction ~ k_att E).
     rho0 : obstacle influence radius rho0, m (paper: 0.5). None: max(0.5, E/40, 5 c)
         with E the largest side of the bounds and c the clearance.
     speed : constant UAV speed v, m/s. None: 2 rho0 per second.
@@ -49,7 +51,7 @@ class PlannerParams:
     """
 
     k_att: float = 5.0
-    k_rep: float = 3.0
+    k_rep: float | None = None
     rho0: float | None = None
     speed: float | None = None
     dt: float | None = None
@@ -117,16 +119,18 @@ class PlannerParams:
         scenario's free margin (m).
 
         >>> p = PlannerParams().resolve(10.0, 0.1, "heading")
-        >>> p.rho0, p.speed, p.dt, p.rrt_step, p.waypoint_spacing
-        (0.5, 1.0, 0.05, 0.5, 1.0)
+        >>> p.k_rep, p.rho0, p.speed, p.dt, p.rrt_step, p.waypoint_spacing
+        (3.0, 0.5, 1.0, 0.05, 0.5, 1.0)
         """
         rho0 = self.rho0 if self.rho0 is not None else max(0.5, extent / 40.0, 5.0 * clearance)
+        k_rep = self.k_rep if self.k_rep is not None else 3.0 * (rho0 / 0.5) ** 3 * extent / 10.0
         speed = self.speed if self.speed is not None else 2.0 * rho0
         dt = self.dt if self.dt is not None else rho0 / (10.0 * speed)
         rrt_step = self.rrt_step if self.rrt_step is not None else max(rho0, extent / 20.0)
         step_len = speed * dt
         return replace(
             self,
+            k_rep=k_rep,
             rho0=rho0,
             speed=speed,
             dt=dt,

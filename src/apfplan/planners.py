@@ -137,6 +137,27 @@ def plan(
     )
 
 
+def warm_up() -> None:
+    """Compile (or load from numba's cache) every hot kernel, so timings exclude it.
+
+    Plans a tiny two-obstacle problem with every planner; takes a few seconds the first
+    time after installation and well under a second afterwards.
+    """
+    from apfplan.geometry import Box, Cylinder, Sphere
+    from apfplan.world import Bounds
+
+    obstacles = (
+        Sphere((2.0, 2.0, 2.0), 0.5),
+        Box((0.5, 2.5, 0), (1.0, 3.0, 1)),
+        Cylinder((3.0, 1.0), 0.3, 0.0, 3.0),
+    )
+    tiny = Scenario(
+        "warm-up", Bounds((0, 0, 0), (4, 4, 4)), (0.5, 0.5, 0.5), (3.5, 3.5, 3.5), 0.05, obstacles
+    )
+    for name in PLANNERS:
+        plan(tiny, name, seed=0)
+
+
 def _f(x: float | int | None) -> float:
     assert x is not None, "parameters must be resolved"
     return float(x)
@@ -188,7 +209,7 @@ def rollout(
         world.bounds.hi,
         float(world.clearance),
         float(params.k_att),
-        float(params.k_rep),
+        _f(params.k_rep),
         rho0,
         params.force_floor * rho0,
         _f(params.goal_shield),
@@ -264,11 +285,11 @@ def rollout_numpy(
             d, normals = np.zeros(0), np.zeros((0, 3))
         if strategy.improved_fields:
             force = improved_force(
-                p, attractor, goal, d, normals, params.k_att, params.k_rep, rho0, floor, shield
+                p, attractor, goal, d, normals, params.k_att, _f(params.k_rep), rho0, floor, shield
             )
         else:
             force = traditional_force(
-                p, attractor, d, normals, params.k_att, params.k_rep, rho0, floor
+                p, attractor, d, normals, params.k_att, _f(params.k_rep), rho0, floor
             )
         if use_heading:
             p_new, heading = heading_step(p, heading, force, v, dt, max_turn)
