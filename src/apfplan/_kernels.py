@@ -364,181 +364,6 @@ def _heading_turn(heading, force, speed, dt, max_turn):
 
 
 @njit(cache=True)
-def rollout(
-    start,
-    goal,
-    waypoints,
-    center,
-    half,
-    rounding,
-    radial,
-    brad,
-    lo,
-    hi,
-    clearance,
-    k_att,
-    k_rep,
-    rho0,
-    floor,
-    shield,
-    speed,
-    dt,
-    max_turn,
-    goal_tol,
-    max_steps,
-    window,
-    stuck_progress,
-    reach_wp,
-    improved,
-    guided,
-    use_heading,
-):
-    """Compiled twin of :func:`apfplan.planners.rollout_numpy` (same steps, same order).
-
-    Returns ``(status_code, positions, velocities)`` with status codes 0 reached,
-    1 stuck, 2 collided, 3 out_of_bounds, 4 timeout.
-    """
-    step_len = speed * dt
-    influence = 2.0 * rho0 if improved else rho0
-    skin = max(influence, 10.0 * step_len)
-    all_idx = np.arange(center.shape[0])
-    cand = all_idx[:0]
-    cache_at = np.full(3, np.inf)
-    nwp = waypoints.shape[0]
-    positions = np.empty((max_steps + 2, 3))
-    velocities = np.empty((max_steps + 2, 3))
-    att_dist = np.empty(max_steps + 2)
-    p = start.copy()
-    following = False
-    wp = 0
-    attractor = goal.copy()
-    heading = goal - p
-    hn = _norm3(heading)
-    heading = heading / hn if hn > 0 else np.array([1.0, 0.0, 0.0])
-    positions[0] = p
-    att_dist[0] = _norm3(attractor - p)
-    last_switch = 0
-    escapes = 0
-    max_escapes = nwp + 3
-    status = 4
-    have_first = False
-    first_vel = np.zeros(3)
-    k = 0
-    while k < max_steps:
-        if _norm3(p - cache_at) > skin:
-            cache_at = p.copy()
-            cand = obstacles_near_point(p, center, brad, influence + clearance + skin)
-        nc = cand.shape[0]
-        force = np.zeros(3)
-        dmin = np.inf
-        if nc > 0:
-            d, g = sd_grad_point(p, center[cand], half[cand], rounding[cand], radial[cand])
-            for i in range(nc):
-                d[i] -= clearance
-                dmin = min(dmin, d[i])
-            if improved:
-                dg = _norm3(p - goal)
-                r = min(dg / shield, 1.0)
-                scale = r * r
-                rep = np.zeros(3)
-                for i in range(nc):
-                    m = _lam(d[i], rho0) * _rep_mag(d[i], k_rep, 2.0 * rho0, floor)
-                    rep += m * g[i]
-                force = (_eta(dmin, rho0) * k_att) * (attractor - p) + scale * rep
-            else:
-                rep = np.zeros(3)
-                for i in range(nc):
-                    rep += _rep_mag(d[i], k_rep, rho0, floor) * g[i]
-                force = 2.0 * k_att * (attractor - p) + rep
-        else:
-            force = (k_att if improved else 2.0 * k_att) * (attractor - p)
-        if use_heading:
-            heading = _heading_turn(heading, force, speed, dt, max_turn)
-        else:
-            fn = _norm3(force)
-            if fn > 1e-12:
-                heading = force / fn
-        p_new = p + (speed * dt) * heading
-        if not have_first:
-            first_vel = speed * heading
-            have_first = True
-        inside = True
-        for j in range(3):
-            if p_new[j] < lo[j] or p_new[j] > hi[j]:
-                inside = False
-        if not inside:
-            status = 3
-            break
-        if nc > 0 and dmin <= step_len:
-            dist = _segment_min_dist_one(
-                p, p_new, center, half, rounding, radial, brad, cand, clearance
-            )
-            if not dist > clearance:
-                status = 2
-                break
-        k += 1
-        velocities[k] = speed * heading
-        seg = p_new - p
-        t = ((goal - p) @ seg) / (seg @ seg)
-        t = min(max(t, 0.0), 1.0)
-        closest = p + t * seg
-        if _norm3(goal - closest) <= goal_tol:
-            positions[k] = closest
-            status = 0
-            break
-        p = p_new
-        positions[k] = p
-        if guided and following:
-            while wp < nwp - 1 and _norm3(waypoints[wp] - p) < reach_wp:
-                wp += 1
-                last_switch = k
-            attractor = waypoints[wp].copy()
-            if k % 5 == 0:
-                dist = _segment_min_dist_one(
-                    p, goal, center, half, rounding, radial, brad, all_idx, clearance + influence
-                )
-                if dist > clearance + influence:
-                    following = False
-                    attractor = goal.copy()
-                    last_switch = k
-                elif wp == nwp - 1:
-                    following = False
-                    attractor = goal.copy()
-            elif wp == nwp - 1:
-                following = False
-                attractor = goal.copy()
-        att_dist[k] = _norm3(attractor - p)
-        if k - last_switch >= window:
-            progress = att_dist[k - window] - att_dist[k]
-            if progress < stuck_progress * window * step_len:
-                if (not guided) or escapes >= max_escapes or nwp == 0:
-                    status = 1
-                    break
-                escapes += 1
-                if following:
-                    wp = min(wp + 1, nwp - 1)
-                else:
-                    best = 0
-                    bestd = np.inf
-                    for i in range(nwp):
-                        dd = _norm3(waypoints[i] - p)
-                        if dd < bestd:
-                            bestd = dd
-                            best = i
-                    wp = min(best + 1, nwp - 1)
-                    following = True
-                attractor = waypoints[wp].copy()
-                last_switch = k
-                att_dist[k] = _norm3(attractor - p)
-    if have_first:
-        velocities[0] = first_vel
-    else:
-        velocities[0] = speed * heading
-    n = k + 1
-    return status, positions[:n].copy(), velocities[:n].copy()
-
-
-@njit(cache=True)
 def points_min_sd(points, center, half, rounding, radial):
     """Per point (N,), the signed distance to the nearest shape and its index."""
     n = points.shape[0]
@@ -568,3 +393,288 @@ def nearest_nodes(samples, nodes, n):
                 best = dd
                 out[i] = j
     return out
+
+
+# ---------------------------------------------------------------- one UAV, one step
+# Parameter vector layout shared by the single roll-out and the fleet step.
+P_K_ATT, P_K_REP, P_RHO0, P_FLOOR, P_SHIELD, P_SPEED, P_DT, P_TURN = 0, 1, 2, 3, 4, 5, 6, 7
+P_GOAL_TOL, P_WINDOW, P_PROGRESS, P_REACH_WP, P_IMPROVED, P_GUIDED, P_HEADING = (
+    8,
+    9,
+    10,
+    11,
+    12,
+    13,
+    14,
+)
+N_PARAMS = 15
+
+# status codes (-1: still flying)
+FLYING, REACHED, STUCK, COLLIDED, OUT_OF_BOUNDS, TIMEOUT, NO_PREPLAN = -1, 0, 1, 2, 3, 4, 5
+
+
+@njit(cache=True)
+def uav_advance(
+    i,
+    k,
+    P,
+    H,
+    ATT,
+    FOLLOW,
+    WP,
+    LAST,
+    ESC,
+    HIST,
+    CACHE,
+    CAND,
+    NCAND,
+    goals,
+    wps,
+    wp_off,
+    center,
+    half,
+    rounding,
+    radial,
+    brad,
+    lo,
+    hi,
+    clearance,
+    ed,
+    en,
+    extra,
+    prm,
+):
+    """Advance UAV ``i`` by one step from step ``k``; the planner logic of every roll-out.
+
+    ``ed`` (E,) / ``en`` (E, 3): distances to the inflated surfaces and normals of extra
+    obstacles the UAV perceives (moving ones); ``extra`` (3,): an extra force (other
+    UAVs). Updates the planner state of ``i`` in place (not ``P``) and returns
+    ``(code, p_new, heading)`` where code is FLYING or a final status; on REACHED
+    ``p_new`` is the closest point of the step to the goal.
+    """
+    k_att, k_rep, rho0, floor = prm[P_K_ATT], prm[P_K_REP], prm[P_RHO0], prm[P_FLOOR]
+    speed, dt, max_turn = prm[P_SPEED], prm[P_DT], prm[P_TURN]
+    improved = prm[P_IMPROVED] > 0.5
+    guided = prm[P_GUIDED] > 0.5
+    window = int(prm[P_WINDOW])
+    step_len = speed * dt
+    influence = 2.0 * rho0 if improved else rho0
+    skin = max(influence, 10.0 * step_len)
+    p = P[i].copy()
+    goal = goals[i]
+    attractor = ATT[i].copy()
+    w0, w1 = wp_off[i], wp_off[i + 1]
+    nwp = w1 - w0
+    if _norm3(p - CACHE[i]) > skin:
+        CACHE[i] = p
+        near = obstacles_near_point(p, center, brad, influence + clearance + skin)
+        NCAND[i] = near.shape[0]
+        CAND[i, : near.shape[0]] = near
+    nc = NCAND[i]
+    cand = CAND[i, :nc]
+    ne = ed.shape[0]
+    dmin = np.inf
+    rep = np.zeros(3)
+    d = np.empty(0)
+    if nc > 0:
+        d, g = sd_grad_point(p, center[cand], half[cand], rounding[cand], radial[cand])
+        for j in range(nc):
+            d[j] -= clearance
+            dmin = min(dmin, d[j])
+            if improved:
+                rep += (_lam(d[j], rho0) * _rep_mag(d[j], k_rep, 2.0 * rho0, floor)) * g[j]
+            else:
+                rep += _rep_mag(d[j], k_rep, rho0, floor) * g[j]
+    for j in range(ne):
+        dmin = min(dmin, ed[j])
+        if improved:
+            rep += (_lam(ed[j], rho0) * _rep_mag(ed[j], k_rep, 2.0 * rho0, floor)) * en[j]
+        else:
+            rep += _rep_mag(ed[j], k_rep, rho0, floor) * en[j]
+    if improved:
+        if nc + ne > 0:
+            r = min(_norm3(p - goal) / prm[P_SHIELD], 1.0)
+            force = (_eta(dmin, rho0) * k_att) * (attractor - p) + (r * r) * rep
+        else:
+            force = k_att * (attractor - p)
+    else:
+        force = 2.0 * k_att * (attractor - p) + rep
+    force = force + extra
+    heading = H[i]
+    if prm[P_HEADING] > 0.5:
+        heading = _heading_turn(heading, force, speed, dt, max_turn)
+    else:
+        fn = _norm3(force)
+        if fn > 1e-12:
+            heading = force / fn
+    p_new = p + (speed * dt) * heading
+    for j in range(3):
+        if p_new[j] < lo[j] or p_new[j] > hi[j]:
+            return OUT_OF_BOUNDS, p_new, heading
+    if nc > 0 and np.min(d) <= step_len:
+        dist = _segment_min_dist_one(
+            p, p_new, center, half, rounding, radial, brad, cand, clearance
+        )
+        if not dist > clearance:
+            return COLLIDED, p_new, heading
+    k1 = k + 1
+    seg = p_new - p
+    t = min(max(((goal - p) @ seg) / (seg @ seg), 0.0), 1.0)
+    closest = p + t * seg
+    if _norm3(goal - closest) <= prm[P_GOAL_TOL]:
+        return REACHED, closest, heading
+    p = p_new
+    following = FOLLOW[i]
+    wp = WP[i]
+    last = LAST[i]
+    if guided and following:
+        while wp < nwp - 1 and _norm3(wps[w0 + wp] - p) < prm[P_REACH_WP]:
+            wp += 1
+            last = k1
+        attractor = wps[w0 + wp].copy()
+        if k1 % 5 == 0:
+            all_idx = np.arange(center.shape[0])
+            dist = _segment_min_dist_one(
+                p, goal, center, half, rounding, radial, brad, all_idx, clearance + influence
+            )
+            if dist > clearance + influence:
+                following = False
+                attractor = goal.copy()
+                last = k1
+            elif wp == nwp - 1:
+                following = False
+                attractor = goal.copy()
+        elif wp == nwp - 1:
+            following = False
+            attractor = goal.copy()
+    hs = HIST.shape[1]
+    HIST[i, k1 % hs] = _norm3(attractor - p)
+    code = FLYING
+    if k1 - last >= window:
+        progress = HIST[i, (k1 - window) % hs] - HIST[i, k1 % hs]
+        if progress < prm[P_PROGRESS] * window * step_len:
+            if (not guided) or ESC[i] >= nwp + 3 or nwp == 0:
+                code = STUCK
+            else:
+                ESC[i] += 1
+                if following:
+                    wp = min(wp + 1, nwp - 1)
+                else:
+                    best = 0
+                    bestd = np.inf
+                    for j in range(nwp):
+                        dd = _norm3(wps[w0 + j] - p)
+                        if dd < bestd:
+                            bestd = dd
+                            best = j
+                    wp = min(best + 1, nwp - 1)
+                    following = True
+                attractor = wps[w0 + wp].copy()
+                last = k1
+                HIST[i, k1 % hs] = _norm3(attractor - p)
+    FOLLOW[i] = following
+    WP[i] = wp
+    LAST[i] = last
+    ATT[i] = attractor
+    return code, p_new, heading
+
+
+@njit(cache=True)
+def new_uav_state(starts, goals, n_shapes, window):
+    """Initial planner state of N UAVs (heading and attractor towards each goal)."""
+    n = starts.shape[0]
+    P = starts.copy()
+    H = np.empty((n, 3))
+    for i in range(n):
+        h = goals[i] - starts[i]
+        hn = _norm3(h)
+        if hn > 0:
+            H[i] = h / hn
+        else:
+            H[i, 0], H[i, 1], H[i, 2] = 1.0, 0.0, 0.0
+    ATT = goals.copy()
+    FOLLOW = np.zeros(n, dtype=np.bool_)
+    WP = np.zeros(n, dtype=np.intp)
+    LAST = np.zeros(n, dtype=np.intp)
+    ESC = np.zeros(n, dtype=np.intp)
+    HIST = np.empty((n, window + 1))
+    for i in range(n):
+        HIST[i, 0] = _norm3(goals[i] - starts[i])
+    CACHE = np.full((n, 3), np.inf)
+    CAND = np.zeros((n, max(n_shapes, 1)), dtype=np.intp)
+    NCAND = np.zeros(n, dtype=np.intp)
+    return P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND
+
+
+@njit(cache=True)
+def rollout(
+    start, goal, waypoints, center, half, rounding, radial, brad, lo, hi, clearance, prm, max_steps
+):
+    """Single-UAV roll-out (the compiled twin of ``planners.rollout_numpy``).
+
+    Returns ``(status_code, positions, velocities)``.
+    """
+    starts = start.reshape(1, 3).copy()
+    goals = goal.reshape(1, 3).copy()
+    window = int(prm[P_WINDOW])
+    P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND = new_uav_state(
+        starts, goals, center.shape[0], window
+    )
+    wp_off = np.array([0, waypoints.shape[0]])
+    positions = np.empty((max_steps + 2, 3))
+    velocities = np.empty((max_steps + 2, 3))
+    positions[0] = starts[0]
+    ed = np.empty(0)
+    en = np.empty((0, 3))
+    extra = np.zeros(3)
+    speed = prm[P_SPEED]
+    status = TIMEOUT
+    k = 0
+    first = True
+    while k < max_steps:
+        code, p_new, heading = uav_advance(
+            0,
+            k,
+            P,
+            H,
+            ATT,
+            FOLLOW,
+            WP,
+            LAST,
+            ESC,
+            HIST,
+            CACHE,
+            CAND,
+            NCAND,
+            goals,
+            waypoints,
+            wp_off,
+            center,
+            half,
+            rounding,
+            radial,
+            brad,
+            lo,
+            hi,
+            clearance,
+            ed,
+            en,
+            extra,
+            prm,
+        )
+        if first:
+            velocities[0] = speed * heading
+            first = False
+        if code in (OUT_OF_BOUNDS, COLLIDED):
+            status = code
+            break
+        k += 1
+        velocities[k] = speed * heading
+        positions[k] = p_new
+        H[0] = heading
+        P[0] = p_new
+        if code != FLYING:
+            status = code
+            break
+    n = k + 1
+    return status, positions[:n].copy(), velocities[:n].copy()

@@ -194,8 +194,6 @@ def rollout(
     from apfplan import _kernels
 
     s = world.shapes
-    rho0 = _f(params.rho0)
-    step_len = _f(params.speed) * _f(params.dt)
     code, pos, vel = _kernels.rollout(
         start,
         goal,
@@ -208,24 +206,35 @@ def rollout(
         world.bounds.lo,
         world.bounds.hi,
         float(world.clearance),
-        float(params.k_att),
-        _f(params.k_rep),
-        rho0,
-        params.force_floor * rho0,
-        _f(params.goal_shield),
-        _f(params.speed),
-        _f(params.dt),
-        _f(params.max_turn_rate),
-        float(params.goal_tolerance),
+        kernel_params(params, strategy),
         int(_f(params.max_steps)),
-        max(2, math.ceil(_f(params.stuck_window) / step_len)),
-        float(params.stuck_progress),
-        0.5 * _f(params.waypoint_spacing),
-        strategy.improved_fields,
-        strategy.guided,
-        params.vehicle == "heading",
     )
     return _STATUS_CODES[int(code)], pos, vel
+
+
+def kernel_params(params: PlannerParams, strategy: Strategy) -> FloatArray:
+    """The parameter vector of the compiled kernels (layout in ``_kernels``)."""
+    from apfplan import _kernels as K
+
+    rho0 = _f(params.rho0)
+    step_len = _f(params.speed) * _f(params.dt)
+    prm = np.zeros(K.N_PARAMS)
+    prm[K.P_K_ATT] = params.k_att
+    prm[K.P_K_REP] = _f(params.k_rep)
+    prm[K.P_RHO0] = rho0
+    prm[K.P_FLOOR] = params.force_floor * rho0
+    prm[K.P_SHIELD] = _f(params.goal_shield)
+    prm[K.P_SPEED] = _f(params.speed)
+    prm[K.P_DT] = _f(params.dt)
+    prm[K.P_TURN] = _f(params.max_turn_rate)
+    prm[K.P_GOAL_TOL] = params.goal_tolerance
+    prm[K.P_WINDOW] = max(2, math.ceil(_f(params.stuck_window) / step_len))
+    prm[K.P_PROGRESS] = params.stuck_progress
+    prm[K.P_REACH_WP] = 0.5 * _f(params.waypoint_spacing)
+    prm[K.P_IMPROVED] = float(strategy.improved_fields)
+    prm[K.P_GUIDED] = float(strategy.guided)
+    prm[K.P_HEADING] = float(params.vehicle == "heading")
+    return prm
 
 
 def rollout_numpy(

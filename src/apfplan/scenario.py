@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from apfplan.fleet import Comms, MovingObstacleSpec, Sensing, Separation, UAVSpec
 from apfplan.geometry import FloatArray, Obstacle
 from apfplan.params import PlannerParams
 from apfplan.world import Bounds, World
@@ -31,6 +32,12 @@ class Scenario:
     planner : planner parameter overrides given by the scenario.
     meta : free-form data, kept as is.
     source : where the scenario came from (file path or ``builtin:NAME``).
+    uavs : the fleet (empty for a single-UAV scenario). A fleet file gives ``uavs``
+        instead of ``start``/``goal``; ``start`` and ``goal`` then hold the first UAV's.
+    separation : safe distance interval between UAVs (fleets).
+    moving_obstacles : obstacles that move during a fleet simulation.
+    sensing : how far a UAV perceives moving obstacles.
+    comms : state sharing between UAVs (None: every UAV reads the others' true state).
     """
 
     name: str
@@ -43,6 +50,21 @@ class Scenario:
     planner: dict[str, Any] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
     source: str = field(default="<memory>", compare=False)
+    uavs: tuple[UAVSpec, ...] = ()
+    separation: Separation | None = None
+    moving_obstacles: tuple[MovingObstacleSpec, ...] = ()
+    sensing: Sensing | None = None
+    comms: Comms | None = None
+
+    @property
+    def is_fleet(self) -> bool:
+        """True when the scenario describes a fleet (``uavs``)."""
+        return bool(self.uavs)
+
+    @property
+    def fleet(self) -> tuple[UAVSpec, ...]:
+        """The UAVs: ``uavs``, or the single start/goal as a fleet of one."""
+        return self.uavs if self.uavs else (UAVSpec(self.start, self.goal),)
 
     @property
     def world(self) -> World:
