@@ -678,3 +678,249 @@ def rollout(
             break
     n = k + 1
     return status, positions[:n].copy(), velocities[:n].copy()
+
+
+# ---------------------------------------------------------------- fleets (paper section 5)
+S_DMIN, S_DMAX, S_DCOL, S_KREP, S_KATT, S_CAP, S_FLOOR, S_SENSE, S_SWIRL = 0, 1, 2, 3, 4, 5, 6, 7, 8
+N_SEP = 9
+
+
+@njit(cache=True)
+def mst_neighbours(P, BP, BVALID, BFLY, flying):
+    """ATTR (N, N): ATTR[i, j] when j is a neighbour of i in the MST that i computes
+    from its own position and its beliefs of the other UAVs still flying (Prim, O(n^2))."""
+    n = P.shape[0]
+    attr = np.zeros((n, n), dtype=np.bool_)
+    idx = np.empty(n, dtype=np.intp)
+    pts = np.empty((n, 3))
+    for i in range(n):
+        if not flying[i]:
+            continue
+        m = 0
+        idx[m] = i
+        pts[m] = P[i]
+        m += 1
+        for j in range(n):
+            if j != i and BVALID[i, j] and BFLY[i, j]:
+                idx[m] = j
+                pts[m] = BP[i, j]
+                m += 1
+        if m < 2:
+            continue
+        in_tree = np.zeros(m, dtype=np.bool_)
+        best = np.full(m, np.inf)
+        parent = np.full(m, -1, dtype=np.intp)
+        best[0] = 0.0
+        for _ in range(m):
+            u = -1
+            bu = np.inf
+            for v in range(m):
+                if not in_tree[v] and best[v] < bu:
+                    bu = best[v]
+                    u = v
+            in_tree[u] = True
+            if parent[u] == 0:  # an MST edge incident to i itself
+                attr[i, idx[u]] = True
+            for v in range(m):
+                if not in_tree[v]:
+                    dv = _norm3(pts[u] - pts[v])
+                    if dv < best[v]:
+                        best[v] = dv
+                        parent[v] = u
+    return attr
+
+
+@njit(cache=True)
+def interval_force(i, p, goal, others, valid, fly, attr, sep):
+    """Inter-UAV force (3,) on UAV ``i`` at ``p`` from its beliefs ``others`` (N, 3).
+
+    Repulsion below d_min (plus ``swirl`` times as much turning about the vertical, so
+    that both UAVs of a pair circle the same way and head-on or crossing pairs pass);
+    attraction beyond d_max towards MST neighbours (``attr``) still flying (``fly``),
+    capped and faded within d_max of the own goal. Zero inside [d_min, d_max].
+    """
+    d_min, d_max, d_col = sep[S_DMIN], sep[S_DMAX], sep[S_DCOL]
+    g_full = d_min - d_col
+    swirl = sep[S_SWIRL]
+    # the pull fades within d_max of the own goal: with the cap at k_att d_max / 2 the
+    # goal's attraction k_att d_g then always exceeds it, so no UAV is held off its goal
+    r = min(_norm3(p - goal) / d_max, 1.0)
+    out = np.zeros(3)
+    for j in range(others.shape[0]):
+        if j == i or not valid[j]:
+            continue
+        rel = p - others[j]
+        dist = _norm3(rel)
+        if dist <= 1e-12:
+            continue
+        if dist < d_min:
+            g = max(dist - d_col, sep[S_FLOOR])
+            mag = 2.0 * sep[S_KREP] * (1.0 / g - 1.0 / g_full) / (g * g) / dist
+            out[0] += mag * (rel[0] - swirl * rel[1])
+            out[1] += mag * (rel[1] + swirl * rel[0])
+            out[2] += mag * rel[2]
+        elif attr[j] and fly[j] and dist > d_max:
+            mag = min(sep[S_KATT] * (dist - d_max), sep[S_CAP]) * r * r / dist
+            out -= mag * rel
+    return out
+
+
+@njit(cache=True)
+def fleet_step(
+    k,
+    P,
+    H,
+    ATT,
+    FOLLOW,
+    WP,
+    LAST,
+    ESC,
+    HIST,
+    CACHE,
+    CAND,
+    NCAND,
+    flying,
+    goals,
+    wps,
+    wp_off,
+    center,
+    half,
+    rounding,
+    radial,
+    brad,
+    lo,
+    hi,
+    clearance,
+    prm,
+    mc0,
+    mc1,
+    m_half,
+    m_round,
+    BP,
+    BVALID,
+    BFLY,
+    ATTR,
+    sep,
+):
+    """One step of every flying UAV; returns (codes (N,), P_new (N, 3), H_new, hit_moving).
+
+    Each UAV perceives the moving obstacles within the sensing range (their state at the
+    start of the step, ``mc0``), feels the inter-UAV interval forces from its *beliefs*
+    ``BP`` of the others, and runs :func:`uav_advance`. Its step is then checked
+    against every moving obstacle continuously (relative motion, exact segment test).
+    """
+    n = P.shape[0]
+    nm = mc0.shape[0]
+    codes = np.full(n, FLYING)
+    p_out = P.copy()
+    h_out = H.copy()
+    hit_moving = np.zeros(n, dtype=np.bool_)
+    m_radial = np.zeros(nm, dtype=np.bool_)
+    m_brad = np.empty(nm)
+    for m in range(nm):
+        m_brad[m] = _norm3(m_half[m]) + m_round[m]
+    zero = np.zeros((1, 3))
+    step_len = prm[P_SPEED] * prm[P_DT]
+    for i in range(n):
+        if not flying[i]:
+            continue
+        p = P[i]
+        # moving obstacles within the sensing range
+        ed = np.empty(nm)
+        en = np.empty((nm, 3))
+        ne = 0
+        if nm > 0:
+            dm, gm = sd_grad_point(p, mc0, m_half, m_round, m_radial)
+            for m in range(nm):
+                if dm[m] <= sep[S_SENSE]:
+                    ed[ne] = dm[m] - clearance
+                    en[ne] = gm[m]
+                    ne += 1
+        # the safe interval, from what i believes of the others
+        extra = interval_force(i, p, goals[i], BP[i], BVALID[i], BFLY[i], ATTR[i], sep)
+        code, p_new, heading = uav_advance(
+            i,
+            k,
+            P,
+            H,
+            ATT,
+            FOLLOW,
+            WP,
+            LAST,
+            ESC,
+            HIST,
+            CACHE,
+            CAND,
+            NCAND,
+            goals,
+            wps,
+            wp_off,
+            center,
+            half,
+            rounding,
+            radial,
+            brad,
+            lo,
+            hi,
+            clearance,
+            ed[:ne],
+            en[:ne],
+            extra,
+            prm,
+        )
+        if code in (FLYING, REACHED, STUCK):
+            for m in range(nm):
+                moved = _norm3(mc1[m] - mc0[m])
+                a = p - mc0[m]
+                b = p_new - mc1[m]
+                if _norm3(a) - m_brad[m] > clearance + step_len + moved:
+                    continue
+                # in the obstacle's frame the UAV's relative motion is a segment
+                sq = _box_sqdist(a, b, zero[0], m_half[m])
+                if not math.sqrt(max(sq, 0.0)) - m_round[m] > clearance:
+                    code = COLLIDED
+                    hit_moving[i] = True
+                    break
+        codes[i] = code
+        p_out[i] = p_new
+        h_out[i] = heading
+    return codes, p_out, h_out, hit_moving
+
+
+@njit(cache=True)
+def pair_separation(P0, P1, present, d_min, d_col):
+    """Continuous closest approach of every pair of present UAVs over one step.
+
+    Returns (minimum distance, pairs below d_min, pairs below d_col, colliding flags (N,),
+    distance to the nearest other present UAV at the end of the step (N,)).
+    """
+    n = P0.shape[0]
+    dmin = np.inf
+    below = 0
+    hits = 0
+    hit = np.zeros(n, dtype=np.bool_)
+    nearest = np.full(n, np.inf)
+    for i in range(n):
+        if not present[i]:
+            continue
+        for j in range(i + 1, n):
+            if not present[j]:
+                continue
+            r0 = P0[i] - P0[j]
+            dr = (P1[i] - P1[j]) - r0
+            den = dr @ dr
+            t = 0.0
+            if den > 1e-300:
+                t = min(max(-(r0 @ dr) / den, 0.0), 1.0)
+            dist = _norm3(r0 + t * dr)
+            dmin = min(dmin, dist)
+            d_end = _norm3(P1[i] - P1[j])
+            nearest[i] = min(nearest[i], d_end)
+            nearest[j] = min(nearest[j], d_end)
+            if dist < d_min:
+                below += 1
+            if dist < d_col:
+                hits += 1
+                hit[i] = True
+                hit[j] = True
+    return dmin, below, hits, hit, nearest

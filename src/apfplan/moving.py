@@ -1,0 +1,105 @@
+"""Moving obstacles: state and motion (random, linear or along a scripted path).
+
+The state is a small value object advanced by the pure function :func:`advance`; every
+random choice comes from the generator passed in. Obstacles reflect off the bounds
+(their bounding box stays inside).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from apfplan.fleet import MovingObstacleSpec
+from apfplan.geometry import FloatArray
+from apfplan.world import Bounds
+
+
+@dataclass(frozen=True)
+class MovingState:
+    """Moving obstacles at one instant (M obstacles).
+
+    Attributes
+    ----------
+    center : (M, 3) centres, m.
+    velocity : (M, 3) velocities, m/s.
+    half : (M, 3) box half extents (0 for spheres), m.
+    rounding : (M,) sphere radii (0 for boxes), m.
+    arc : (M,) signed arc length along the scripted path (path motion), m.
+    """
+
+    center: FloatArray
+    velocity: FloatArray
+    half: FloatArray
+    rounding: FloatArray
+    arc: FloatArray
+
+
+def initial_state(specs: tuple[MovingObstacleSpec, ...]) -> MovingState:
+    """State at t = 0."""
+    m = len(specs)
+    center = np.array([s.initial_center for s in specs]).reshape(m, 3)
+    velocity = np.array([s.velocity for s in specs], dtype=np.float64).reshape(m, 3)
+    half = np.array([s.half if s.kind == "box" else (0, 0, 0) for s in specs], dtype=np.float64)
+    rounding = np.array([s.radius if s.kind == "sphere" else 0.0 for s in specs], dtype=np.float64)
+    return MovingState(center, velocity, half.reshape(m, 3), rounding, np.zeros(m))
+
+
+def _along_path(path: FloatArray, arc: float) -> tuple[FloatArray, FloatArray]:
+    """Point and unit direction at ``arc`` (m) along ``path`` travelled back and forth."""
+    seg = np.diff(path, axis=0)
+    lengths = np.linalg.norm(seg, axis=1)
+    total = float(lengths.sum())
+    s = arc % (2.0 * total)
+    sign = 1.0
+    if s > total:
+        s, sign = 2.0 * total - s, -1.0
+    cum = np.concatenate([[0.0], np.cumsum(lengths)])
+    k = int(np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(seg) - 1))
+    u = seg[k] / lengths[k]
+    return path[k] + (s - cum[k]) * u, sign * u
+
+
+def advance(
+    state: MovingState,
+    specs: tuple[MovingObstacleSpec, ...],
+    bounds: Bounds,
+    dt: float,
+    rng: np.random.Generator,
+) -> MovingState:
+    """The state ``dt`` seconds later.
+
+    ``random`` obstacles pick a new uniformly random direction (same speed) with
+    probability ``1 - exp(-dt / turn_interval)`` per step (a Poisson process of turns);
+    ``random`` and ``linear`` ones reflect off the bounds; ``path`` ones move along their
+    path and back at constant speed. One uniform and one normal triple are drawn per
+    obstacle per step whatever happens, so the draws never depend on the geometry.
+    """
+    m = len(specs)
+    if m == 0:
+        return state
+    turn_draw = rng.random(m)
+    new_dir = rng.normal(size=(m, 3))
+    motion = np.array([s.motion for s in specs])
+    speed = np.array([s.speed for s in specs])
+    interval = np.array([s.turn_interval for s in specs])
+    velocity = state.velocity.copy()
+    arc = state.arc.copy()
+    # random turns (vectorised over obstacles)
+    norm = np.linalg.norm(new_dir, axis=1)
+    turn = (motion == "random") & (turn_draw < -np.expm1(-dt / interval)) & (norm > 1e-12)
+    velocity[turn] = (speed[turn] / norm[turn])[:, None] * new_dir[turn]
+    # free flight with reflection off the walls (the bounding box stays inside)
+    ext = state.half + state.rounding[:, None]
+    lo, hi = bounds.lo + ext, bounds.hi - ext
+    c = state.center + dt * velocity
+    below, above = c < lo, c > hi
+    c = np.clip(np.where(below, 2 * lo - c, np.where(above, 2 * hi - c, c)), lo, hi)
+    velocity = np.where(below | above, -velocity, velocity)
+    # scripted paths
+    for i in np.flatnonzero(motion == "path"):
+        arc[i] += speed[i] * dt
+        c[i], u = _along_path(np.array(specs[i].path), arc[i])
+        velocity[i] = speed[i] * u
+    return MovingState(c, velocity, state.half, state.rounding, arc)

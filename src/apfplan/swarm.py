@@ -1,0 +1,354 @@
+"""Cooperative planning for many UAVs with moving obstacles (paper section 5).
+
+All UAVs take off together; each runs the improved planner towards its own goal with
+its own RRT pre-plan over the static map, plus
+
+* the inter-UAV interval forces (:mod:`apfplan.separation`) computed from what it
+  *believes* of the others (:mod:`apfplan.comms`), never from their true state;
+* repulsion from the moving obstacles within its sensing range (static obstacles are
+  known from the map).
+
+One step computes every UAV's forces in one compiled call (``_kernels.fleet_step``);
+collisions are continuous: each UAV's step is checked exactly against the static map,
+against every moving obstacle in the obstacle's frame, and every pair of UAVs by their
+closed-form closest approach under linear relative motion.
+
+Randomness: ``SeedSequence(seed).spawn(N + 2)`` gives one generator per UAV's RRT, one
+for the communication losses and one for the moving obstacles, so the streams do not
+interleave; the same seed gives the same run bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from apfplan import _kernels as K
+from apfplan.comms import Network, true_beliefs
+from apfplan.fleet import Separation
+from apfplan.geometry import FloatArray
+from apfplan.moving import MovingState, advance, initial_state
+from apfplan.params import PlannerParams
+from apfplan.planners import PLANNERS, _f, kernel_params
+from apfplan.result import RRTResult, Status
+from apfplan.rrt import path_length, rrt
+from apfplan.scenario import Scenario
+
+_CODES = {
+    K.REACHED: Status.REACHED,
+    K.STUCK: Status.STUCK,
+    K.COLLIDED: Status.COLLIDED,
+    K.OUT_OF_BOUNDS: Status.OUT_OF_BOUNDS,
+}
+
+
+@dataclass(frozen=True)
+class SeparationGains:
+    """Resolved inter-UAV interval parameters (m, and force gains)."""
+
+    d_min: float
+    d_max: float
+    collision: float
+    k_rep: float
+    k_att: float
+    cap: float
+    floor: float
+
+    def to_dict(self) -> dict[str, float]:
+        """Plain-data form."""
+        return dict(self.__dict__)
+
+
+def resolve_separation(
+    sep: Separation | None, params: PlannerParams, extent: float
+) -> SeparationGains:
+    """Fill the derived interval gains.
+
+    ``k_rep`` (None): halfway between the collision distance and ``d_min`` the
+    repulsion equals the strongest goal attraction the map allows (``k_att`` times the
+    bounds' diagonal). ``k_att`` (None): the goal gain; the pull is capped at
+    ``k_att d_max / 2``, half the goal attraction at distance ``d_max``. Without a
+    ``separation`` block (a fleet of one) the interval is inert.
+    """
+    if sep is None:
+        return SeparationGains(1e-9, math.inf, 5e-10, 0.0, 0.0, 0.0, 1e-12)
+    d_c = sep.collision_distance
+    gap = sep.d_min - d_c
+    diag = math.sqrt(3.0) * extent
+    k_att = sep.k_att if sep.k_att is not None else params.k_att
+    k_rep = sep.k_rep if sep.k_rep is not None else params.k_att * diag * gap**3 / 8.0
+    return SeparationGains(
+        sep.d_min, sep.d_max, d_c, k_rep, k_att, 0.5 * params.k_att * sep.d_max, 0.05 * gap
+    )
+
+
+@dataclass(frozen=True)
+class FleetMetrics:
+    """Figures of a fleet run.
+
+    Attributes
+    ----------
+    reached : UAVs that reached their goal.
+    min_separation : smallest distance between two UAVs over the run (continuous), m.
+    separation_violations : pair-steps whose closest approach was below d_min.
+    uav_collisions : pairs of UAVs that came closer than the collision distance.
+    obstacle_collisions : UAVs that hit an obstacle (static or moving).
+    moving_collisions : of those, UAVs that hit a moving obstacle.
+    time_in_interval : mean over UAVs of the fraction of their flying time during which
+        their nearest other UAV was within [d_min, d_max].
+    arrival_times : per UAV, s (None: did not arrive).
+    path_lengths : per UAV, m.
+    total_path_length : m.
+    planning_time : wall time of the RRT pre-plans, s.
+    simulation_time : wall time of the simulation loop, s.
+    uav_steps : flying UAV-steps simulated.
+    """
+
+    reached: int
+    min_separation: float
+    separation_violations: int
+    uav_collisions: int
+    obstacle_collisions: int
+    moving_collisions: int
+    time_in_interval: float
+    arrival_times: tuple[float | None, ...]
+    path_lengths: tuple[float, ...]
+    total_path_length: float
+    planning_time: float
+    simulation_time: float
+    uav_steps: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form (infinities become None)."""
+        out: dict[str, Any] = {}
+        for k, v in self.__dict__.items():
+            out[k] = None if isinstance(v, float) and not math.isfinite(v) else v
+            if isinstance(v, tuple):
+                out[k] = list(v)
+        return out
+
+
+@dataclass(frozen=True)
+class FleetResult:
+    """Outcome of a fleet simulation (T samples, N UAVs, M moving obstacles).
+
+    Attributes
+    ----------
+    statuses : per UAV.
+    times : (T,) s.
+    positions, velocities : (T, N, 3), m and m/s (zero velocity once stopped).
+    obstacle_positions : (T, M, 3) moving obstacle centres, m.
+    obstacle_radius : (M,) bounding radius of each moving obstacle, m.
+    rrt : per UAV pre-plan.
+    metrics : fleet figures.
+    params : resolved planner parameters (shared by all UAVs).
+    separation : resolved interval parameters.
+    seed : the seed used.
+    scenario : scenario name.
+    """
+
+    statuses: tuple[Status, ...]
+    times: FloatArray
+    positions: FloatArray
+    velocities: FloatArray
+    obstacle_positions: FloatArray
+    obstacle_radius: FloatArray
+    rrt: tuple[RRTResult, ...]
+    metrics: FleetMetrics
+    params: PlannerParams
+    separation: SeparationGains
+    seed: int
+    scenario: str
+    notes: tuple[str, ...] = field(default=())
+
+
+def simulate(
+    scenario: Scenario,
+    seed: int | None = None,
+    duration: float | None = None,
+    swirl: float = 1.0,
+    **overrides: Any,
+) -> FleetResult:
+    """Fly the scenario's fleet (a single-UAV scenario flies as a fleet of one).
+
+    Parameters
+    ----------
+    scenario : the problem; its ``uavs``, ``separation``, ``moving_obstacles``,
+        ``sensing`` and ``comms`` are used.
+    seed : root seed (None: the scenario's seed, or 0).
+    duration : simulated time limit, s (None: ``max_steps * dt``).
+    overrides : planner parameters on top of the scenario's ``planner:`` block.
+    """
+    world = scenario.world
+    strategy = PLANNERS["improved"]
+    params = scenario.planner_params(**overrides).resolve(
+        world.bounds.extent, world.clearance, strategy.default_vehicle
+    )
+    sep = resolve_separation(scenario.separation, params, world.bounds.extent)
+    run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
+    fleet = scenario.fleet
+    n = len(fleet)
+    streams = [np.random.default_rng(s) for s in np.random.SeedSequence(run_seed).spawn(n + 2)]
+    comms_rng, moving_rng = streams[n], streams[n + 1]
+    starts = np.array([u.start for u in fleet], dtype=np.float64)
+    goals = np.array([u.goal for u in fleet], dtype=np.float64)
+
+    t0 = time.perf_counter()
+    pre = tuple(
+        rrt(
+            world,
+            starts[i],
+            goals[i],
+            streams[i],
+            step=_f(params.rrt_step),
+            goal_bias=params.rrt_goal_bias,
+            goal_range=params.rrt_goal_range,
+            max_iter=params.rrt_max_iter,
+            batch=params.rrt_batch,
+            spacing=params.waypoint_spacing,
+        )
+        for i in range(n)
+    )
+    planning_time = time.perf_counter() - t0
+    wp_off = np.concatenate([[0], np.cumsum([len(r.waypoints) for r in pre])]).astype(np.intp)
+    wps = np.concatenate([r.waypoints.reshape(-1, 3) for r in pre]).reshape(-1, 3)
+
+    dt, speed = _f(params.dt), _f(params.speed)
+    max_steps = int(_f(params.max_steps)) if duration is None else math.ceil(duration / dt - 1e-9)
+    prm = kernel_params(params, strategy)
+    window = int(prm[K.P_WINDOW])
+    shapes = world.shapes
+    brad = np.ascontiguousarray(shapes.bounding_radius)
+    lo, hi = world.bounds.lo, world.bounds.hi
+    P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND = K.new_uav_state(
+        starts, goals, len(shapes), window
+    )
+    status: list[Status | None] = [None if r.success else Status.NO_PREPLAN for r in pre]
+    flying = np.array([s is None for s in status])
+    present = flying.copy()  # in the air (flying or hovering at the goal)
+    specs = scenario.moving_obstacles
+    mstate: MovingState = initial_state(specs)
+    sense = scenario.sensing.range if scenario.sensing is not None else math.inf
+    sep_vec = np.array(
+        [
+            sep.d_min,
+            sep.d_max,
+            sep.collision,
+            sep.k_rep,
+            sep.k_att,
+            sep.cap,
+            sep.floor,
+            sense,
+            swirl,
+        ]
+    )
+    network = Network(scenario.comms, n, dt) if scenario.comms is not None else None
+    topology_steps = max(1, round(0.5 / dt))  # MST neighbours re-chosen every 0.5 s
+
+    pos_log = [P.copy()]
+    vel_log = [np.where(flying[:, None], speed * H, 0.0)]
+    obs_log = [mstate.center.copy()]
+    arrival: list[float | None] = [None] * n
+    min_sep, violations, hits, obstacle_hits, moving_hits = math.inf, 0, 0, 0, 0
+    in_interval = np.zeros(n)
+    fly_count = np.zeros(n)
+    attr = np.zeros((n, n), dtype=bool)
+    uav_steps = 0
+    t_sim = time.perf_counter()
+    k = 0
+    while k < max_steps and flying.any():
+        t = k * dt
+        alive = present.copy()
+        flying_start = flying.copy()
+        if network is None:
+            bp, bvalid, bfly = true_beliefs(P, flying, alive)
+        else:
+            network.exchange(
+                t, P, np.where(flying[:, None], speed * H, 0.0), flying, alive, comms_rng
+            )
+            bp, bvalid, bfly = network.beliefs(t)
+        if k % topology_steps == 0:
+            attr = K.mst_neighbours(P, bp, bvalid, bfly, flying)
+        mnext = advance(mstate, specs, world.bounds, dt, moving_rng)
+        codes, p_new, h_new, hit_moving = K.fleet_step(
+            k, P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND, flying,
+            goals, wps, wp_off, shapes.center, shapes.half, shapes.rounding, shapes.radial,
+            brad, lo, hi, float(world.clearance), prm,
+            mstate.center, mnext.center, mstate.half, mstate.rounding,
+            bp, bvalid, bfly, attr, sep_vec,
+        )  # fmt: skip
+        uav_steps += int(flying.sum())
+        moved = flying & np.isin(codes, (K.FLYING, K.REACHED, K.STUCK)) & ~hit_moving
+        p_prev = P.copy()
+        P[moved] = p_new[moved]
+        H[flying] = h_new[flying]
+        for i in np.flatnonzero(flying & (codes != K.FLYING)):
+            status[i] = _CODES[int(codes[i])]
+            flying[i] = False
+            if status[i] is Status.REACHED:
+                arrival[i] = t + float(np.linalg.norm(P[i] - p_prev[i])) / speed
+            elif status[i] is Status.COLLIDED:
+                present[i] = False
+                obstacle_hits += 1
+                moving_hits += int(hit_moving[i])
+            elif status[i] is Status.OUT_OF_BOUNDS:
+                present[i] = False
+        # every UAV in the air at the start of the step, over its motion in the step
+        dmin, below, pair_hits, hit, nearest = K.pair_separation(
+            p_prev, P, alive, sep.d_min, sep.collision
+        )
+        min_sep = min(min_sep, dmin)
+        violations += below
+        if pair_hits:
+            hits += pair_hits
+            for i in np.flatnonzero(hit & present):
+                if status[i] in (None, Status.REACHED, Status.STUCK):
+                    status[i] = Status.COLLIDED
+                flying[i] = False
+                present[i] = False
+        in_interval += flying_start & (nearest >= sep.d_min) & (nearest <= sep.d_max)
+        fly_count += flying_start
+        mstate = mnext
+        k += 1
+        pos_log.append(P.copy())
+        vel_log.append(np.where(flying[:, None], speed * H, 0.0))
+        obs_log.append(mstate.center.copy())
+    simulation_time = time.perf_counter() - t_sim
+    final = tuple(s if s is not None else Status.TIMEOUT for s in status)
+    positions = np.array(pos_log)
+    lengths = tuple(float(path_length(positions[:, i])) for i in range(n))
+    flying_steps = np.maximum(fly_count, 1)
+    metrics = FleetMetrics(
+        reached=sum(s is Status.REACHED for s in final),
+        min_separation=float(min_sep),
+        separation_violations=int(violations),
+        uav_collisions=int(hits),
+        obstacle_collisions=obstacle_hits,
+        moving_collisions=moving_hits,
+        time_in_interval=float(np.mean(in_interval / flying_steps)) if n > 1 else 1.0,
+        arrival_times=tuple(arrival),
+        path_lengths=lengths,
+        total_path_length=float(sum(lengths)),
+        planning_time=planning_time,
+        simulation_time=simulation_time,
+        uav_steps=uav_steps,
+    )
+    radius = np.linalg.norm(mstate.half, axis=1) + mstate.rounding
+    return FleetResult(
+        statuses=final,
+        times=np.arange(len(pos_log), dtype=np.float64) * dt,
+        positions=positions,
+        velocities=np.array(vel_log),
+        obstacle_positions=np.array(obs_log).reshape(len(pos_log), len(specs), 3),
+        obstacle_radius=radius,
+        rrt=pre,
+        metrics=metrics,
+        params=params,
+        separation=sep,
+        seed=run_seed,
+        scenario=scenario.name,
+    )
