@@ -6,6 +6,7 @@ The simple case::
     scenario = apfplan.load_scenario("paper")
     result = apfplan.plan(scenario, planner="improved", seed=0)
     result.status, result.metrics.length
+    fleet = apfplan.simulate(apfplan.load_scenario("crossing"), seed=0)
 
 The parts (:mod:`apfplan.geometry`, :mod:`apfplan.world`, :mod:`apfplan.fields`,
 :mod:`apfplan.vehicle`, :mod:`apfplan.rrt`, :mod:`apfplan.planners`) stay public for
@@ -22,9 +23,12 @@ from apfplan.planners import PLANNERS, plan
 from apfplan.result import Metrics, PlanResult, RRTResult, Status
 from apfplan.scenario import Scenario
 from apfplan.schema import load_scenario, save_scenario
+from apfplan.swarm import FleetMetrics, FleetResult, simulate
 
 __all__ = [
     "PLANNERS",
+    "FleetMetrics",
+    "FleetResult",
     "Metrics",
     "ParameterError",
     "PlanResult",
@@ -37,4 +41,5 @@ __all__ = [
     "load_scenario",
     "plan",
     "save_scenario",
+    "simulate",
 ]

@@ -45,7 +45,8 @@ class Separation:
     d_max : beyond this distance (on the pairs that keep the fleet connected) UAVs
         attract each other, m (> d_min).
     collision : hard collision distance between UAV centres, m (0 < collision < d_min);
-        None: d_min / 2.
+        None: twice the scenario's clearance (two UAVs that each need that margin touch),
+        or d_min / 2 when that is not below d_min.
     k_rep : inter-UAV repulsion gain (like eq 3 with radius d_min); None: derived.
     k_att : inter-UAV attraction gain (spring beyond d_max), 1/s^2; None: derived.
     """
@@ -68,10 +69,11 @@ class Separation:
             if v is not None and not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{name} must be >= 0")
 
-    @property
-    def collision_distance(self) -> float:
-        """Hard collision distance, m."""
-        return self.collision if self.collision is not None else 0.5 * self.d_min
+    def collision_distance(self, clearance: float) -> float:
+        """Hard collision distance for a scenario with this ``clearance`` (m)."""
+        if self.collision is not None:
+            return self.collision
+        return 2.0 * clearance if 0.0 < 2.0 * clearance < self.d_min else 0.5 * self.d_min
 
 
 @dataclass(frozen=True)

@@ -63,21 +63,41 @@ class SeparationGains:
         return dict(self.__dict__)
 
 
+class InfeasibleSeparation(ValueError):
+    """The safe interval is too tight for the vehicle to keep (an input error)."""
+
+
 def resolve_separation(
-    sep: Separation | None, params: PlannerParams, extent: float
+    sep: Separation | None, params: PlannerParams, extent: float, clearance: float
 ) -> SeparationGains:
-    """Fill the derived interval gains.
+    """Fill the derived interval gains and check the vehicle can honour the interval.
 
     ``k_rep`` (None): halfway between the collision distance and ``d_min`` the
     repulsion equals the strongest goal attraction the map allows (``k_att`` times the
     bounds' diagonal). ``k_att`` (None): the goal gain; the pull is capped at
     ``k_att d_max / 2``, half the goal attraction at distance ``d_max``. Without a
     ``separation`` block (a fleet of one) the interval is inert.
+
+    Feasibility: two UAVs meeting head-on close the gap ``G = d_min - collision`` at
+    ``2 v``; turning at ``omega`` each moves sideways by about ``v omega tau^2 / 2`` in the
+    time ``tau = G / (2 v)``, and together they must clear the collision distance
+    ``d_c``. That needs ``G >= 2 sqrt(r d_c)`` with the turning radius ``r = v / omega``;
+    a tighter interval raises :class:`InfeasibleSeparation` saying what would do.
     """
     if sep is None:
         return SeparationGains(1e-9, math.inf, 5e-10, 0.0, 0.0, 0.0, 1e-12)
-    d_c = sep.collision_distance
+    d_c = sep.collision_distance(clearance)
     gap = sep.d_min - d_c
+    radius = _f(params.speed) / _f(params.max_turn_rate)
+    need = 2.0 * math.sqrt(radius * d_c)
+    if gap < need:
+        raise InfeasibleSeparation(
+            f"separation: d_min - collision = {gap:.3g} m is too tight for a UAV at "
+            f"{_f(params.speed):.3g} m/s turning at most {_f(params.max_turn_rate):.3g} rad/s "
+            f"(turning radius {radius:.3g} m): a head-on pair needs {need:.3g} m; raise d_min "
+            f"to {d_c + need:.3g} m, lower the collision distance, or raise max_turn_rate to "
+            f"{4 * _f(params.speed) * d_c / gap**2:.3g} rad/s"
+        )
     diag = math.sqrt(3.0) * extent
     k_att = sep.k_att if sep.k_att is not None else params.k_att
     k_rep = sep.k_rep if sep.k_rep is not None else params.k_att * diag * gap**3 / 8.0
@@ -188,7 +208,7 @@ def simulate(
     params = scenario.planner_params(**overrides).resolve(
         world.bounds.extent, world.clearance, strategy.default_vehicle
     )
-    sep = resolve_separation(scenario.separation, params, world.bounds.extent)
+    sep = resolve_separation(scenario.separation, params, world.bounds.extent, world.clearance)
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     fleet = scenario.fleet
     n = len(fleet)

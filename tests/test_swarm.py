@@ -1,0 +1,235 @@
+"""Fleets: interval forces, communication, moving obstacles, continuous collisions."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from apfplan import _kernels as K
+from apfplan import separation as S
+from apfplan.comms import Network, true_beliefs
+from apfplan.fleet import Comms, MovingObstacleSpec, Separation, UAVSpec
+from apfplan.moving import advance, initial_state
+from apfplan.result import Status
+from apfplan.scenario import Scenario
+from apfplan.schema import load_scenario
+from apfplan.swarm import InfeasibleSeparation, simulate
+from apfplan.world import Bounds
+
+D_MIN, D_MAX, D_COL, K_REP, K_ATT, CAP, FLOOR = 2.0, 6.0, 1.0, 3.0, 5.0, 15.0, 0.05
+
+
+def sep_vector(swirl: float = 0.0) -> np.ndarray:
+    return np.array([D_MIN, D_MAX, D_COL, K_REP, K_ATT, CAP, FLOOR, math.inf, swirl])
+
+
+@given(st.floats(0.0, 20.0))
+def test_interval_forces_zero_inside_and_signs_outside(d: float) -> None:
+    rep = float(S.repulsion_magnitude(d, D_MIN, D_COL, K_REP, FLOOR))
+    att = float(S.attraction_magnitude(d, D_MAX, K_ATT, CAP))
+    if D_MIN <= d <= D_MAX:
+        assert rep == 0.0 and att == 0.0
+    if d < D_MIN:
+        assert rep > 0.0 and att == 0.0
+    if d > D_MAX:
+        assert att > 0.0 and rep == 0.0 and att <= CAP
+
+
+@pytest.mark.parametrize("at", [D_MIN, D_MAX])
+def test_interval_forces_continuous_at_the_ends(at: float) -> None:
+    for fn in (
+        lambda d: S.repulsion_magnitude(d, D_MIN, D_COL, K_REP, FLOOR),
+        lambda d: S.attraction_magnitude(d, D_MAX, K_ATT, CAP),
+    ):
+        assert float(fn(at - 1e-9)) == pytest.approx(float(fn(at + 1e-9)), abs=1e-6)
+
+
+@given(st.floats(1.01, 1.99), st.floats(0.001, 0.5))
+def test_repulsion_grows_as_uavs_close(d: float, dd: float) -> None:
+    closer = max(d - dd, 1.0)
+    a = S.repulsion_magnitude(closer, D_MIN, D_COL, K_REP, FLOOR)
+    assert a >= S.repulsion_magnitude(d, D_MIN, D_COL, K_REP, FLOOR)
+
+
+@settings(max_examples=40)
+@given(st.integers(0, 10_000), st.integers(2, 6))
+def test_compiled_interval_force_matches_reference(seed: int, n: int) -> None:
+    rng = np.random.default_rng(seed)
+    others = rng.uniform(-8, 8, (n, 3))
+    p = others[0]
+    pull = rng.random(n) < 0.5
+    valid = np.ones(n, dtype=bool)
+    goal = np.array([100.0, 0, 0])  # far: no fading of the pull
+    got = K.interval_force(0, p, goal, others, valid, valid, pull, sep_vector())
+    ref = S.interval_force(p, others[1:], pull[1:], D_MIN, D_MAX, D_COL, K_REP, K_ATT, CAP, FLOOR)
+    assert np.allclose(got, ref, rtol=1e-9, atol=1e-9)
+
+
+def test_mst_neighbours_match_scipy() -> None:
+    rng = np.random.default_rng(2)
+    pts = rng.uniform(0, 50, (12, 3))
+    bp, valid, fly = true_beliefs(pts, np.ones(12, dtype=bool), np.ones(12, dtype=bool))
+    attr = K.mst_neighbours(pts, bp, valid, fly, np.ones(12, dtype=bool))
+    assert np.array_equal(attr, S.mst_adjacency(pts))
+
+
+@given(st.lists(st.floats(-5, 5), min_size=12, max_size=12))
+def test_closest_approach_is_exact(v: list[float]) -> None:
+    a0, a1, b0, b1 = (np.array(v[i : i + 3]) for i in range(0, 12, 3))
+    t = np.linspace(0, 1, 4001)[:, None]
+    sampled = np.min(np.linalg.norm((a0 + t * (a1 - a0)) - (b0 + t * (b1 - b0)), axis=1))
+    exact = float(S.closest_approach(a0, a1, b0, b1)[0])
+    assert exact <= sampled + 1e-12 and sampled - exact < 1e-3
+    dmin, *_ = K.pair_separation(np.stack([a0, b0]), np.stack([a1, b1]), np.ones(2, bool), 1, 0.5)
+    assert dmin == pytest.approx(exact, abs=1e-12)
+
+
+def fleet(starts: list, goals: list, **kw: object) -> Scenario:  # type: ignore[type-arg]
+    uavs = tuple(UAVSpec(tuple(s), tuple(g)) for s, g in zip(starts, goals, strict=True))
+    return Scenario(
+        "test-fleet",
+        Bounds((0, 0, 0), (20, 20, 10)),
+        uavs[0].start,
+        uavs[0].goal,
+        0.2,
+        (),
+        uavs=uavs,
+        separation=kw.pop("separation", Separation(1.5, 6.0)),  # type: ignore[arg-type]
+        **kw,  # type: ignore[arg-type]
+    )
+
+
+def test_crossing_traffic_resolves_without_contact() -> None:
+    sc = load_scenario("crossing")
+    for seed in range(3):
+        r = simulate(sc, seed=seed)
+        assert all(s is Status.REACHED for s in r.statuses), seed
+        assert r.metrics.uav_collisions == 0
+        assert r.metrics.min_separation > r.separation.collision
+
+
+def test_head_on_pair_passes() -> None:
+    sc = fleet([[1, 10, 5], [19, 10, 5]], [[19, 10, 5], [1, 10, 5]])
+    r = simulate(sc, seed=0)
+    assert all(s is Status.REACHED for s in r.statuses)
+    assert r.metrics.min_separation > r.separation.collision
+
+
+def test_too_tight_an_interval_is_an_input_error() -> None:
+    sc = fleet(
+        [[1, 10, 5], [19, 10, 5]], [[19, 10, 5], [1, 10, 5]], separation=Separation(1.0, 6.0)
+    )
+    with pytest.raises(InfeasibleSeparation, match="raise d_min"):
+        simulate(sc, seed=0)
+
+
+def test_perfect_comms_match_centralised() -> None:
+    sc = load_scenario("crossing")
+    moving = (MovingObstacleSpec("sphere", (10, 5, 5), (0.5, 0.2, 0), radius=0.6),)
+    base = Scenario(**{**sc.__dict__, "moving_obstacles": moving, "comms": None})
+    perfect = Scenario(**{**base.__dict__, "comms": Comms()})
+    a, b = simulate(base, seed=3), simulate(perfect, seed=3)
+    assert a.positions.tobytes() == b.positions.tobytes()
+    assert a.statuses == b.statuses
+
+
+def test_lossy_comms_are_reproducible_and_seed_dependent() -> None:
+    sc = load_scenario("crossing")
+    lossy = Scenario(**{**sc.__dict__, "comms": Comms(rate_hz=5, latency_s=0.2, loss=0.5)})
+    a, b, c = simulate(lossy, seed=1), simulate(lossy, seed=1), simulate(lossy, seed=2)
+    assert a.positions.tobytes() == b.positions.tobytes()
+    assert a.positions.tobytes() != c.positions.tobytes()
+
+
+def test_uav_beyond_comms_range_has_no_effect() -> None:
+    # two UAVs on parallel lines 15 m apart (> d_max): without comms range they would pull
+    starts, goals = [[1, 2, 5], [1, 17, 5]], [[19, 2, 5], [19, 17, 5]]
+    far = fleet(starts, goals, comms=Comms(range=5.0))
+    solo = fleet(starts[:1], goals[:1], comms=Comms(range=5.0))
+    joined = fleet(starts, goals)
+    a, b, c = simulate(far, seed=0), simulate(solo, seed=0), simulate(joined, seed=0)
+    n = min(len(a.times), len(b.times))
+    assert np.array_equal(a.positions[:n, 0], b.positions[:n, 0])
+    assert not np.array_equal(
+        c.positions[: min(n, len(c.times)), 0], b.positions[: min(n, len(c.times)), 0]
+    )
+
+
+def test_network_delivers_with_latency_and_drops_stale() -> None:
+    net = Network(Comms(rate_hz=10, latency_s=0.1), 2, 0.05)
+    rng = np.random.default_rng(0)
+    p = np.array([[0.0, 0, 0], [1.0, 0, 0]])
+    v = np.array([[1.0, 0, 0], [0.0, 1, 0]])
+    fly = np.ones(2, bool)
+    net.exchange(0.0, p, v, fly, fly, rng)
+    assert not net.beliefs(0.0)[1].any()  # nothing has arrived yet
+    net.exchange(0.05, p + 0.05 * v, v, fly, fly, rng)
+    net.exchange(0.1, p + 0.1 * v, v, fly, fly, rng)
+    pos, valid, _ = net.beliefs(0.1)
+    assert valid[0, 1] and valid[1, 0] and not valid[0, 0]
+    # sent at t = 0, extrapolated at constant velocity to t = 0.1
+    assert np.allclose(pos[0, 1], p[1] + 0.1 * v[1])
+    assert not net.beliefs(10.0)[1].any()
+
+
+def test_moving_obstacles_stay_in_bounds_and_are_seeded() -> None:
+    b = Bounds((0, 0, 0), (10, 10, 10))
+    specs = (
+        MovingObstacleSpec("sphere", (5, 5, 5), (3, 1, 0), radius=1.0, turn_interval=0.5),
+        MovingObstacleSpec("box", (2, 2, 2), (0, 2, 0), half=(0.5, 0.5, 0.5), motion="linear"),
+        MovingObstacleSpec("sphere", (0, 0, 0), (1, 0, 0), radius=0.5, motion="path",
+                           path=((1, 1, 1), (9, 1, 1))),
+    )  # fmt: skip
+
+    def run(seed: int) -> np.ndarray:
+        rng = np.random.default_rng(seed)
+        st_ = initial_state(specs)
+        out = []
+        for _ in range(400):
+            st_ = advance(st_, specs, b, 0.05, rng)
+            out.append(st_.center.copy())
+            ext = st_.half + st_.rounding[:, None]
+            assert np.all(st_.center - ext >= -1e-9) and np.all(st_.center + ext <= 10 + 1e-9)
+            assert np.allclose(np.linalg.norm(st_.velocity, axis=1), [s.speed for s in specs])
+        return np.array(out)
+
+    a, b2 = run(0), run(0)
+    assert np.array_equal(a, b2) and not np.array_equal(a, run(1))
+    assert np.all(np.abs(a[:, 2, 1] - 1.0) < 1e-12)  # the scripted one stays on its path
+
+
+def test_moving_obstacle_hit_is_detected_continuously() -> None:
+    # with dt = 0.5 s the sphere jumps 2 m a step and straddles the UAV's line: at the
+    # samples (t = 2.0 and 2.5 s) they are 0.62 m apart, in between they meet
+    moving = (MovingObstacleSpec("sphere", (5.5, 19, 5), (0, -4.0, 0), radius=0.5,
+                                 motion="linear"),)  # fmt: skip
+    sc = fleet([[1, 10, 5]], [[19, 10, 5]], moving_obstacles=moving, separation=None)
+    r = simulate(sc, seed=0, k_rep=0.0, dt=0.5, speed=2.0)  # no repulsion: it must be hit
+    assert r.statuses[0] is Status.COLLIDED and r.metrics.moving_collisions == 1
+    # hit during the step from t = 2.0 s: the UAV stays where it was at 2.0 s
+    assert r.times[-1] == pytest.approx(2.5)
+    assert np.array_equal(r.positions[-1, 0], r.positions[-2, 0])
+
+
+@settings(max_examples=12)
+@given(st.integers(0, 10_000))
+def test_random_fleets_keep_apart_with_perfect_comms(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 6))
+    starts: list[np.ndarray] = []
+    while len(starts) < n:
+        s = np.array([1.0, rng.uniform(1, 19), rng.uniform(2, 8)])
+        if all(np.linalg.norm(s - q) >= 1.5 for q in starts):
+            starts.append(s)
+    goals = [np.array([19.0, *rng.permutation([q[1] for q in starts])[:1], q[2]]) for q in starts]
+    # goals: the starts mirrored and shuffled, so straight lines cross
+    ys = rng.permutation([q[1] for q in starts])
+    goals = [np.array([19.0, y, q[2]]) for y, q in zip(ys, starts, strict=True)]
+    sc = fleet([s.tolist() for s in starts], [g.tolist() for g in goals], comms=Comms())
+    r = simulate(sc, seed=seed)
+    assert r.metrics.uav_collisions == 0, f"reproduce: seed={seed}"
+    assert r.metrics.min_separation > r.separation.collision, f"reproduce: seed={seed}"
