@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.sparse.csgraph import minimum_spanning_tree
 
 from apfplan import _kernels as K
 from apfplan import separation as S
@@ -58,23 +59,32 @@ def test_repulsion_grows_as_uavs_close(d: float, dd: float) -> None:
 @settings(max_examples=40)
 @given(st.integers(0, 10_000), st.integers(2, 6))
 def test_compiled_interval_force_matches_reference(seed: int, n: int) -> None:
+    # reference: repulsion + RNG-edge pull (no swirl, goal far away)
     rng = np.random.default_rng(seed)
     others = rng.uniform(-8, 8, (n, 3))
     p = others[0]
-    pull = rng.random(n) < 0.5
     valid = np.ones(n, dtype=bool)
+    pull = S.rng_adjacency(others)[0]
     goal = np.array([100.0, 0, 0])  # far: no fading of the pull
-    got = K.interval_force(0, p, goal, others, valid, valid, pull, sep_vector())
+    got = K.interval_force(0, p, goal, others, valid, valid, sep_vector())
     ref = S.interval_force(p, others[1:], pull[1:], D_MIN, D_MAX, D_COL, K_REP, K_ATT, CAP, FLOOR)
     assert np.allclose(got, ref, rtol=1e-9, atol=1e-9)
 
 
-def test_mst_neighbours_match_scipy() -> None:
-    rng = np.random.default_rng(2)
-    pts = rng.uniform(0, 50, (12, 3))
-    bp, valid, fly = true_beliefs(pts, np.ones(12, dtype=bool), np.ones(12, dtype=bool))
-    attr = K.mst_neighbours(pts, bp, valid, fly, np.ones(12, dtype=bool))
-    assert np.array_equal(attr, S.mst_adjacency(pts))
+@given(st.integers(0, 10_000), st.integers(2, 14))
+def test_rng_edges_match_reference_and_contain_the_mst(seed: int, n: int) -> None:
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(0, 50, (n, 3))
+    ones = np.ones(n, dtype=bool)
+    bp, valid, fly = true_beliefs(pts, ones, ones)
+    ref = S.rng_adjacency(pts)
+    for i in range(n):
+        for j in range(n):
+            if i != j:
+                d = float(np.linalg.norm(pts[i] - pts[j]))
+                assert K.rng_edge(i, j, pts[i], bp[i], valid[i], fly[i], d) == ref[i, j]
+    tree = minimum_spanning_tree(np.linalg.norm(pts[:, None] - pts[None], axis=2)).toarray() > 0
+    assert np.all(ref[tree | tree.T])
 
 
 @given(st.lists(st.floats(-5, 5), min_size=12, max_size=12))

@@ -18,13 +18,20 @@ from numba import njit
 _EPS = 1e-12
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True)
 def sd_grad_point(p, center, half, rounding, radial):
     """Signed distance (K,) and outward gradient (K, 3) of one point to K shapes, m."""
-    k = center.shape[0]
+    return sd_grad_idx(p, center, half, rounding, radial, np.arange(center.shape[0]))
+
+
+@njit(cache=True)
+def sd_grad_idx(p, center, half, rounding, radial, idx):
+    """Signed distance and gradient of one point to the shapes ``idx`` (K,), m."""
+    k = idx.shape[0]
     d = np.empty(k)
     g = np.empty((k, 3))
-    for i in range(k):
+    for ii in range(k):
+        i = idx[ii]
         ux = p[0] - center[i, 0]
         uy = p[1] - center[i, 1]
         uz = p[2] - center[i, 2]
@@ -46,7 +53,7 @@ def sd_grad_point(p, center, half, rounding, radial):
         p0, p1, p2 = max(q0, 0.0), max(q1, 0.0), max(q2, 0.0)
         outside = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
         qmax = max(q0, max(q1, q2))
-        d[i] = outside + min(qmax, 0.0) - rounding[i]
+        d[ii] = outside + min(qmax, 0.0) - rounding[i]
         if outside > _EPS:
             g0, g1, g2 = p0 / outside, p1 / outside, p2 / outside
         else:
@@ -62,12 +69,12 @@ def sd_grad_point(p, center, half, rounding, radial):
         g1 *= s1
         g2 *= s2
         if radial[i]:
-            g[i, 0] = g0 * dirx
-            g[i, 1] = g0 * diry
+            g[ii, 0] = g0 * dirx
+            g[ii, 1] = g0 * diry
         else:
-            g[i, 0] = g0
-            g[i, 1] = g1
-        g[i, 2] = g2
+            g[ii, 0] = g0
+            g[ii, 1] = g1
+        g[ii, 2] = g2
     return d, g
 
 
@@ -330,6 +337,13 @@ def _rep_mag(d, k_rep, radius, floor):
 
 
 @njit(cache=True)
+def _dist(a, b):
+    """|a - b| for 3-vectors, without allocating a temporary."""
+    e0, e1, e2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
+    return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+
+
+@njit(cache=True)
 def _norm3(x):
     return math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
 
@@ -465,7 +479,7 @@ def uav_advance(
     attractor = ATT[i].copy()
     w0, w1 = wp_off[i], wp_off[i + 1]
     nwp = w1 - w0
-    if _norm3(p - CACHE[i]) > skin:
+    if _dist(p, CACHE[i]) > skin:
         CACHE[i] = p
         near = obstacles_near_point(p, center, brad, influence + clearance + skin)
         NCAND[i] = near.shape[0]
@@ -477,7 +491,7 @@ def uav_advance(
     rep = np.zeros(3)
     d = np.empty(0)
     if nc > 0:
-        d, g = sd_grad_point(p, center[cand], half[cand], rounding[cand], radial[cand])
+        d, g = sd_grad_idx(p, center, half, rounding, radial, cand)
         for j in range(nc):
             d[j] -= clearance
             dmin = min(dmin, d[j])
@@ -493,7 +507,7 @@ def uav_advance(
             rep += _rep_mag(ed[j], k_rep, rho0, floor) * en[j]
     if improved:
         if nc + ne > 0:
-            r = min(_norm3(p - goal) / prm[P_SHIELD], 1.0)
+            r = min(_dist(p, goal) / prm[P_SHIELD], 1.0)
             force = (_eta(dmin, rho0) * k_att) * (attractor - p) + (r * r) * rep
         else:
             force = k_att * (attractor - p)
@@ -521,14 +535,14 @@ def uav_advance(
     seg = p_new - p
     t = min(max(((goal - p) @ seg) / (seg @ seg), 0.0), 1.0)
     closest = p + t * seg
-    if _norm3(goal - closest) <= prm[P_GOAL_TOL]:
+    if _dist(goal, closest) <= prm[P_GOAL_TOL]:
         return REACHED, closest, heading
     p = p_new
     following = FOLLOW[i]
     wp = WP[i]
     last = LAST[i]
     if guided and following:
-        while wp < nwp - 1 and _norm3(wps[w0 + wp] - p) < prm[P_REACH_WP]:
+        while wp < nwp - 1 and _dist(wps[w0 + wp], p) < prm[P_REACH_WP]:
             wp += 1
             last = k1
         attractor = wps[w0 + wp].copy()
@@ -548,7 +562,7 @@ def uav_advance(
             following = False
             attractor = goal.copy()
     hs = HIST.shape[1]
-    HIST[i, k1 % hs] = _norm3(attractor - p)
+    HIST[i, k1 % hs] = _dist(attractor, p)
     code = FLYING
     if k1 - last >= window:
         progress = HIST[i, (k1 - window) % hs] - HIST[i, k1 % hs]
@@ -563,7 +577,7 @@ def uav_advance(
                     best = 0
                     bestd = np.inf
                     for j in range(nwp):
-                        dd = _norm3(wps[w0 + j] - p)
+                        dd = _dist(wps[w0 + j], p)
                         if dd < bestd:
                             bestd = dd
                             best = j
@@ -571,7 +585,7 @@ def uav_advance(
                     following = True
                 attractor = wps[w0 + wp].copy()
                 last = k1
-                HIST[i, k1 % hs] = _norm3(attractor - p)
+                HIST[i, k1 % hs] = _dist(attractor, p)
     FOLLOW[i] = following
     WP[i] = wp
     LAST[i] = last
@@ -599,7 +613,7 @@ def new_uav_state(starts, goals, n_shapes, window):
     ESC = np.zeros(n, dtype=np.intp)
     HIST = np.empty((n, window + 1))
     for i in range(n):
-        HIST[i, 0] = _norm3(goals[i] - starts[i])
+        HIST[i, 0] = _dist(goals[i], starts[i])
     CACHE = np.full((n, 3), np.inf)
     CAND = np.zeros((n, max(n_shapes, 1)), dtype=np.intp)
     NCAND = np.zeros(n, dtype=np.intp)
@@ -686,57 +700,25 @@ N_SEP = 9
 
 
 @njit(cache=True)
-def mst_neighbours(P, BP, BVALID, BFLY, flying):
-    """ATTR (N, N): ATTR[i, j] when j is a neighbour of i in the MST that i computes
-    from its own position and its beliefs of the other UAVs still flying (Prim, O(n^2))."""
-    n = P.shape[0]
-    attr = np.zeros((n, n), dtype=np.bool_)
-    idx = np.empty(n, dtype=np.intp)
-    pts = np.empty((n, 3))
-    for i in range(n):
-        if not flying[i]:
+def rng_edge(i, j, p, others, valid, fly, d_ij):
+    """True when (i, j) is an edge of the relative neighbourhood graph of the flying UAVs
+    as i sees them: no flying k is closer than ``d_ij`` to both ``p`` and ``others[j]``."""
+    for k in range(others.shape[0]):
+        if k in (i, j) or not (valid[k] and fly[k]):
             continue
-        m = 0
-        idx[m] = i
-        pts[m] = P[i]
-        m += 1
-        for j in range(n):
-            if j != i and BVALID[i, j] and BFLY[i, j]:
-                idx[m] = j
-                pts[m] = BP[i, j]
-                m += 1
-        if m < 2:
-            continue
-        in_tree = np.zeros(m, dtype=np.bool_)
-        best = np.full(m, np.inf)
-        parent = np.full(m, -1, dtype=np.intp)
-        best[0] = 0.0
-        for _ in range(m):
-            u = -1
-            bu = np.inf
-            for v in range(m):
-                if not in_tree[v] and best[v] < bu:
-                    bu = best[v]
-                    u = v
-            in_tree[u] = True
-            if parent[u] == 0:  # an MST edge incident to i itself
-                attr[i, idx[u]] = True
-            for v in range(m):
-                if not in_tree[v]:
-                    dv = _norm3(pts[u] - pts[v])
-                    if dv < best[v]:
-                        best[v] = dv
-                        parent[v] = u
-    return attr
+        if _dist(p, others[k]) < d_ij and _dist(others[j], others[k]) < d_ij:
+            return False
+    return True
 
 
 @njit(cache=True)
-def interval_force(i, p, goal, others, valid, fly, attr, sep):
+def interval_force(i, p, goal, others, valid, fly, sep):
     """Inter-UAV force (3,) on UAV ``i`` at ``p`` from its beliefs ``others`` (N, 3).
 
     Repulsion below d_min (plus ``swirl`` times as much turning about the vertical, so
     that both UAVs of a pair circle the same way and head-on or crossing pairs pass);
-    attraction beyond d_max towards MST neighbours (``attr``) still flying (``fly``),
+    attraction beyond d_max towards relative-neighbourhood-graph neighbours still
+    flying (``fly``): j pulls i when no third flying UAV k is closer than d_ij to both,
     capped and faded within d_max of the own goal. Zero inside [d_min, d_max].
     """
     d_min, d_max, d_col = sep[S_DMIN], sep[S_DMAX], sep[S_DCOL]
@@ -744,24 +726,26 @@ def interval_force(i, p, goal, others, valid, fly, attr, sep):
     swirl = sep[S_SWIRL]
     # the pull fades within d_max of the own goal: with the cap at k_att d_max / 2 the
     # goal's attraction k_att d_g then always exceeds it, so no UAV is held off its goal
-    r = min(_norm3(p - goal) / d_max, 1.0)
+    r = min(_dist(p, goal) / d_max, 1.0)
     out = np.zeros(3)
     for j in range(others.shape[0]):
         if j == i or not valid[j]:
             continue
-        rel = p - others[j]
-        dist = _norm3(rel)
+        rx, ry, rz = p[0] - others[j, 0], p[1] - others[j, 1], p[2] - others[j, 2]
+        dist = math.sqrt(rx * rx + ry * ry + rz * rz)
         if dist <= 1e-12:
             continue
         if dist < d_min:
             g = max(dist - d_col, sep[S_FLOOR])
             mag = 2.0 * sep[S_KREP] * (1.0 / g - 1.0 / g_full) / (g * g) / dist
-            out[0] += mag * (rel[0] - swirl * rel[1])
-            out[1] += mag * (rel[1] + swirl * rel[0])
-            out[2] += mag * rel[2]
-        elif attr[j] and fly[j] and dist > d_max:
+            out[0] += mag * (rx - swirl * ry)
+            out[1] += mag * (ry + swirl * rx)
+            out[2] += mag * rz
+        elif fly[j] and dist > d_max and rng_edge(i, j, p, others, valid, fly, dist):
             mag = min(sep[S_KATT] * (dist - d_max), sep[S_CAP]) * r * r / dist
-            out -= mag * rel
+            out[0] -= mag * rx
+            out[1] -= mag * ry
+            out[2] -= mag * rz
     return out
 
 
@@ -799,7 +783,6 @@ def fleet_step(
     BP,
     BVALID,
     BFLY,
-    ATTR,
     sep,
 ):
     """One step of every flying UAV; returns (codes (N,), P_new (N, 3), H_new, hit_moving).
@@ -837,7 +820,7 @@ def fleet_step(
                     en[ne] = gm[m]
                     ne += 1
         # the safe interval, from what i believes of the others
-        extra = interval_force(i, p, goals[i], BP[i], BVALID[i], BFLY[i], ATTR[i], sep)
+        extra = interval_force(i, p, goals[i], BP[i], BVALID[i], BFLY[i], sep)
         code, p_new, heading = uav_advance(
             i,
             k,
@@ -870,7 +853,7 @@ def fleet_step(
         )
         if code in (FLYING, REACHED, STUCK):
             for m in range(nm):
-                moved = _norm3(mc1[m] - mc0[m])
+                moved = _dist(mc1[m], mc0[m])
                 a = p - mc0[m]
                 b = p_new - mc1[m]
                 if _norm3(a) - m_brad[m] > clearance + step_len + moved:
@@ -906,15 +889,18 @@ def pair_separation(P0, P1, present, d_min, d_col):
         for j in range(i + 1, n):
             if not present[j]:
                 continue
-            r0 = P0[i] - P0[j]
-            dr = (P1[i] - P1[j]) - r0
-            den = dr @ dr
+            r0x, r0y, r0z = P0[i, 0] - P0[j, 0], P0[i, 1] - P0[j, 1], P0[i, 2] - P0[j, 2]
+            drx = P1[i, 0] - P1[j, 0] - r0x
+            dry = P1[i, 1] - P1[j, 1] - r0y
+            drz = P1[i, 2] - P1[j, 2] - r0z
+            den = drx * drx + dry * dry + drz * drz
             t = 0.0
             if den > 1e-300:
-                t = min(max(-(r0 @ dr) / den, 0.0), 1.0)
-            dist = _norm3(r0 + t * dr)
+                t = min(max(-(r0x * drx + r0y * dry + r0z * drz) / den, 0.0), 1.0)
+            ex, ey, ez = r0x + t * drx, r0y + t * dry, r0z + t * drz
+            dist = math.sqrt(ex * ex + ey * ey + ez * ez)
             dmin = min(dmin, dist)
-            d_end = _norm3(P1[i] - P1[j])
+            d_end = _dist(P1[i], P1[j])
             nearest[i] = min(nearest[i], d_end)
             nearest[j] = min(nearest[j], d_end)
             if dist < d_min:

@@ -7,12 +7,15 @@ compiled step (``_kernels.fleet_step``), and ``tests/test_swarm.py`` checks both
   beyond the hard collision distance ``d_c`` and ``G = d_min - d_c``; the force
   ``2 k_rep (1/g - 1/G) / g^2`` grows as the UAVs close (capped at ``g = floor``) and
   vanishes at ``d_min``.
-* Attraction beyond ``d_max``, only on the edges of a minimum spanning tree (MST) of the
-  UAVs still flying: a spring ``k_att (d - d_max)``, capped at ``cap``, zero at ``d_max``.
-  The MST is the cheapest graph that keeps the fleet connected: pulling along its edges
-  keeps every UAV within reach of the group, while a fleet spread wider than ``d_max``
-  does not collapse (every-pair attraction would pull a 10 x 10 grid into a ball, and
-  nearest-neighbour attraction lets two clusters drift apart).
+* Attraction beyond ``d_max``, only on the edges of the relative neighbourhood graph
+  (RNG) of the UAVs still flying: i and j are neighbours when no third UAV is closer
+  than ``d_ij`` to both. A spring ``k_att (d - d_max)``, capped at ``cap``, zero at
+  ``d_max``. The RNG contains the minimum spanning tree, so pulling along its edges keeps
+  the fleet connected, yet it is sparse (a UAV's long links are cut by any UAV between
+  them), so a fleet spread wider than ``d_max`` does not collapse: every-pair attraction
+  would pull a 10 x 10 grid into a ball, and nearest-neighbour attraction lets two
+  clusters drift apart. Each UAV decides its own edges from its beliefs by that local
+  test, with no global tree to agree on.
 * Nothing inside ``[d_min, d_max]``.
 """
 
@@ -20,7 +23,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.sparse.csgraph import minimum_spanning_tree
 
 from apfplan.geometry import FloatArray
 
@@ -49,29 +51,24 @@ def attraction_magnitude(d: ArrayLike, d_max: float, k_att: float, cap: float) -
     return np.where(d > d_max, np.minimum(k_att * (d - d_max), cap), 0.0)
 
 
-def mst_adjacency(points: ArrayLike, active: ArrayLike | None = None) -> NDArray[np.bool_]:
-    """Symmetric (N, N) adjacency of a Euclidean minimum spanning tree over ``active`` points.
+def rng_adjacency(points: ArrayLike, active: ArrayLike | None = None) -> NDArray[np.bool_]:
+    """Symmetric (N, N) adjacency of the relative neighbourhood graph of ``active`` points.
 
-    Inactive points have no edges. Ties are broken by index (scipy's algorithm).
+    (i, j) is an edge when no other active k has ``max(d_ik, d_jk) < d_ij``.
 
-    >>> mst_adjacency([[0, 0, 0], [1, 0, 0], [3, 0, 0]]).astype(int).tolist()
+    >>> rng_adjacency([[0, 0, 0], [1, 0, 0], [3, 0, 0]]).astype(int).tolist()
     [[0, 1, 0], [1, 0, 1], [0, 1, 0]]
     """
     p = np.asarray(points, dtype=np.float64)
     n = len(p)
     act = np.ones(n, dtype=bool) if active is None else np.asarray(active, dtype=bool)
-    adj = np.zeros((n, n), dtype=bool)
-    idx = np.flatnonzero(act)
-    if len(idx) < 2:
-        return adj
-    q = p[idx]
-    dist = np.linalg.norm(q[:, None] - q[None], axis=2)
-    # coincident points would read as "no edge" in a sparse matrix: nudge them
-    dist = np.where(dist > 0, dist, 1e-300) * (1 - np.eye(len(q)))
-    tree = minimum_spanning_tree(dist).toarray() > 0
-    sub = tree | tree.T
-    adj[np.ix_(idx, idx)] = sub
-    return adj
+    dist = np.linalg.norm(p[:, None] - p[None], axis=2)
+    # witness[i, j, k]: k is closer than d_ij to both i and j
+    witness = np.maximum(dist[:, None, :], dist[None, :, :]) < dist[:, :, None]
+    witness &= act[None, None, :]
+    adj = ~witness.any(axis=2) & act[:, None] & act[None, :]
+    np.fill_diagonal(adj, False)
+    return np.asarray(adj, dtype=bool)
 
 
 def interval_force(
@@ -88,7 +85,7 @@ def interval_force(
 ) -> FloatArray:
     """Resultant inter-UAV force (3,) on a UAV at ``p`` from ``others`` (K, 3).
 
-    ``pull`` (K,) marks the others that may attract it (its MST neighbours still flying).
+    ``pull`` (K,) marks the others that may attract it (its RNG neighbours still flying).
 
     >>> interval_force([0, 0, 0], [[1.5, 0, 0], [10, 0, 0]], [False, True],
     ...                2.0, 6.0, 1.0, 1.0, 1.0, 100.0, 0.01).tolist()

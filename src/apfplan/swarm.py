@@ -267,7 +267,6 @@ def simulate(
         ]
     )
     network = Network(scenario.comms, n, dt) if scenario.comms is not None else None
-    topology_steps = max(1, round(0.5 / dt))  # MST neighbours re-chosen every 0.5 s
 
     pos_log = [P.copy()]
     vel_log = [np.where(flying[:, None], speed * H, 0.0)]
@@ -276,7 +275,6 @@ def simulate(
     min_sep, violations, hits, obstacle_hits, moving_hits = math.inf, 0, 0, 0, 0
     in_interval = np.zeros(n)
     fly_count = np.zeros(n)
-    attr = np.zeros((n, n), dtype=bool)
     uav_steps = 0
     t_sim = time.perf_counter()
     k = 0
@@ -291,15 +289,13 @@ def simulate(
                 t, P, np.where(flying[:, None], speed * H, 0.0), flying, alive, comms_rng
             )
             bp, bvalid, bfly = network.beliefs(t)
-        if k % topology_steps == 0:
-            attr = K.mst_neighbours(P, bp, bvalid, bfly, flying)
         mnext = advance(mstate, specs, world.bounds, dt, moving_rng)
         codes, p_new, h_new, hit_moving = K.fleet_step(
             k, P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND, flying,
             goals, wps, wp_off, shapes.center, shapes.half, shapes.rounding, shapes.radial,
             brad, lo, hi, float(world.clearance), prm,
             mstate.center, mnext.center, mstate.half, mstate.rounding,
-            bp, bvalid, bfly, attr, sep_vec,
+            bp, bvalid, bfly, sep_vec,
         )  # fmt: skip
         uav_steps += int(flying.sum())
         moved = flying & np.isin(codes, (K.FLYING, K.REACHED, K.STUCK)) & ~hit_moving
