@@ -16,10 +16,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from apfplan.errors import ScenarioError
+from apfplan.fleet import MOTIONS, Comms, Motion, MovingObstacleSpec, Sensing, Separation, UAVSpec
 from apfplan.geometry import segment_distance
 from apfplan.scenario import Scenario
 from apfplan.schema import builtin_names, load_scenario, parse_scenario, save_scenario
-from apfplan.world import World
+from apfplan.world import Bounds, World
 
 VALID: dict[str, Any] = {
     "name": "unit",
@@ -144,6 +145,13 @@ CASES: list[tuple[str, Any, str, tuple[str, ...]]] = [
     ("null-for-number", lambda d: d.update(clearance=None), "clearance", ("number", "null")),
     ("quoted-number", lambda d: d.update(clearance="0.5"), "clearance", ("remove the quotes",)),
     ("vector-not-list", lambda d: d.update(goal=9), "goal", ("list of 3 numbers",)),
+    ("start-null", lambda d: d.update(start=None), "start", ("list of 3 numbers", "null")),
+    (
+        "start-and-uavs",
+        lambda d: d.update(uavs=[{"start": [1, 1, 1], "goal": [9, 9, 9]}]),
+        "start",
+        ("either start and goal", "or uavs", "not both"),
+    ),
     ("vector-too-short", lambda d: d["bounds"].update(min=[0, 0]), "bounds.min", ("3", "got 2")),
     ("vector-too-long", lambda d: d.update(start=[1, 1, 1, 1]), "start", ("3", "got 4")),
     (
@@ -339,7 +347,16 @@ def test_save_refuses_unknown_extension(tmp_path: Path) -> None:
 
 
 def test_builtin_names() -> None:
-    assert set(builtin_names()) == {"paper", "sealed", "forest-20", "forest-60", "forest-150"}
+    assert set(builtin_names()) == {
+        "paper",
+        "sealed",
+        "crossing",
+        "forest-20",
+        "forest-60",
+        "forest-150",
+        "swarm-demo",
+        "swarm-large",
+    }
 
 
 @pytest.mark.parametrize("builtin", builtin_names())
@@ -347,6 +364,7 @@ def test_builtin_loads_with_free_endpoints(builtin: str) -> None:
     s = load_scenario(builtin)
     assert s.source == f"builtin:{builtin}"
     assert s.world.points_free([s.start, s.goal]).all()
+    assert s.world.points_free([p for u in s.fleet for p in (u.start, u.goal)]).all()
     assert s.meta
 
 
@@ -396,3 +414,621 @@ def test_sealed_start_is_enclosed() -> None:
     ends = s.start_array + 2.0 * directions  # beyond the shell (outer half-size 1.2 m)
     starts = np.tile(s.start_array, (len(ends), 1))
     assert not s.world.segments_free(starts, ends).any()
+
+
+# --------------------------------------------------------------------------- fleets
+
+FLEET: dict[str, Any] = {
+    "name": "fleet",
+    "bounds": {"min": [0, 0, 0], "max": [20, 20, 10]},
+    "clearance": 0.2,
+    "obstacles": [{"type": "sphere", "center": [10, 10, 5], "radius": 1.0}],
+    "uavs": [
+        {"start": [1, 1, 2], "goal": [18, 18, 5]},
+        {"start": [1, 3, 2], "goal": [18, 16, 5]},
+        {"start": [1, 5, 2], "goal": [18, 14, 5]},
+        {"start": [1, 7, 2], "goal": [18, 12, 5]},
+    ],
+    "separation": {"d_min": 1.0, "d_max": 6.0, "collision": 0.4, "k_rep": 2.0, "k_att": 0.5},
+    "moving_obstacles": [
+        {"type": "sphere", "center": [10, 14, 5], "radius": 0.8, "velocity": [0.5, 0, 0]},
+        {
+            "type": "box",
+            "min": [4, 8, 0],
+            "max": [5, 9, 3],
+            "velocity": [0, 0.3, 0],
+            "motion": "linear",
+        },
+        {
+            "type": "sphere",
+            "radius": 0.5,
+            "velocity": [1, 0, 0],
+            "motion": "path",
+            "path": [[2, 12, 2], [8, 12, 2], [8, 18, 2]],
+        },
+        {
+            "type": "sphere",
+            "center": [3, 16, 3],
+            "radius": 0.5,
+            "velocity": [1, 0, 0],
+            "motion": "random",
+            "turn_interval": 1.5,
+        },
+        {"type": "box", "center": [15, 3, 5], "half": [0.5, 0.5, 0.5], "velocity": [0, 0, 0.2]},
+    ],
+    "sensing": {"range": 5.0},
+    "comms": {"rate_hz": 10, "latency_s": 0.1, "loss": 0.05, "range": 30.0},
+    "seed": 0,
+}
+
+
+def uav(k: int) -> Any:
+    return lambda d: d["uavs"][k]
+
+
+def mo(k: int) -> Any:
+    return lambda d: d["moving_obstacles"][k]
+
+
+def test_fleet_loads(tmp_path: Path) -> None:
+    s = load_scenario(dump(tmp_path, FLEET, "yaml"))
+    assert s.is_fleet and len(s.uavs) == 4 and s.fleet == s.uavs
+    assert s.uavs[1] == UAVSpec((1, 3, 2), (18, 16, 5))
+    assert (s.start, s.goal) == (s.uavs[0].start, s.uavs[0].goal)
+    assert s.separation == Separation(1.0, 6.0, collision=0.4, k_rep=2.0, k_att=0.5)
+    assert s.sensing == Sensing(5.0)
+    assert s.comms == Comms(rate_hz=10.0, latency_s=0.1, loss=0.05, range=30.0)
+    assert isinstance(s.comms.rate_hz, float)
+    sphere, box, scripted, wander, centred = s.moving_obstacles
+    assert (sphere.kind, sphere.motion, sphere.turn_interval) == ("sphere", "random", 2.0)
+    assert sphere.center == (10.0, 14.0, 5.0) and sphere.radius == 0.8
+    assert (box.kind, box.motion) == ("box", "linear")
+    assert box.center == (4.5, 8.5, 1.5) and box.half == (0.5, 0.5, 1.5)
+    assert scripted.motion == "path" and scripted.center == (2.0, 12.0, 2.0)
+    assert scripted.path == ((2.0, 12.0, 2.0), (8.0, 12.0, 2.0), (8.0, 18.0, 2.0))
+    assert wander.turn_interval == 1.5
+    assert centred.center == (15.0, 3.0, 5.0) and centred.half == (0.5, 0.5, 0.5)
+
+
+def test_fleet_defaults(tmp_path: Path) -> None:
+    data = {k: FLEET[k] for k in ("name", "bounds")}
+    data["uavs"] = [FLEET["uavs"][0]]  # one UAV: separation may be left out
+    s = load_scenario(dump(tmp_path, data, "yaml"))
+    assert s.is_fleet and len(s.uavs) == 1
+    assert (s.separation, s.moving_obstacles, s.sensing, s.comms) == (None, (), None, None)
+
+
+def test_empty_sensing_and_comms_mean_unlimited(tmp_path: Path) -> None:
+    data = {**copy.deepcopy(FLEET), "sensing": {}, "comms": {"rate_hz": None}}
+    s = load_scenario(dump(tmp_path, data, "json"))
+    assert s.sensing == Sensing() and math.isinf(s.sensing.range)
+    assert s.comms == Comms() and s.comms.perfect
+
+
+def test_single_uav_may_have_moving_obstacles(tmp_path: Path) -> None:
+    data = {**copy.deepcopy(VALID), "moving_obstacles": FLEET["moving_obstacles"][:1]}
+    data["bounds"] = FLEET["bounds"]
+    s = load_scenario(dump(tmp_path, data, "yaml"))
+    assert not s.is_fleet and len(s.moving_obstacles) == 1
+
+
+def _pop(key: str) -> Any:
+    return lambda d: d.pop(key)
+
+
+# (test id, mutation of FLEET, expected field, problem fragments)
+FLEET_CASES: list[tuple[str, Any, str, tuple[str, ...]]] = [
+    ("no-start-no-uavs", _pop("uavs"), "start", ("required key is missing", "uavs")),
+    ("uavs-and-goal", lambda d: d.update(goal=[9, 9, 9]), "goal", ("not both",)),
+    ("uavs-empty", lambda d: d.update(uavs=[]), "uavs", ("at least 1",)),
+    ("uavs-null", lambda d: d.update(uavs=None), "uavs", ("null",)),
+    ("uavs-not-list", lambda d: d.update(uavs={}), "uavs", ("must be a list",)),
+    ("uav-not-mapping", lambda d: d["uavs"].append([1, 2, 3]), "uavs[4]", ("mapping",)),
+    ("uav-missing-goal", lambda d: uav(1)(d).pop("goal"), "uavs[1].goal", ("missing",)),
+    (
+        "uav-unknown-key",
+        lambda d: uav(1)(d).update(strat=[1, 1, 1]),
+        "uavs[1]",
+        ("unknown key 'strat'", "did you mean 'start'?"),
+    ),
+    ("uav-short-vector", lambda d: uav(0)(d).update(start=[1, 1]), "uavs[0].start", ("got 2",)),
+    ("uav-nan", lambda d: uav(2)(d).update(goal=[18, math.nan, 5]), "uavs[2].goal[1]", ("finite",)),
+    (
+        "uav-goal-outside",
+        lambda d: uav(2)(d).update(goal=[18, 14, 11]),
+        "uavs[2].goal",
+        ("outside the bounds",),
+    ),
+    (
+        "uav-goal-inside-obstacle",
+        lambda d: uav(3)(d).update(goal=[10, 10, 5.5]),
+        "uavs[3].goal",
+        ("inside obstacles[0] (sphere)",),
+    ),
+    (
+        "uav-start-within-clearance",
+        lambda d: uav(1)(d).update(start=[10, 10, 6.1]),
+        "uavs[1].start",
+        ("obstacles[0]", "clearance 0.2"),
+    ),
+    (
+        "starts-too-close",
+        lambda d: uav(2)(d).update(start=[1, 3.5, 2]),
+        "uavs[2].start",
+        ("0.5 m from uavs[1].start", "closer than separation.d_min 1 m"),
+    ),
+    (
+        "goals-too-close",
+        lambda d: uav(3)(d).update(goal=[18, 14.2, 5]),
+        "uavs[3].goal",
+        ("0.2 m from uavs[2].goal", "d_min 1 m"),
+    ),
+    (
+        "separation-missing",
+        _pop("separation"),
+        "separation",
+        ("required key is missing", "4 UAVs"),
+    ),
+    (
+        "separation-unknown-key",
+        lambda d: d["separation"].update(dmin=1),
+        "separation",
+        ("unknown key 'dmin'", "did you mean 'd_min'?"),
+    ),
+    (
+        "separation-no-d-max",
+        lambda d: d["separation"].pop("d_max"),
+        "separation.d_max",
+        ("missing",),
+    ),
+    (
+        "d-min-ge-d-max",
+        lambda d: d["separation"].update(d_max=1.0),
+        "separation.d_max",
+        ("must be > d_min (1)", "got 1"),
+    ),
+    ("d-min-zero", lambda d: d["separation"].update(d_min=0), "separation.d_min", ("> 0",)),
+    (
+        "d-min-negative",
+        lambda d: d["separation"].update(d_min=-1),
+        "separation.d_min",
+        ("> 0", "-1"),
+    ),
+    (
+        "d-min-nan",
+        lambda d: d["separation"].update(d_min=math.nan),
+        "separation.d_min",
+        ("finite",),
+    ),
+    (
+        "d-max-inf",
+        lambda d: d["separation"].update(d_max=math.inf),
+        "separation.d_max",
+        ("finite",),
+    ),
+    (
+        "collision-ge-d-min",
+        lambda d: d["separation"].update(collision=1.0),
+        "separation.collision",
+        ("must be < d_min (1)",),
+    ),
+    (
+        "collision-zero",
+        lambda d: d["separation"].update(collision=0),
+        "separation.collision",
+        ("> 0",),
+    ),
+    (
+        "k-rep-negative",
+        lambda d: d["separation"].update(k_rep=-1),
+        "separation.k_rep",
+        (">= 0",),
+    ),
+    (
+        "moving-unknown-type",
+        lambda d: mo(0)(d).update(type="cylinder"),
+        "moving_obstacles[0].type",
+        ("unknown moving obstacle type 'cylinder'", "expected one of sphere, box"),
+    ),
+    (
+        "moving-type-typo",
+        lambda d: mo(0)(d).update(type="sphre"),
+        "moving_obstacles[0].type",
+        ("did you mean 'sphere'?",),
+    ),
+    (
+        "moving-no-type",
+        lambda d: mo(0)(d).pop("type"),
+        "moving_obstacles[0].type",
+        ("one of sphere, box",),
+    ),
+    (
+        "moving-unknown-key",
+        lambda d: mo(0)(d).update(radus=1),
+        "moving_obstacles[0]",
+        ("unknown key 'radus'", "did you mean 'radius'?"),
+    ),
+    (
+        "moving-box-key-on-sphere",
+        lambda d: mo(0)(d).update(half=[1, 1, 1]),
+        "moving_obstacles[0]",
+        ("unknown key 'half'",),
+    ),
+    (
+        "moving-not-list",
+        lambda d: d.update(moving_obstacles={}),
+        "moving_obstacles",
+        ("must be a list",),
+    ),
+    (
+        "moving-no-velocity",
+        lambda d: mo(0)(d).pop("velocity"),
+        "moving_obstacles[0].velocity",
+        ("missing",),
+    ),
+    (
+        "moving-zero-speed",
+        lambda d: mo(0)(d).update(velocity=[0, 0, 0]),
+        "moving_obstacles[0].velocity",
+        ("speed", "> 0", "got 0"),
+    ),
+    (
+        "moving-inf-velocity",
+        lambda d: mo(0)(d).update(velocity=[math.inf, 0, 0]),
+        "moving_obstacles[0].velocity[0]",
+        ("finite",),
+    ),
+    (
+        "moving-overflowing-speed",
+        lambda d: mo(0)(d).update(velocity=[1e200, 1e200, 0]),
+        "moving_obstacles[0].velocity",
+        ("finite", "got inf"),
+    ),
+    (
+        "moving-zero-radius",
+        lambda d: mo(0)(d).update(radius=0),
+        "moving_obstacles[0].radius",
+        ("> 0",),
+    ),
+    (
+        "moving-bad-motion",
+        lambda d: mo(1)(d).update(motion="lineer"),
+        "moving_obstacles[1].motion",
+        ("unknown motion 'lineer'", "did you mean 'linear'?", "random, linear, path"),
+    ),
+    (
+        "moving-motion-not-string",
+        lambda d: mo(1)(d).update(motion=1),
+        "moving_obstacles[1].motion",
+        ("must be a string",),
+    ),
+    (
+        "moving-turn-interval-zero",
+        lambda d: mo(3)(d).update(turn_interval=0),
+        "moving_obstacles[3].turn_interval",
+        ("> 0",),
+    ),
+    (
+        "moving-turn-interval-negative",
+        lambda d: mo(3)(d).update(turn_interval=-1.5),
+        "moving_obstacles[3].turn_interval",
+        ("> 0", "-1.5"),
+    ),
+    (
+        "moving-sphere-no-center",
+        lambda d: mo(0)(d).pop("center"),
+        "moving_obstacles[0].center",
+        ("required key is missing", "motion: path"),
+    ),
+    (
+        "moving-center-outside",
+        lambda d: mo(0)(d).update(center=[25, 14, 5]),
+        "moving_obstacles[0].center",
+        ("must start wholly inside the bounds", "[24.2, 13.2, 4.2] .. [25.8, 14.8, 5.8]"),
+    ),
+    (
+        "moving-sphere-sticks-out",
+        lambda d: mo(0)(d).update(center=[10, 14, 9.5]),
+        "moving_obstacles[0].center",
+        ("random obstacle must start wholly inside", "radius 0.8", "max [20, 20, 10]"),
+    ),
+    (
+        "moving-box-outside",
+        lambda d: mo(1)(d).update(min=[-3, 8, 0], max=[-2, 9, 3]),
+        "moving_obstacles[1]",
+        ("linear obstacle must start wholly inside", "its box about [-2.5, 8.5, 1.5]"),
+    ),
+    (
+        "moving-box-sticks-out",
+        lambda d: mo(4)(d).update(center=[19.7, 3, 5]),
+        "moving_obstacles[4]",
+        ("[19.2, 2.5, 4.5] .. [20.2, 3.5, 5.5]",),
+    ),
+    (
+        "moving-box-min-ge-max",
+        lambda d: mo(1)(d).update(max=[5, 8, 3]),
+        "moving_obstacles[1]",
+        ("min must be < max", "y"),
+    ),
+    (
+        "moving-box-no-max",
+        lambda d: mo(1)(d).pop("max"),
+        "moving_obstacles[1].max",
+        ("required key is missing",),
+    ),
+    (
+        "moving-box-corners-and-half",
+        lambda d: mo(1)(d).update(half=[1, 1, 1]),
+        "moving_obstacles[1].half",
+        ("either as min and max, or as half", "not both"),
+    ),
+    (
+        "moving-box-corners-and-center",
+        lambda d: mo(1)(d).update(center=[4.5, 8.5, 1.5]),
+        "moving_obstacles[1].center",
+        ("not both",),
+    ),
+    (
+        "moving-box-no-extents",
+        lambda d: mo(4)(d).pop("half"),
+        "moving_obstacles[4].min",
+        ("required key is missing", "or half"),
+    ),
+    (
+        "moving-box-half-zero",
+        lambda d: mo(4)(d).update(half=[0.5, 0, 0.5]),
+        "moving_obstacles[4].half",
+        ("> 0", "y: 0"),
+    ),
+    (
+        "moving-box-half-no-center",
+        lambda d: mo(4)(d).pop("center"),
+        "moving_obstacles[4].center",
+        ("required key is missing",),
+    ),
+    (
+        "moving-path-one-point",
+        lambda d: mo(2)(d).update(path=[[2, 12, 2]]),
+        "moving_obstacles[2].path",
+        ("at least 2 points", "got 1"),
+    ),
+    (
+        "moving-path-missing",
+        lambda d: mo(2)(d).pop("path"),
+        "moving_obstacles[2].path",
+        ("required key is missing", "motion is 'path'"),
+    ),
+    (
+        "moving-path-point-outside",
+        lambda d: mo(2)(d).update(path=[[2, 12, 2], [8, 12, 12]]),
+        "moving_obstacles[2].path[1]",
+        ("[8, 12, 12] is outside the bounds",),
+    ),
+    (
+        "moving-path-bad-point",
+        lambda d: mo(2)(d).update(path=[[2, 12, 2], [8, 12]]),
+        "moving_obstacles[2].path[1]",
+        ("3 numbers", "got 2"),
+    ),
+    (
+        "moving-path-without-path-motion",
+        lambda d: mo(3)(d).update(path=[[2, 12, 2], [8, 12, 2]]),
+        "moving_obstacles[3].path",
+        ("only followed with motion: path", "'random'"),
+    ),
+    (
+        "moving-on-uav-start",
+        lambda d: mo(0)(d).update(center=[1, 1, 2.5]),
+        "uavs[0].start",
+        ("inside moving_obstacles[0] (sphere) at t = 0",),
+    ),
+    (
+        "moving-box-near-uav-start",
+        lambda d: mo(4)(d).update(center=[1.6, 7, 2]),
+        "uavs[3].start",
+        ("0.1 m from moving_obstacles[4] (box) at t = 0", "clearance 0.2"),
+    ),
+    (
+        "sensing-unknown-key",
+        lambda d: d["sensing"].update(rang=1),
+        "sensing",
+        ("did you mean 'range'?",),
+    ),
+    ("sensing-zero-range", lambda d: d["sensing"].update(range=0), "sensing.range", ("> 0",)),
+    (
+        "sensing-inf-range",
+        lambda d: d["sensing"].update(range=math.inf),
+        "sensing.range",
+        ("finite",),
+    ),
+    ("sensing-not-mapping", lambda d: d.update(sensing=5), "sensing", ("mapping",)),
+    (
+        "comms-unknown-key",
+        lambda d: d["comms"].update(latency=0.1),
+        "comms",
+        ("unknown key 'latency'", "did you mean 'latency_s'?"),
+    ),
+    ("comms-loss-above-1", lambda d: d["comms"].update(loss=1.5), "comms.loss", ("<= 1", "1.5")),
+    ("comms-loss-negative", lambda d: d["comms"].update(loss=-0.1), "comms.loss", (">= 0",)),
+    ("comms-loss-nan", lambda d: d["comms"].update(loss=math.nan), "comms.loss", ("finite",)),
+    (
+        "comms-latency-negative",
+        lambda d: d["comms"].update(latency_s=-0.1),
+        "comms.latency_s",
+        (">= 0",),
+    ),
+    ("comms-rate-zero", lambda d: d["comms"].update(rate_hz=0), "comms.rate_hz", ("> 0",)),
+    ("comms-rate-negative", lambda d: d["comms"].update(rate_hz=-10), "comms.rate_hz", ("> 0",)),
+    (
+        "comms-rate-text",
+        lambda d: d["comms"].update(rate_hz="10"),
+        "comms.rate_hz",
+        ("remove the quotes",),
+    ),
+    ("comms-range-zero", lambda d: d["comms"].update(range=0), "comms.range", ("> 0",)),
+    (
+        "unknown-top-key-fleet",
+        lambda d: d.update(moving_obstacle=[]),
+        "",
+        ("unknown key 'moving_obstacle'", "did you mean 'moving_obstacles'?"),
+    ),
+]
+
+
+@pytest.mark.parametrize("fmt", ["yaml", "json"])
+@pytest.mark.parametrize(
+    ("mutate", "field", "fragments"),
+    [c[1:] for c in FLEET_CASES],
+    ids=[c[0] for c in FLEET_CASES],
+)
+def test_bad_fleet_field(
+    tmp_path: Path, fmt: str, mutate: Any, field: str, fragments: tuple[str, ...]
+) -> None:
+    data = copy.deepcopy(FLEET)
+    mutate(data)
+    expect_error(dump(tmp_path, data, fmt), field, *fragments)
+
+
+def test_one_uav_needs_no_separation_but_two_do(tmp_path: Path) -> None:
+    data = copy.deepcopy(FLEET)
+    del data["separation"]
+    data["uavs"] = data["uavs"][:1]
+    assert load_scenario(dump(tmp_path, data, "yaml")).separation is None
+    data["uavs"] = FLEET["uavs"][:2]
+    expect_error(dump(tmp_path, data, "yaml"), "separation", "2 UAVs")
+
+
+def test_moving_shapes_may_touch_the_bounds_and_paths_may_leave_them(tmp_path: Path) -> None:
+    data = copy.deepcopy(FLEET)
+    data["moving_obstacles"][0]["center"] = [10, 14, 9.2]  # sphere touches the ceiling
+    data["moving_obstacles"][2]["path"][0] = [2, 12, 0]  # path obstacles are not clipped
+    s = load_scenario(dump(tmp_path, data, "yaml"))
+    assert s.moving_obstacles[0].center == (10.0, 14.0, 9.2)
+
+
+def test_starts_exactly_d_min_apart_are_fine(tmp_path: Path) -> None:
+    data = copy.deepcopy(FLEET)
+    data["uavs"][1]["start"] = [1, 2, 2]  # 1.0 m from uavs[0].start: not closer than d_min
+    assert load_scenario(dump(tmp_path, data, "yaml")).uavs[1].start == (1.0, 2.0, 2.0)
+
+
+@pytest.mark.parametrize("name", ["out.yaml", "out.yml", "out.json"])
+def test_fleet_round_trip(tmp_path: Path, name: str) -> None:
+    original = load_scenario(dump(tmp_path, FLEET, "yaml"))
+    path = tmp_path / name
+    save_scenario(original, path)
+    again = load_scenario(path)
+    assert without_source(again) == without_source(original)
+    assert again.moving_obstacles == original.moving_obstacles
+    assert "start" not in original.to_dict() and "uavs" in original.to_dict()
+
+
+@pytest.mark.parametrize("ext", ["yaml", "json"])
+def test_fleet_round_trip_of_defaults(tmp_path: Path, ext: str) -> None:
+    data = {**copy.deepcopy(FLEET), "sensing": {}, "comms": {}}
+    original = load_scenario(dump(tmp_path, data, "yaml"))
+    path = tmp_path / f"copy.{ext}"
+    save_scenario(original, path)
+    assert without_source(load_scenario(path)) == without_source(original)
+
+
+vec = st.floats(-5.0, 5.0, allow_nan=False, allow_subnormal=False)
+half = st.floats(0.01, 3.0, allow_nan=False)
+
+
+@given(
+    center=st.tuples(vec, vec, vec),
+    extents=st.tuples(half, half, half),
+    motion=st.sampled_from(MOTIONS),
+    on_path=st.booleans(),
+)
+def test_moving_box_round_trips_exactly(
+    center: tuple[float, float, float],
+    extents: tuple[float, float, float],
+    motion: Motion,
+    on_path: bool,
+) -> None:
+    """Corners that do not give back the centre exactly are written as center/half."""
+    c = (10.0 + center[0], 10.0 + center[1], 10.0 + center[2])
+    path = ((c if on_path else (10.0, 10.0, 10.0)), (15.0, 15.0, 15.0))
+    box = MovingObstacleSpec(
+        "box",
+        c,
+        (0.3, 0.0, 0.1),
+        half=extents,
+        motion=motion,
+        turn_interval=0.7,
+        path=path if motion == "path" else (),
+    )
+    s = Scenario(
+        name="box",
+        bounds=Bounds((0, 0, 0), (20, 20, 20)),
+        start=(1, 1, 1),
+        goal=(19, 19, 19),
+        moving_obstacles=(box,),
+    )
+    again = parse_scenario(json.loads(json.dumps(s.to_dict())), "x")
+    assert again.moving_obstacles == (box,)
+
+
+def test_inexact_box_corners_are_written_as_center_and_half() -> None:
+    box = MovingObstacleSpec("box", (0.1, 0.2, 0.3), (1.0, 0.0, 0.0), half=(0.7, 0.7, 0.7))
+    lo = [c - h for c, h in zip(box.center, box.half, strict=True)]
+    hi = [c + h for c, h in zip(box.center, box.half, strict=True)]
+    assert any((a + b) / 2 != c for a, b, c in zip(lo, hi, box.center, strict=True))
+    s = Scenario("b", Bounds((-5, -5, -5), (5, 5, 5)), (4, 4, 4), (-4, -4, -4))
+    s = dataclasses.replace(s, moving_obstacles=(box,))
+    written = s.to_dict()["moving_obstacles"][0]
+    assert written["center"] == [0.1, 0.2, 0.3] and "min" not in written
+    assert parse_scenario(s.to_dict(), "x").moving_obstacles == (box,)
+
+
+def test_fleet_json_has_no_infinities(tmp_path: Path) -> None:
+    data = {**copy.deepcopy(FLEET), "sensing": {}, "comms": {"loss": 0.5}}
+    s = load_scenario(dump(tmp_path, data, "yaml"))
+    assert s.to_dict()["sensing"] == {}
+    assert s.to_dict()["comms"] == {"rate_hz": None, "latency_s": 0.0, "loss": 0.5}
+    save_scenario(s, tmp_path / "out.json")  # allow_nan=False: would raise on inf
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    key=st.sampled_from(
+        [*FLEET, "uavs.0", "separation.d_min", "moving_obstacles.1", "comms.rate_hz"]
+    ),
+    value=json_values,
+)
+def test_any_bad_fleet_value_is_a_scenario_error(key: str, value: object) -> None:
+    data = copy.deepcopy(FLEET)
+    head, _, tail = key.partition(".")
+    if tail:
+        target = data[head]
+        target[int(tail) if tail.isdigit() else tail] = value
+    else:
+        data[head] = value
+    try:
+        parse_scenario(data, "fuzz")
+    except ScenarioError as err:
+        assert err.source == "fuzz"
+
+
+def test_crossing_builtin() -> None:
+    s = load_scenario("crossing")
+    a, b = s.uavs
+    assert s.obstacles == () and s.separation is not None
+    # the two straight lines cross, and each UAV is as far from the crossing point
+    crossing = np.array([b.start[0], a.start[1], a.start[2]])
+    assert np.isclose(np.linalg.norm(crossing - a.start), np.linalg.norm(crossing - b.start))
+    for u in (a, b):
+        line = np.array(u.goal) - np.array(u.start)
+        offset = crossing - np.array(u.start)
+        assert np.allclose(np.cross(line, offset), 0) and 0 < offset @ line < line @ line
+
+
+@pytest.mark.parametrize("name", ["swarm-demo", "swarm-large"])
+def test_fleet_builtins_load(name: str) -> None:
+    s = load_scenario(name)
+    assert s.is_fleet and s.separation is not None and s.moving_obstacles
+    assert s.source == f"builtin:{name}"
+    again = parse_scenario(s.to_dict(), "again")
+    assert without_source(again) == without_source(s)

@@ -703,10 +703,24 @@ N_SEP = 9
 def rng_edge(i, j, p, others, valid, fly, d_ij):
     """True when (i, j) is an edge of the relative neighbourhood graph of the flying UAVs
     as i sees them: no flying k is closer than ``d_ij`` to both ``p`` and ``others[j]``."""
-    for k in range(others.shape[0]):
+    n = others.shape[0]
+    dist = np.empty(n)
+    for k in range(n):
+        dist[k] = _dist(p, others[k])
+    return _rng_edge_sorted(i, j, others, valid, fly, d_ij, dist, np.argsort(dist))
+
+
+@njit(cache=True)
+def _rng_edge_sorted(i, j, others, valid, fly, d_ij, dist, order):
+    """:func:`rng_edge` with i's distances ``dist`` to the others and their ``order``:
+    witnesses must be closer to i than j is, so the scan stops there."""
+    for kk in range(order.shape[0]):
+        k = order[kk]
+        if dist[k] >= d_ij:
+            return True
         if k in (i, j) or not (valid[k] and fly[k]):
             continue
-        if _dist(p, others[k]) < d_ij and _dist(others[j], others[k]) < d_ij:
+        if _dist(others[j], others[k]) < d_ij:
             return False
     return True
 
@@ -728,7 +742,12 @@ def interval_force(i, p, goal, others, valid, fly, sep):
     # goal's attraction k_att d_g then always exceeds it, so no UAV is held off its goal
     r = min(_dist(p, goal) / d_max, 1.0)
     out = np.zeros(3)
-    for j in range(others.shape[0]):
+    n = others.shape[0]
+    dist_all = np.empty(n)
+    for j in range(n):
+        dist_all[j] = _dist(p, others[j])
+    order = np.argsort(dist_all)
+    for j in range(n):
         if j == i or not valid[j]:
             continue
         rx, ry, rz = p[0] - others[j, 0], p[1] - others[j, 1], p[2] - others[j, 2]
@@ -741,7 +760,11 @@ def interval_force(i, p, goal, others, valid, fly, sep):
             out[0] += mag * (rx - swirl * ry)
             out[1] += mag * (ry + swirl * rx)
             out[2] += mag * rz
-        elif fly[j] and dist > d_max and rng_edge(i, j, p, others, valid, fly, dist):
+        elif (
+            fly[j]
+            and dist > d_max
+            and _rng_edge_sorted(i, j, others, valid, fly, dist_all[j], dist_all, order)
+        ):
             mag = min(sep[S_KATT] * (dist - d_max), sep[S_CAP]) * r * r / dist
             out[0] -= mag * rx
             out[1] -= mag * ry
@@ -910,3 +933,72 @@ def pair_separation(P0, P1, present, d_min, d_col):
                 hit[i] = True
                 hit[j] = True
     return dmin, below, hits, hit, nearest
+
+
+# ---------------------------------------------------------------- communication
+@njit(cache=True)
+def comms_send(
+    s,
+    t,
+    deliver_at,
+    P,
+    V,
+    fly,
+    alive,
+    kept,
+    reach_m,
+    s_deliver,
+    s_sent,
+    s_reach,
+    s_pos,
+    s_vel,
+    s_fly,
+):
+    """Write a broadcast of every UAV's state at time ``t`` into slot ``s``."""
+    n = P.shape[0]
+    s_deliver[s] = deliver_at
+    s_sent[s] = t
+    for j in range(n):
+        s_pos[s, j] = P[j]
+        s_vel[s, j] = V[j]
+        s_fly[s, j] = fly[j]
+    for r in range(n):
+        for j in range(n):
+            s_reach[s, r, j] = (
+                r != j and alive[r] and alive[j] and kept[r, j] and _dist(P[r], P[j]) <= reach_m
+            )
+
+
+@njit(cache=True)
+def comms_deliver(s, s_sent, s_reach, s_pos, s_vel, s_fly, time, pos, vel, flying):
+    """Apply slot ``s`` to the belief tables ``[receiver, sender]`` where it is newer."""
+    n = pos.shape[0]
+    sent = s_sent[s]
+    for r in range(n):
+        for j in range(n):
+            if s_reach[s, r, j] and sent > time[r, j]:
+                time[r, j] = sent
+                pos[r, j] = s_pos[s, j]
+                vel[r, j] = s_vel[s, j]
+                flying[r, j] = s_fly[s, j]
+
+
+@njit(cache=True)
+def comms_beliefs(t, stale, time, pos, vel, flying):
+    """Beliefs extrapolated at constant velocity to ``t``; stale ones marked invalid."""
+    n = pos.shape[0]
+    out = np.empty((n, n, 3))
+    valid = np.zeros((n, n), dtype=np.bool_)
+    fly = np.zeros((n, n), dtype=np.bool_)
+    for r in range(n):
+        for j in range(n):
+            age = t - time[r, j]
+            if age <= stale:
+                valid[r, j] = True
+                fly[r, j] = flying[r, j]
+                for c in range(3):
+                    out[r, j, c] = pos[r, j, c] + vel[r, j, c] * age
+            else:
+                for c in range(3):
+                    out[r, j, c] = pos[r, j, c]
+    return out, valid, fly

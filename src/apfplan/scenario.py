@@ -6,7 +6,8 @@ defined); this module holds the resulting immutable value.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -19,7 +20,7 @@ from apfplan.world import Bounds, World
 
 @dataclass(frozen=True)
 class Scenario:
-    """A single-UAV planning problem.
+    """A planning problem: one UAV (``start``/``goal``) or a fleet (``uavs``).
 
     Attributes
     ----------
@@ -90,15 +91,32 @@ class Scenario:
         return PlannerParams.from_mapping({**self.planner, **overrides})
 
     def to_dict(self) -> dict[str, Any]:
-        """Scenario-file representation (loadable again)."""
+        """Scenario-file representation (loadable again, and equal when loaded back).
+
+        A fleet writes ``uavs`` instead of ``start``/``goal``; fleet keys left at their
+        defaults (no moving obstacles, no sensing or comms) are left out.
+        """
         out: dict[str, Any] = {
             "name": self.name,
             "bounds": {"min": list(self.bounds.min), "max": list(self.bounds.max)},
-            "start": list(self.start),
-            "goal": list(self.goal),
-            "clearance": self.clearance,
-            "obstacles": [o.to_dict() for o in self.obstacles],
         }
+        if self.uavs:
+            out["uavs"] = [{"start": list(u.start), "goal": list(u.goal)} for u in self.uavs]
+        else:
+            out["start"] = list(self.start)
+            out["goal"] = list(self.goal)
+        out["clearance"] = self.clearance
+        out["obstacles"] = [o.to_dict() for o in self.obstacles]
+        if self.separation is not None:
+            out["separation"] = _separation_dict(self.separation)
+        if self.moving_obstacles:
+            out["moving_obstacles"] = [_moving_dict(m) for m in self.moving_obstacles]
+        if self.sensing is not None:
+            out["sensing"] = _finite_range({}, self.sensing.range)
+        if self.comms is not None:
+            c = self.comms
+            comms = {"rate_hz": c.rate_hz, "latency_s": c.latency_s, "loss": c.loss}
+            out["comms"] = _finite_range(comms, c.range)
         if self.seed is not None:
             out["seed"] = self.seed
         if self.planner:
@@ -106,3 +124,55 @@ class Scenario:
         if self.meta:
             out["meta"] = dict(self.meta)
         return out
+
+
+def _finite_range(out: dict[str, Any], value: float) -> dict[str, Any]:
+    """``out`` plus ``range`` unless it is unlimited (files cannot hold inf; omitted = inf)."""
+    if math.isfinite(value):
+        out["range"] = value
+    return out
+
+
+def _separation_dict(sep: Separation) -> dict[str, Any]:
+    out: dict[str, Any] = {"d_min": sep.d_min, "d_max": sep.d_max}
+    for key in ("collision", "k_rep", "k_att"):
+        if getattr(sep, key) is not None:
+            out[key] = getattr(sep, key)
+    return out
+
+
+def _moving_dict(m: MovingObstacleSpec) -> dict[str, Any]:
+    """File form of a moving obstacle. The centre is left out when a path gives it; a box
+    is written by its corners when they give back exactly its centre and half extents,
+    else by ``center`` and ``half``."""
+    out: dict[str, Any] = {"type": m.kind}
+    implied = m.motion == "path" and m.center == m.path[0]
+    if m.kind == "sphere":
+        if not implied:
+            out["center"] = list(m.center)
+        out["radius"] = m.radius
+    else:
+        lo = [c - h for c, h in zip(m.center, m.half, strict=True)]
+        hi = [c + h for c, h in zip(m.center, m.half, strict=True)]
+        exact = all(
+            (a + b) / 2 == c and (b - a) / 2 == h
+            for a, b, c, h in zip(lo, hi, m.center, m.half, strict=True)
+        )
+        if exact and not implied:
+            out["min"], out["max"] = lo, hi
+        else:
+            if not implied:
+                out["center"] = list(m.center)
+            out["half"] = list(m.half)
+    out["velocity"] = list(m.velocity)
+    out["motion"] = m.motion
+    if m.motion == "random" or m.turn_interval != _DEFAULT_TURN_INTERVAL:
+        out["turn_interval"] = m.turn_interval
+    if m.motion == "path":
+        out["path"] = [list(p) for p in m.path]
+    return out
+
+
+_DEFAULT_TURN_INTERVAL = next(
+    f.default for f in fields(MovingObstacleSpec) if f.name == "turn_interval"
+)

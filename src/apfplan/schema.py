@@ -6,8 +6,9 @@ A scenario file is YAML (``.yaml``/``.yml``) or JSON (``.json``); see
 1. the pydantic models below check the *shape* of the data: known keys, types,
    vector lengths, finite numbers and per-object limits (radius > 0, min < max);
 2. :func:`_build` turns the models into domain objects and checks what needs them:
-   planner parameters, and start/goal inside the bounds and clear of every obstacle
-   inflated by the clearance.
+   planner parameters, start/goal (or every UAV's) inside the bounds and clear of every
+   obstacle inflated by the clearance, the fleet's separation, and moving obstacles
+   against the bounds.
 
 Every problem is raised as :class:`~apfplan.errors.ScenarioError` with a dotted
 ``field`` path (``obstacles[2].radius``); no pydantic or YAML error escapes.
@@ -27,15 +28,27 @@ from functools import partial
 from importlib.resources import files
 from importlib.resources.abc import Traversable
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, cast
 
+import numpy as np
 import yaml
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 from pydantic_core import ErrorDetails, PydanticCustomError
 
 from apfplan import generators
 from apfplan.errors import ScenarioError
-from apfplan.geometry import Box, Cylinder, Sphere
+from apfplan.fleet import MOTIONS, Comms, Motion, MovingObstacleSpec, Sensing, Separation, UAVSpec
+from apfplan.geometry import Box, Cylinder, Obstacle, Sphere
 from apfplan.params import ParameterError, PlannerParams, did_you_mean
 from apfplan.scenario import Scenario
 from apfplan.world import Bounds, World
@@ -168,15 +181,180 @@ OBSTACLE_SPECS: dict[str, type[SphereSpec | BoxSpec | CylinderSpec]] = {
 ObstacleSpec = Annotated[SphereSpec | BoxSpec | CylinderSpec, Field(discriminator="type")]
 
 
+# --------------------------------------------------------------------------- fleet models
+
+
+class UAVSpecModel(_Spec):
+    """One entry of ``uavs``: ``{start: [x, y, z], goal: [x, y, z]}``, m."""
+
+    start: Vec3
+    goal: Vec3
+
+    def to_uav(self) -> UAVSpec:
+        return UAVSpec(self.start, self.goal)
+
+
+class SeparationSpec(_Spec):
+    """``separation``: the safe distance interval between UAV centres, m (see fleet.Separation)."""
+
+    d_min: float = Field(gt=0)
+    d_max: float
+    collision: float | None = Field(default=None, gt=0)
+    k_rep: float | None = Field(default=None, ge=0)
+    k_att: float | None = Field(default=None, ge=0)
+
+    @field_validator("d_max")
+    @classmethod
+    def _above_d_min(cls, value: float, info: ValidationInfo) -> float:
+        d_min = info.data.get("d_min")
+        if d_min is not None and not value > d_min:
+            raise PydanticCustomError(
+                "separation_order",
+                "must be > d_min ({d_min}), got {got}",
+                {"d_min": _show(d_min), "got": _show(value)},
+            )
+        return value
+
+    @field_validator("collision")
+    @classmethod
+    def _below_d_min(cls, value: float | None, info: ValidationInfo) -> float | None:
+        d_min = info.data.get("d_min")
+        if value is not None and d_min is not None and not value < d_min:
+            raise PydanticCustomError(
+                "collision_order",
+                "must be < d_min ({d_min}), got {got}",
+                {"d_min": _show(d_min), "got": _show(value)},
+            )
+        return value
+
+    def to_separation(self) -> Separation:
+        return Separation(self.d_min, self.d_max, self.collision, self.k_rep, self.k_att)
+
+
+def _check_speed(value: tuple[float, float, float]) -> tuple[float, float, float]:
+    with np.errstate(over="ignore"):  # an overflowing speed is reported, not warned about
+        speed = float(np.linalg.norm(value))  # as MovingObstacleSpec.speed computes it
+    if not (math.isfinite(speed) and speed > 0):
+        raise PydanticCustomError(
+            "speed",
+            "speed (the length of velocity) must be > 0 and finite, got {speed}",
+            {"speed": _show(speed)},
+        )
+    return value
+
+
+def _check_motion(value: str) -> str:
+    if value not in MOTIONS:
+        raise PydanticCustomError(
+            "motion",
+            "unknown motion {got}{hint}; expected one of {motions}",
+            {
+                "got": _show(value),
+                "hint": did_you_mean(value, MOTIONS),
+                "motions": ", ".join(MOTIONS),
+            },
+        )
+    return value
+
+
+def _check_path(value: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
+    if len(value) < 2:
+        raise PydanticCustomError(
+            "path_length", "a path needs at least 2 points, got {n}", {"n": len(value)}
+        )
+    return value
+
+
+def _check_half(value: tuple[float, float, float]) -> tuple[float, float, float]:
+    for axis, h in zip(_AXES, value, strict=True):
+        if not h > 0:
+            raise PydanticCustomError(
+                "half_positive",
+                "must be > 0 on every axis, got {axis}: {h}",
+                {"axis": axis, "h": _show(h)},
+            )
+    return value
+
+
+Velocity = Annotated[Vec3, AfterValidator(_check_speed)]
+MotionName = Annotated[str, AfterValidator(_check_motion)]
+PathPoints = Annotated[list[Vec3], AfterValidator(_check_path)]
+HalfExtents = Annotated[Vec3, AfterValidator(_check_half)]
+
+
+class MovingSphereSpec(_Spec):
+    """A moving sphere: ``{type: sphere, center, radius, velocity, motion, ...}``, m and m/s."""
+
+    type: Literal["sphere"]
+    center: Vec3 | None = None
+    radius: float = Field(gt=0)
+    velocity: Velocity
+    motion: MotionName = "random"
+    turn_interval: float = Field(default=2.0, gt=0)
+    path: PathPoints | None = None
+
+
+class MovingBoxSpec(_Spec):
+    """A moving box: ``{type: box, min, max, velocity, ...}`` or ``center``/``half`` extents, m."""
+
+    type: Literal["box"]
+    min: Vec3 | None = None
+    max: Vec3 | None = None
+    center: Vec3 | None = None
+    half: HalfExtents | None = None
+    velocity: Velocity
+    motion: MotionName = "random"
+    turn_interval: float = Field(default=2.0, gt=0)
+    path: PathPoints | None = None
+
+
+#: moving obstacle ``type`` -> model
+MOVING_SPECS: dict[str, type[MovingSphereSpec | MovingBoxSpec]] = {
+    "sphere": MovingSphereSpec,
+    "box": MovingBoxSpec,
+}
+MovingSpec = Annotated[MovingSphereSpec | MovingBoxSpec, Field(discriminator="type")]
+
+
+class SensingSpec(_Spec):
+    """``sensing``: UAVs perceive moving obstacles within ``range`` m (default unlimited)."""
+
+    range: float = Field(default=math.inf, gt=0)
+
+    def to_sensing(self) -> Sensing:
+        return Sensing(self.range)
+
+
+class CommsSpec(_Spec):
+    """``comms``: how UAVs share their state (see fleet.Comms)."""
+
+    rate_hz: float | None = Field(default=None, gt=0)
+    latency_s: float = Field(default=0.0, ge=0)
+    loss: float = Field(default=0.0, ge=0, le=1)
+    range: float = Field(default=math.inf, gt=0)
+
+    def to_comms(self) -> Comms:
+        return Comms(self.rate_hz, self.latency_s, self.loss, self.range)
+
+
 class ScenarioSpec(_Spec):
-    """The whole file: one field per top-level key."""
+    """The whole file: one field per top-level key.
+
+    ``start``/``goal`` and ``uavs`` are optional here; :func:`_build` requires exactly
+    one of the two forms.
+    """
 
     name: str = Field(min_length=1)
     bounds: BoundsSpec
-    start: Vec3
-    goal: Vec3
+    start: Vec3 | None = None
+    goal: Vec3 | None = None
+    uavs: list[UAVSpecModel] | None = Field(default=None, min_length=1)
     clearance: float = Field(default=0.0, ge=0)
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    separation: SeparationSpec | None = None
+    moving_obstacles: list[MovingSpec] = Field(default_factory=list)
+    sensing: SensingSpec | None = None
+    comms: CommsSpec | None = None
     seed: int | None = Field(default=None, ge=0)
     planner: dict[str, Any] = Field(default_factory=dict)
     meta: dict[str, Any] = Field(default_factory=dict)
@@ -358,48 +536,270 @@ def _build(spec: ScenarioSpec, source: str) -> Scenario:
         PlannerParams.from_mapping(spec.planner)
     except ParameterError as exc:
         raise ScenarioError(source, f"planner.{exc.field}", exc.problem) from None
+    uavs = _uavs(spec, source)
+    if len(uavs) >= 2 and spec.separation is None:
+        raise ScenarioError(
+            source,
+            "separation",
+            f"required key is missing (a fleet of {len(uavs)} UAVs needs d_min and d_max)",
+        )
+    moving = tuple(
+        _moving(m, f"moving_obstacles[{i}]", source) for i, m in enumerate(spec.moving_obstacles)
+    )
+    start, goal = (uavs[0].start, uavs[0].goal) if uavs else (spec.start, spec.goal)
+    assert start is not None and goal is not None  # _uavs checked the single form
+    try:
+        separation = spec.separation.to_separation() if spec.separation else None
+        sensing = spec.sensing.to_sensing() if spec.sensing else None
+        comms = spec.comms.to_comms() if spec.comms else None
+    except ValueError as exc:  # a backstop: the models check the same limits
+        raise ScenarioError(source, "", str(exc)) from None
     scenario = Scenario(
         name=spec.name,
         bounds=spec.bounds.to_bounds(),
-        start=spec.start,
-        goal=spec.goal,
+        start=start,
+        goal=goal,
         clearance=spec.clearance,
         obstacles=tuple(o.to_obstacle() for o in spec.obstacles),
         seed=spec.seed,
         planner=dict(spec.planner),
         meta=dict(spec.meta),
         source=source,
+        uavs=uavs,
+        separation=separation,
+        moving_obstacles=moving,
+        sensing=sensing,
+        comms=comms,
     )
     _check_endpoints(scenario)
+    _check_separation(scenario)
+    _check_moving(scenario)
     return scenario
 
 
+def _uavs(spec: ScenarioSpec, source: str) -> tuple[UAVSpec, ...]:
+    """The fleet (empty for the single ``start``/``goal`` form); exactly one form is allowed."""
+    given = spec.model_fields_set
+    for key in ("start", "goal", "uavs"):
+        if key in given and getattr(spec, key) is None:
+            what = "a list of UAVs" if key == "uavs" else "a list of 3 numbers"
+            raise ScenarioError(source, key, f"must be {what}, got null")
+    if spec.uavs is not None:
+        for key in ("start", "goal"):
+            if key in given:
+                raise ScenarioError(
+                    source,
+                    key,
+                    "give either start and goal (one UAV) or uavs (a fleet), not both; "
+                    "with uavs, every UAV has its own start and goal",
+                )
+        return tuple(u.to_uav() for u in spec.uavs)
+    if spec.start is None:
+        raise ScenarioError(source, "start", "required key is missing (or give uavs for a fleet)")
+    if spec.goal is None:
+        raise ScenarioError(source, "goal", "required key is missing")
+    return ()
+
+
+def _moving(m: MovingSphereSpec | MovingBoxSpec, field: str, source: str) -> MovingObstacleSpec:
+    """One moving obstacle, with the checks between its keys."""
+    if m.motion == "path" and m.path is None:
+        raise ScenarioError(source, f"{field}.path", "required key is missing (motion is 'path')")
+    if m.motion != "path" and m.path is not None:
+        raise ScenarioError(
+            source,
+            f"{field}.path",
+            f"a path is only followed with motion: path (motion is {_show(m.motion)})",
+        )
+    center = m.center
+    if isinstance(m, MovingBoxSpec):
+        center, half = _box_extents(m, field, source)
+    if center is None:
+        if m.path is None:
+            raise ScenarioError(
+                source,
+                f"{field}.center",
+                "required key is missing (only motion: path may leave it out)",
+            )
+        center = m.path[0]
+    try:
+        return MovingObstacleSpec(
+            kind=m.type,
+            center=center,
+            velocity=m.velocity,
+            radius=m.radius if isinstance(m, MovingSphereSpec) else 0.0,
+            half=half if isinstance(m, MovingBoxSpec) else (0.0, 0.0, 0.0),
+            motion=cast(Motion, m.motion),
+            turn_interval=m.turn_interval,
+            path=tuple(m.path or ()),
+        )
+    except ValueError as exc:  # a backstop: the models check the same limits
+        raise ScenarioError(source, field, str(exc)) from None
+
+
+def _box_extents(
+    m: MovingBoxSpec, field: str, source: str
+) -> tuple[tuple[float, float, float] | None, tuple[float, float, float]]:
+    """Centre (None when left to the path) and half extents of a moving box."""
+    corners = m.min is not None or m.max is not None
+    if corners and (m.half is not None or m.center is not None):
+        key = "half" if m.half is not None else "center"
+        raise ScenarioError(
+            source,
+            f"{field}.{key}",
+            "give the box either as min and max, or as half (and center), not both",
+        )
+    if corners:
+        for key in ("min", "max"):
+            if getattr(m, key) is None:
+                raise ScenarioError(source, f"{field}.{key}", "required key is missing")
+        assert m.min is not None and m.max is not None
+        try:
+            _check_ordered(m.min, m.max)
+        except PydanticCustomError as exc:
+            raise ScenarioError(source, field, exc.message()) from None
+        return _mid(m.min, m.max), _halfway(m.min, m.max)
+    if m.half is None:
+        raise ScenarioError(
+            source, f"{field}.min", "required key is missing (give min and max, or half)"
+        )
+    return m.center, m.half
+
+
+def _mid(lo: Sequence[float], hi: Sequence[float]) -> tuple[float, float, float]:
+    a, b, c = ((x + y) / 2 for x, y in zip(lo, hi, strict=True))
+    return (a, b, c)
+
+
+def _halfway(lo: Sequence[float], hi: Sequence[float]) -> tuple[float, float, float]:
+    a, b, c = ((y - x) / 2 for x, y in zip(lo, hi, strict=True))
+    return (a, b, c)
+
+
+def _endpoints(scenario: Scenario) -> list[tuple[str, tuple[float, float, float]]]:
+    """(field, point) of every start and goal, in file order."""
+    if not scenario.uavs:
+        return [("start", scenario.start), ("goal", scenario.goal)]
+    out: list[tuple[str, tuple[float, float, float]]] = []
+    for k, uav in enumerate(scenario.uavs):
+        out += [(f"uavs[{k}].start", uav.start), (f"uavs[{k}].goal", uav.goal)]
+    return out
+
+
 def _check_endpoints(scenario: Scenario) -> None:
-    """Start and goal must lie in the bounds, farther than ``clearance`` from every surface."""
+    """Every start and goal in the bounds, farther than ``clearance`` from every surface."""
+    labelled = _endpoints(scenario)
+    points = [p for _, p in labelled]
     world = World(scenario.bounds, scenario.obstacles, scenario.clearance)
-    points = [scenario.start, scenario.goal]
     dist, index = world.signed_distance(points)
     inside = world.bounds.contains(points)
-    for k, label in enumerate(("start", "goal")):
-        point = _show(list(points[k]))
+    for k, (label, p) in enumerate(labelled):
         if not inside[k]:
-            raise ScenarioError(
-                scenario.source,
-                label,
-                f"{point} is outside the bounds min {_show(list(scenario.bounds.min))} "
-                f"max {_show(list(scenario.bounds.max))}",
-            )
+            raise ScenarioError(scenario.source, label, _outside(p, scenario.bounds))
         if dist[k] <= scenario.clearance:
             i = int(index[k])
-            obstacle = f"obstacles[{i}] ({scenario.obstacles[i].kind})"
+            _too_close(scenario, label, p, float(dist[k]), f"obstacles[{i}]", scenario.obstacles[i])
+
+
+def _outside(point: Sequence[float], bounds: Bounds) -> str:
+    return (
+        f"{_show(list(point))} is outside the bounds min {_show(list(bounds.min))} "
+        f"max {_show(list(bounds.max))}"
+    )
+
+
+def _too_close(
+    scenario: Scenario,
+    label: str,
+    point: Sequence[float],
+    dist: float,
+    name: str,
+    obstacle: Obstacle,
+    when: str = "",
+) -> None:
+    """Raise for a point ``dist`` m from an obstacle's surface (not more than the clearance)."""
+    where = f"{name} ({obstacle.kind}){when}"
+    raise ScenarioError(
+        scenario.source,
+        label,
+        f"{_show(list(point))} is inside {where}"
+        if dist <= 0
+        else f"{_show(list(point))} is {dist:.3g} m from {where}, not more than the "
+        f"clearance {scenario.clearance:g} m",
+    )
+
+
+def _check_separation(scenario: Scenario) -> None:
+    """No two starts, and no two goals, closer than ``separation.d_min``."""
+    if scenario.separation is None or len(scenario.uavs) < 2:
+        return
+    d_min = scenario.separation.d_min
+    for end in ("start", "goal"):
+        p = np.array([getattr(u, end) for u in scenario.uavs])
+        dist = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
+        close = np.tril(dist < d_min, k=-1)  # pairs (k, j) with j < k
+        if close.any():
+            k = int(np.flatnonzero(close.any(axis=1))[0])
+            j = int(np.flatnonzero(close[k])[0])
             raise ScenarioError(
                 scenario.source,
-                label,
-                f"{point} is inside {obstacle}"
-                if dist[k] <= 0
-                else f"{point} is {dist[k]:.3g} m from {obstacle}, not more than the "
-                f"clearance {scenario.clearance:g} m",
+                f"uavs[{k}].{end}",
+                f"{_show(list(p[k]))} is {dist[k, j]:.3g} m from uavs[{j}].{end} "
+                f"{_show(list(p[j]))}, closer than separation.d_min {d_min:g} m",
             )
+
+
+def _check_moving(scenario: Scenario) -> None:
+    """Moving obstacles start wholly in the bounds (path points: in them), no UAV starts
+    inside one."""
+    if not scenario.moving_obstacles:
+        return
+    bounds = scenario.bounds
+    shapes: list[Obstacle] = []
+    for i, m in enumerate(scenario.moving_obstacles):
+        field = f"moving_obstacles[{i}]"
+        if m.motion == "path":
+            inside = bounds.contains(m.path)
+            if not inside.all():
+                j = int(np.flatnonzero(~inside)[0])
+                raise ScenarioError(
+                    scenario.source, f"{field}.path[{j}]", _outside(m.path[j], bounds)
+                )
+        else:
+            # random and linear obstacles reflect off the bounds with their whole shape
+            # inside, so they must start inside
+            c, ext = np.array(m.center), np.array(m.half) + m.radius
+            if not (bounds.contains(c - ext)[0] and bounds.contains(c + ext)[0]):
+                # a box may have been given by its corners: name the obstacle, not a key
+                where = f"{field}.center" if m.kind == "sphere" else field
+                size = f"radius {m.radius:g}" if m.kind == "sphere" else "box"
+                raise ScenarioError(
+                    scenario.source,
+                    where,
+                    f"the {m.motion} obstacle must start wholly inside the bounds (it "
+                    f"reflects off them); its {size} about {_show(list(m.center))} reaches "
+                    f"{_show(list(c - ext))} .. {_show(list(c + ext))}, outside min "
+                    f"{_show(list(bounds.min))} max {_show(list(bounds.max))}",
+                )
+        c = m.initial_center
+        if m.kind == "sphere":
+            shapes.append(Sphere(_tuple3(c), m.radius))
+        else:
+            h = np.array(m.half)
+            shapes.append(Box(_tuple3(c - h), _tuple3(c + h)))
+    labelled = [(label, p) for label, p in _endpoints(scenario) if label.endswith("start")]
+    world = World(bounds, tuple(shapes), scenario.clearance)
+    dist, index = world.signed_distance([p for _, p in labelled])
+    for k, (label, p) in enumerate(labelled):
+        if dist[k] <= scenario.clearance:
+            i = int(index[k])
+            _too_close(
+                scenario, label, p, float(dist[k]), f"moving_obstacles[{i}]", shapes[i], " at t = 0"
+            )
+
+
+def _tuple3(v: Any) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
 
 
 # --------------------------------------------------------------------------- error text
@@ -412,8 +812,8 @@ def _field(err: ErrorDetails) -> str:
     for i, part in enumerate(loc):
         if isinstance(part, int):
             out += f"[{part}]"
-        elif i > 0 and isinstance(loc[i - 1], int) and part in OBSTACLE_SPECS:
-            continue  # the discriminated union inserts the obstacle type; not a key
+        elif i > 0 and isinstance(loc[i - 1], int) and part in {*OBSTACLE_SPECS, *MOVING_SPECS}:
+            continue  # the discriminated unions insert the obstacle type; not a key
         elif part == "[key]":
             continue  # a bad mapping key: the key itself is already in the path
         else:
@@ -446,17 +846,22 @@ def _problem(err: ErrorDetails) -> str:
         return f"must be > {ctx['gt']:g}, got {_show(value)}"
     if kind == "greater_than_equal":
         return f"must be >= {ctx['ge']:g}, got {_show(value)}"
+    if kind == "less_than_equal":
+        return f"must be <= {ctx['le']:g}, got {_show(value)}"
     if kind == "string_too_short":
         return "must not be empty"
+    if kind == "too_short":
+        return f"must have at least {ctx['min_length']} item(s), got {ctx['actual_length']}"
+    moving = err["loc"][:1] == ("moving_obstacles",)
+    types = tuple(MOVING_SPECS if moving else OBSTACLE_SPECS)
     if kind == "union_tag_invalid":
-        types = tuple(OBSTACLE_SPECS)
         tag = str(ctx["tag"])
         return (
-            f"unknown obstacle type '{tag}'{did_you_mean(tag, types)}; "
-            f"expected one of {', '.join(types)}"
+            f"unknown {'moving ' if moving else ''}obstacle type '{tag}'"
+            f"{did_you_mean(tag, types)}; expected one of {', '.join(types)}"
         )
     if kind == "union_tag_not_found":
-        return f"required key is missing (one of {', '.join(OBSTACLE_SPECS)})"
+        return f"required key is missing (one of {', '.join(types)})"
     msg = str(err["msg"]).removeprefix("Value error, ")
     return msg[:1].lower() + msg[1:]
 
