@@ -14,7 +14,7 @@ from apfplan import _kernels as K
 from apfplan import separation as S
 from apfplan.comms import Network, true_beliefs
 from apfplan.fleet import Comms, MovingObstacleSpec, Separation, UAVSpec
-from apfplan.moving import advance, initial_state
+from apfplan.moving import advance, initial_state, model_of
 from apfplan.result import Status
 from apfplan.scenario import Scenario
 from apfplan.schema import load_scenario
@@ -66,7 +66,7 @@ def test_compiled_interval_force_matches_reference(seed: int, n: int) -> None:
     valid = np.ones(n, dtype=bool)
     pull = S.rng_adjacency(others)[0]
     goal = np.array([100.0, 0, 0])  # far: no fading of the pull
-    got = K.interval_force(0, p, goal, others, valid, valid, sep_vector())
+    got = K.interval_force(0, p, goal, others, valid, valid, pull, sep_vector())
     ref = S.interval_force(p, others[1:], pull[1:], D_MIN, D_MAX, D_COL, K_REP, K_ATT, CAP, FLOOR)
     assert np.allclose(got, ref, rtol=1e-9, atol=1e-9)
 
@@ -83,6 +83,9 @@ def test_rng_edges_match_reference_and_contain_the_mst(seed: int, n: int) -> Non
             if i != j:
                 d = float(np.linalg.norm(pts[i] - pts[j]))
                 assert K.rng_edge(i, j, pts[i], bp[i], valid[i], fly[i], d) == ref[i, j]
+        row = K.rng_edges_row(i, pts[i], bp[i], valid[i], fly[i], 20.0)
+        far = np.linalg.norm(pts - pts[i], axis=1) > 20.0
+        assert np.array_equal(row, ref[i] & far)
     tree = minimum_spanning_tree(np.linalg.norm(pts[:, None] - pts[None], axis=2)).toarray() > 0
     assert np.all(ref[tree | tree.T])
 
@@ -198,9 +201,10 @@ def test_moving_obstacles_stay_in_bounds_and_are_seeded() -> None:
     def run(seed: int) -> np.ndarray:
         rng = np.random.default_rng(seed)
         st_ = initial_state(specs)
+        model = model_of(specs, 0.05)
         out = []
         for _ in range(400):
-            st_ = advance(st_, specs, b, 0.05, rng)
+            st_ = advance(st_, model, b, rng)
             out.append(st_.center.copy())
             ext = st_.half + st_.rounding[:, None]
             assert np.all(st_.center - ext >= -1e-9) and np.all(st_.center + ext <= 10 + 1e-9)

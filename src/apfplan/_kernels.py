@@ -711,6 +711,22 @@ def rng_edge(i, j, p, others, valid, fly, d_ij):
 
 
 @njit(cache=True)
+def rng_edges_row(i, p, others, valid, fly, d_max):
+    """(N,) the RNG neighbours of UAV ``i`` (at ``p``) among the flying UAVs it believes
+    in, restricted to those farther than ``d_max`` (the only ones that can pull)."""
+    n = others.shape[0]
+    dist = np.empty(n)
+    for k in range(n):
+        dist[k] = _dist(p, others[k])
+    order = np.argsort(dist)
+    row = np.zeros(n, dtype=np.bool_)
+    for j in range(n):
+        if j != i and valid[j] and fly[j] and dist[j] > d_max:
+            row[j] = _rng_edge_sorted(i, j, others, valid, fly, dist[j], dist, order)
+    return row
+
+
+@njit(cache=True)
 def _rng_edge_sorted(i, j, others, valid, fly, d_ij, dist, order):
     """:func:`rng_edge` with i's distances ``dist`` to the others and their ``order``:
     witnesses must be closer to i than j is, so the scan stops there."""
@@ -726,14 +742,14 @@ def _rng_edge_sorted(i, j, others, valid, fly, d_ij, dist, order):
 
 
 @njit(cache=True)
-def interval_force(i, p, goal, others, valid, fly, sep):
+def interval_force(i, p, goal, others, valid, fly, edges, sep):
     """Inter-UAV force (3,) on UAV ``i`` at ``p`` from its beliefs ``others`` (N, 3).
 
     Repulsion below d_min (plus ``swirl`` times as much turning about the vertical, so
     that both UAVs of a pair circle the same way and head-on or crossing pairs pass);
-    attraction beyond d_max towards relative-neighbourhood-graph neighbours still
-    flying (``fly``): j pulls i when no third flying UAV k is closer than d_ij to both,
-    capped and faded within d_max of the own goal. Zero inside [d_min, d_max].
+    attraction beyond d_max towards the relative-neighbourhood-graph neighbours
+    ``edges`` (from :func:`rng_edges_row`) still flying (``fly``), capped and faded
+    within d_max of the own goal. Zero inside [d_min, d_max].
     """
     d_min, d_max, d_col = sep[S_DMIN], sep[S_DMAX], sep[S_DCOL]
     g_full = d_min - d_col
@@ -742,12 +758,7 @@ def interval_force(i, p, goal, others, valid, fly, sep):
     # goal's attraction k_att d_g then always exceeds it, so no UAV is held off its goal
     r = min(_dist(p, goal) / d_max, 1.0)
     out = np.zeros(3)
-    n = others.shape[0]
-    dist_all = np.empty(n)
-    for j in range(n):
-        dist_all[j] = _dist(p, others[j])
-    order = np.argsort(dist_all)
-    for j in range(n):
+    for j in range(others.shape[0]):
         if j == i or not valid[j]:
             continue
         rx, ry, rz = p[0] - others[j, 0], p[1] - others[j, 1], p[2] - others[j, 2]
@@ -760,11 +771,7 @@ def interval_force(i, p, goal, others, valid, fly, sep):
             out[0] += mag * (rx - swirl * ry)
             out[1] += mag * (ry + swirl * rx)
             out[2] += mag * rz
-        elif (
-            fly[j]
-            and dist > d_max
-            and _rng_edge_sorted(i, j, others, valid, fly, dist_all[j], dist_all, order)
-        ):
+        elif edges[j] and fly[j] and dist > d_max:
             mag = min(sep[S_KATT] * (dist - d_max), sep[S_CAP]) * r * r / dist
             out[0] -= mag * rx
             out[1] -= mag * ry
@@ -806,13 +813,16 @@ def fleet_step(
     BP,
     BVALID,
     BFLY,
+    EDGES,
+    refresh,
     sep,
 ):
     """One step of every flying UAV; returns (codes (N,), P_new (N, 3), H_new, hit_moving).
 
     Each UAV perceives the moving obstacles within the sensing range (their state at the
     start of the step, ``mc0``), feels the inter-UAV interval forces from its *beliefs*
-    ``BP`` of the others, and runs :func:`uav_advance`. Its step is then checked
+    ``BP`` of the others (pulling along its RNG edges ``EDGES``, re-chosen when
+    ``refresh``), and runs :func:`uav_advance`. Its step is then checked
     against every moving obstacle continuously (relative motion, exact segment test).
     """
     n = P.shape[0]
@@ -823,8 +833,10 @@ def fleet_step(
     hit_moving = np.zeros(n, dtype=np.bool_)
     m_radial = np.zeros(nm, dtype=np.bool_)
     m_brad = np.empty(nm)
+    m_moved = np.empty(nm)
     for m in range(nm):
         m_brad[m] = _norm3(m_half[m]) + m_round[m]
+        m_moved[m] = _dist(mc1[m], mc0[m])
     zero = np.zeros((1, 3))
     step_len = prm[P_SPEED] * prm[P_DT]
     for i in range(n):
@@ -843,7 +855,9 @@ def fleet_step(
                     en[ne] = gm[m]
                     ne += 1
         # the safe interval, from what i believes of the others
-        extra = interval_force(i, p, goals[i], BP[i], BVALID[i], BFLY[i], sep)
+        if refresh:
+            EDGES[i] = rng_edges_row(i, p, BP[i], BVALID[i], BFLY[i], sep[S_DMAX])
+        extra = interval_force(i, p, goals[i], BP[i], BVALID[i], BFLY[i], EDGES[i], sep)
         code, p_new, heading = uav_advance(
             i,
             k,
@@ -876,11 +890,10 @@ def fleet_step(
         )
         if code in (FLYING, REACHED, STUCK):
             for m in range(nm):
-                moved = _dist(mc1[m], mc0[m])
+                if _dist(p, mc0[m]) - m_brad[m] > clearance + step_len + m_moved[m]:
+                    continue
                 a = p - mc0[m]
                 b = p_new - mc1[m]
-                if _norm3(a) - m_brad[m] > clearance + step_len + moved:
-                    continue
                 # in the obstacle's frame the UAV's relative motion is a segment
                 sq = _box_sqdist(a, b, zero[0], m_half[m])
                 if not math.sqrt(max(sq, 0.0)) - m_round[m] > clearance:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from apfplan.fleet import MovingObstacleSpec
 from apfplan.geometry import FloatArray
@@ -34,6 +35,37 @@ class MovingState:
     half: FloatArray
     rounding: FloatArray
     arc: FloatArray
+
+
+@dataclass(frozen=True)
+class MovingModel:
+    """What does not change during a run: per-obstacle motion kind, speed, turn interval.
+
+    Built once by :func:`model_of`, so each step works on arrays only.
+    """
+
+    specs: tuple[MovingObstacleSpec, ...]
+    random: NDArray[np.bool_]
+    scripted: NDArray[np.intp]
+    speed: FloatArray
+    turn_probability: FloatArray  # per step of ``dt``
+    paths: tuple[FloatArray, ...]
+    dt: float
+
+
+def model_of(specs: tuple[MovingObstacleSpec, ...], dt: float) -> MovingModel:
+    """The :class:`MovingModel` of ``specs`` for time step ``dt`` (s)."""
+    motion = np.array([s.motion for s in specs], dtype=object)
+    interval = np.array([s.turn_interval for s in specs], dtype=np.float64)
+    return MovingModel(
+        specs=specs,
+        random=np.asarray(motion == "random", dtype=bool).reshape(len(specs)),
+        scripted=np.flatnonzero(motion == "path").astype(np.intp),
+        speed=np.array([s.speed for s in specs], dtype=np.float64),
+        turn_probability=-np.expm1(-dt / interval) if len(specs) else np.zeros(0),
+        paths=tuple(np.array(s.path, dtype=np.float64) for s in specs),
+        dt=dt,
+    )
 
 
 def initial_state(specs: tuple[MovingObstacleSpec, ...]) -> MovingState:
@@ -62,13 +94,9 @@ def _along_path(path: FloatArray, arc: float) -> tuple[FloatArray, FloatArray]:
 
 
 def advance(
-    state: MovingState,
-    specs: tuple[MovingObstacleSpec, ...],
-    bounds: Bounds,
-    dt: float,
-    rng: np.random.Generator,
+    state: MovingState, model: MovingModel, bounds: Bounds, rng: np.random.Generator
 ) -> MovingState:
-    """The state ``dt`` seconds later.
+    """The state ``model.dt`` seconds later.
 
     ``random`` obstacles pick a new uniformly random direction (same speed) with
     probability ``1 - exp(-dt / turn_interval)`` per step (a Poisson process of turns);
@@ -76,30 +104,30 @@ def advance(
     path and back at constant speed. One uniform and one normal triple are drawn per
     obstacle per step whatever happens, so the draws never depend on the geometry.
     """
-    m = len(specs)
+    m = len(model.specs)
     if m == 0:
         return state
+    dt = model.dt
     turn_draw = rng.random(m)
     new_dir = rng.normal(size=(m, 3))
-    motion = np.array([s.motion for s in specs])
-    speed = np.array([s.speed for s in specs])
-    interval = np.array([s.turn_interval for s in specs])
     velocity = state.velocity.copy()
-    arc = state.arc.copy()
-    # random turns (vectorised over obstacles)
     norm = np.linalg.norm(new_dir, axis=1)
-    turn = (motion == "random") & (turn_draw < -np.expm1(-dt / interval)) & (norm > 1e-12)
-    velocity[turn] = (speed[turn] / norm[turn])[:, None] * new_dir[turn]
+    turn = model.random & (turn_draw < model.turn_probability) & (norm > 1e-12)
+    if turn.any():
+        velocity[turn] = (model.speed[turn] / norm[turn])[:, None] * new_dir[turn]
     # free flight with reflection off the walls (the bounding box stays inside)
     ext = state.half + state.rounding[:, None]
     lo, hi = bounds.lo + ext, bounds.hi - ext
     c = state.center + dt * velocity
     below, above = c < lo, c > hi
-    c = np.clip(np.where(below, 2 * lo - c, np.where(above, 2 * hi - c, c)), lo, hi)
-    velocity = np.where(below | above, -velocity, velocity)
-    # scripted paths
-    for i in np.flatnonzero(motion == "path"):
-        arc[i] += speed[i] * dt
-        c[i], u = _along_path(np.array(specs[i].path), arc[i])
-        velocity[i] = speed[i] * u
+    if below.any() or above.any():
+        c = np.clip(np.where(below, 2 * lo - c, np.where(above, 2 * hi - c, c)), lo, hi)
+        velocity = np.where(below | above, -velocity, velocity)
+    arc = state.arc
+    if len(model.scripted):
+        arc = arc.copy()
+        for i in model.scripted:
+            arc[i] += model.speed[i] * dt
+            c[i], u = _along_path(model.paths[i], arc[i])
+            velocity[i] = model.speed[i] * u
     return MovingState(c, velocity, state.half, state.rounding, arc)

@@ -31,7 +31,7 @@ from apfplan import _kernels as K
 from apfplan.comms import Network, true_beliefs
 from apfplan.fleet import Separation
 from apfplan.geometry import FloatArray
-from apfplan.moving import MovingState, advance, initial_state
+from apfplan.moving import MovingState, advance, initial_state, model_of
 from apfplan.params import PlannerParams
 from apfplan.planners import PLANNERS, _f, kernel_params
 from apfplan.result import RRTResult, Status
@@ -252,6 +252,7 @@ def simulate(
     present = flying.copy()  # in the air (flying or hovering at the goal)
     specs = scenario.moving_obstacles
     mstate: MovingState = initial_state(specs)
+    mmodel = model_of(specs, dt)
     sense = scenario.sensing.range if scenario.sensing is not None else math.inf
     sep_vec = np.array(
         [
@@ -268,8 +269,11 @@ def simulate(
     )
     network = Network(scenario.comms, n, dt) if scenario.comms is not None else None
 
+    edges = np.zeros((n, n), dtype=bool)
+    topology_steps = max(1, round(1.0 / dt))  # pulling pairs re-chosen every second
     pos_log = [P.copy()]
-    vel_log = [np.where(flying[:, None], speed * H, 0.0)]
+    velocity = np.where(flying[:, None], speed * H, 0.0)
+    vel_log = [velocity]
     obs_log = [mstate.center.copy()]
     arrival: list[float | None] = [None] * n
     min_sep, violations, hits, obstacle_hits, moving_hits = math.inf, 0, 0, 0, 0
@@ -285,20 +289,19 @@ def simulate(
         if network is None:
             bp, bvalid, bfly = true_beliefs(P, flying, alive)
         else:
-            network.exchange(
-                t, P, np.where(flying[:, None], speed * H, 0.0), flying, alive, comms_rng
-            )
+            network.exchange(t, P, velocity, flying, alive, comms_rng)
             bp, bvalid, bfly = network.beliefs(t)
-        mnext = advance(mstate, specs, world.bounds, dt, moving_rng)
+        mnext = advance(mstate, mmodel, world.bounds, moving_rng)
         codes, p_new, h_new, hit_moving = K.fleet_step(
             k, P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND, flying,
             goals, wps, wp_off, shapes.center, shapes.half, shapes.rounding, shapes.radial,
             brad, lo, hi, float(world.clearance), prm,
             mstate.center, mnext.center, mstate.half, mstate.rounding,
-            bp, bvalid, bfly, sep_vec,
+            bp, bvalid, bfly, edges, k % topology_steps == 0, sep_vec,
         )  # fmt: skip
         uav_steps += int(flying.sum())
-        moved = flying & np.isin(codes, (K.FLYING, K.REACHED, K.STUCK)) & ~hit_moving
+        # the step was taken unless it left the bounds or hit something
+        moved = flying & (codes <= K.STUCK) & ~hit_moving
         p_prev = P.copy()
         P[moved] = p_new[moved]
         H[flying] = h_new[flying]
@@ -331,7 +334,8 @@ def simulate(
         mstate = mnext
         k += 1
         pos_log.append(P.copy())
-        vel_log.append(np.where(flying[:, None], speed * H, 0.0))
+        velocity = np.where(flying[:, None], speed * H, 0.0)
+        vel_log.append(velocity)
         obs_log.append(mstate.center.copy())
     simulation_time = time.perf_counter() - t_sim
     final = tuple(s if s is not None else Status.TIMEOUT for s in status)
