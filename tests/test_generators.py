@@ -238,7 +238,7 @@ def test_swarm_large_layout() -> None:
     assert np.all(starts[:, 0] <= 10) and np.all(goals[:, 0] >= 150)
     assert np.allclose(goals - starts, goals[0] - starts[0])  # parallel paths
     assert s.separation is not None
-    assert (s.separation.d_min, s.separation.d_max) == (2.0, 15.0)
+    assert (s.separation.d_min, s.separation.d_max) == (3.0, 15.0)
     assert s.sensing is not None and s.sensing.range == 15.0
     assert s.comms is not None and s.comms.range == 80.0 and s.comms.rate_hz == 10.0
     assert s.planner == {"rho0": 1.5, "max_turn_rate": 6.0}

@@ -695,8 +695,8 @@ def rollout(
 
 
 # ---------------------------------------------------------------- fleets (paper section 5)
-S_DMIN, S_DMAX, S_DCOL, S_KREP, S_KATT, S_CAP, S_FLOOR, S_SENSE, S_SWIRL = 0, 1, 2, 3, 4, 5, 6, 7, 8
-N_SEP = 9
+S_DMIN, S_DMAX, S_DCOL, S_KREP, S_KATT, S_CAP, S_FLOOR, S_SENSE, S_SWIRL, S_LIFT = range(10)
+N_SEP = 10
 
 
 @njit(cache=True)
@@ -770,7 +770,8 @@ def interval_force(i, p, goal, others, valid, fly, edges, sep):
             mag = 2.0 * sep[S_KREP] * (1.0 / g - 1.0 / g_full) / (g * g) / dist
             out[0] += mag * (rx - swirl * ry)
             out[1] += mag * (ry + swirl * rx)
-            out[2] += mag * rz
+            # vertical give-way: the lower index climbs, the higher one descends
+            out[2] += mag * (rz + sep[S_LIFT] * dist * (1.0 if i < j else -1.0))
         elif edges[j] and fly[j] and dist > d_max:
             mag = min(sep[S_KATT] * (dist - d_max), sep[S_CAP]) * r * r / dist
             out[0] -= mag * rx

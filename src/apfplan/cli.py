@@ -1,17 +1,22 @@
 """Command line: parse -> load -> run -> write. No planning logic lives here.
 
-Exit status: 0 when the goal was reached (``plan``) or the comparison ran
-(``compare``), 1 when planning failed, 2 on bad input (message on stderr, no traceback).
+Commands: ``plan`` (one UAV, one planner), ``compare`` (the three planners on one
+scenario) and ``swarm`` (a fleet, :func:`apfplan.swarm.simulate`).
+
+Exit status: 0 when the goal was reached (``plan``), the comparison ran (``compare``)
+or every UAV reached its goal (``swarm``), 1 when planning failed, 2 on bad input
+(message on stderr, no traceback).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
@@ -22,6 +27,9 @@ from apfplan.planners import PLANNERS, plan, warm_up
 from apfplan.result import PlanResult
 from apfplan.scenario import Scenario
 from apfplan.schema import load_scenario
+
+if TYPE_CHECKING:
+    from apfplan.swarm import FleetResult
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -86,6 +94,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p_cmp = sub.add_parser("compare", help="run the three planners on one scenario and seed")
     common(p_cmp)
+    p_swarm = sub.add_parser(
+        "swarm",
+        help="fly a fleet scenario and write trajectories, obstacles, result, figure, animation",
+    )
+    common(p_swarm)
+    p_swarm.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="simulated time limit, s (default: max_steps * dt)",
+    )
     return parser
 
 
@@ -97,6 +117,22 @@ def main(argv: Sequence[str] | None = None) -> int:
         overrides = parse_set(args.overrides)
         scenario.planner_params(**overrides)  # validate before running anything
         out = args.out if args.out is not None else Path("out") / scenario.name
+        if args.command == "swarm":
+            from apfplan.swarm import InfeasibleSeparation
+
+            duration = args.duration
+            if duration is not None and not (math.isfinite(duration) and duration > 0):
+                raise InputError(f"--duration {duration:g}: must be a number of seconds > 0")
+            try:
+                return _cmd_swarm(scenario, args.seed, duration, overrides, out)
+            except InfeasibleSeparation as exc:  # an input error found when resolving
+                raise ScenarioError(scenario.source, "", str(exc)) from None
+        if scenario.is_fleet:
+            raise ScenarioError(
+                scenario.source,
+                "uavs",
+                f"fleet scenario ({len(scenario.uavs)} UAVs): use `apfplan swarm`",
+            )
         if args.command == "plan":
             return _cmd_plan(scenario, args.planner, args.seed, overrides, out)
         return _cmd_compare(scenario, args.seed, overrides, out)
@@ -173,6 +209,61 @@ def _cmd_compare(scenario: Scenario, seed: int | None, overrides: dict[str, Any]
     print(format_table(rows))
     print(f"wrote {out / 'compare.png'}, {out / 'compare.csv'}")
     return EXIT_OK
+
+
+def _cmd_swarm(
+    scenario: Scenario,
+    seed: int | None,
+    duration: float | None,
+    overrides: dict[str, Any],
+    out: Path,
+) -> int:
+    from apfplan.output import fleet_summary, write_fleet_csv, write_json, write_obstacles_csv
+    from apfplan.swarm import simulate
+    from apfplan.viz import animate_fleet, plot_fleet
+
+    warm_up()  # keep numba's one-off compilation out of the simulation time
+    result = simulate(scenario, seed=seed, duration=duration, **overrides)
+    out.mkdir(parents=True, exist_ok=True)
+    write_fleet_csv(result, out / "trajectory.csv")
+    write_obstacles_csv(result, out / "obstacles.csv")
+    write_json(fleet_summary(result), out / "result.json")
+    plot_fleet(result, scenario, out / "swarm.png")
+    animate_fleet(result, scenario, out / "swarm.gif")
+    print(swarm_report(result))
+    print(f"wrote {out / 'swarm.png'}, {out / 'swarm.gif'}, {out / 'trajectory.csv'}")
+    return EXIT_OK if result.metrics.reached == len(result.statuses) else EXIT_FAILED
+
+
+def swarm_report(result: FleetResult) -> str:
+    """Short text summary of a fleet run (what ``apfplan swarm`` prints)."""
+    m = result.metrics
+    n = len(result.statuses)
+    if math.isfinite(m.min_separation):
+        sep = f"{m.min_separation:.3f} m (d_min {result.separation.d_min:g} m)"
+    else:
+        sep = "n/a"
+    rate = m.uav_steps / m.simulation_time if m.simulation_time > 0 else math.inf
+    counts: dict[str, int] = {}
+    for s in result.statuses:
+        counts[s.value] = counts.get(s.value, 0) + 1
+    outcome = ", ".join(f"{v} {k}" for k, v in counts.items())
+    return "\n".join(
+        [
+            f"{result.scenario}: seed {result.seed}, {_count(n, 'UAV')}, "
+            f"{_count(result.obstacle_positions.shape[1], 'moving obstacle')}, "
+            f"{float(result.times[-1]):.1f} s simulated",
+            f"reached {m.reached}/{n} ({outcome})",
+            f"min separation {sep}, {m.separation_violations} separation violations",
+            f"collisions: {m.uav_collisions} UAV-UAV, {m.obstacle_collisions} obstacle "
+            f"({m.moving_collisions} moving)",
+            f"{rate:,.0f} UAV-steps/s ({m.uav_steps} UAV-steps in {m.simulation_time:.2f} s)",
+        ]
+    )
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 if __name__ == "__main__":  # pragma: no cover

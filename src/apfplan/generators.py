@@ -177,13 +177,15 @@ def swarm_large(seed: int = 0) -> Scenario:
     and a sphere (radius 1 to 3 m), surfaces >= 5 m from every start and goal. 20 moving
     spheres (radius 0.8 to 1.5 m, horizontal speed 0.5 to 1.5 m/s, random motion) start
     in the same region, clear of the static obstacles and of each other. Separation
-    d_min 2 m, d_max 15 m; sensing range 15 m; comms at 10 Hz with 0.1 s latency, 5 %
+    d_min 3 m, d_max 15 m; sensing range 15 m; comms at 10 Hz with 0.1 s latency, 5 %
     loss and 80 m range.
 
     ``planner`` sets ``rho0`` 1.5 m (so speed 3 m/s) and ``max_turn_rate`` 6 rad/s: the
     defaults derived from the 160 m bounds (rho0 4 m, 8 m/s, turning radius 2 m) cannot
-    keep the 2 m ``d_min`` above the 0.6 m collision distance in a head-on encounter
-    (see :func:`apfplan.swarm.resolve_separation`).
+    keep ``d_min`` above the 0.6 m collision distance in a head-on encounter (see
+    :func:`apfplan.swarm.resolve_separation`). ``d_min`` is 3 m rather than the 2 m that
+    check allows: at 2 m, UAVs squeezed between poles and a neighbour touched (1 to 2
+    UAV-UAV collisions per run over 60 s), at 3 m none did.
     """
     _check_seed(seed)
     rng = np.random.default_rng(seed)
@@ -229,7 +231,7 @@ def swarm_large(seed: int = 0) -> Scenario:
         goals,
         static,
         moving,
-        Separation(d_min=2.0, d_max=15.0),
+        Separation(d_min=3.0, d_max=15.0),
         Sensing(range=15.0),
         Comms(rate_hz=10.0, latency_s=0.1, loss=0.05, range=80.0),
         "100 UAVs flying 146 m in parallel through 200 static and 20 moving obstacles",

@@ -1,20 +1,37 @@
-"""Result files: trajectory CSV and result JSON (the outer layer; no planning here)."""
+"""Result files: trajectory CSVs and result JSON (the outer layer; no planning here).
+
+Single runs (:class:`~apfplan.result.PlanResult`): :func:`result_summary`,
+:func:`write_trajectory_csv`. Fleet runs (:class:`~apfplan.swarm.FleetResult`):
+:func:`fleet_summary`, :func:`write_fleet_csv`, :func:`write_obstacles_csv`. Floats in
+CSV files are written with ``repr`` (they read back exactly); JSON never holds NaN or
+infinity tokens (they become ``null``).
+"""
 
 from __future__ import annotations
 
 import csv
 import json
 import math
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from apfplan import __version__, backend
+from apfplan.geometry import FloatArray
 from apfplan.result import PlanResult
 from apfplan.rrt import path_length
 
+if TYPE_CHECKING:
+    from apfplan.result import RRTResult
+    from apfplan.swarm import FleetResult
+
 TRAJECTORY_HEADER = ("t", "x", "y", "z", "vx", "vy", "vz")
+#: columns of a fleet's ``trajectory.csv`` (one row per time sample per UAV)
+FLEET_HEADER = ("t", "uav", "x", "y", "z", "vx", "vy", "vz")
+#: columns of a fleet's ``obstacles.csv`` (one row per time sample per moving obstacle)
+OBSTACLES_HEADER = ("t", "obstacle", "x", "y", "z", "radius")
 
 
 def _clean(value: Any) -> Any:
@@ -41,22 +58,99 @@ def result_summary(result: PlanResult) -> dict[str, Any]:
             "seed": result.seed,
             "metrics": result.metrics.to_dict(),
             "parameters": result.params.to_dict(),
-            "rrt": None
-            if rrt is None
-            else {
-                "success": rrt.success,
-                "iterations": rrt.iterations,
-                "nodes": len(rrt.nodes),
-                "raw_path_length": path_length(rrt.raw_path),
-                "path_length": path_length(rrt.path),
-                "waypoints": len(rrt.waypoints),
-            },
+            "rrt": None if rrt is None else _rrt_summary(rrt),
             "notes": list(result.notes),
             "version": __version__,
             "backend": backend.NAME,
         }
     )
     return summary
+
+
+def _rrt_summary(rrt: RRTResult) -> dict[str, Any]:
+    return {
+        "success": rrt.success,
+        "iterations": rrt.iterations,
+        "nodes": len(rrt.nodes),
+        "raw_path_length": path_length(rrt.raw_path),
+        "path_length": path_length(rrt.path),
+        "waypoints": len(rrt.waypoints),
+    }
+
+
+def fleet_summary(result: FleetResult) -> dict[str, Any]:
+    """Plain-data summary of a fleet run (what the ``swarm`` command's ``result.json`` holds).
+
+    Keys: ``scenario``, ``seed``, ``uavs`` (N), ``moving_obstacles`` (M), ``steps`` (time
+    samples T), ``duration`` (simulated time, s), ``statuses`` (per UAV), ``metrics``,
+    ``separation`` (resolved interval parameters), ``parameters`` (resolved planner
+    parameters), ``rrt`` (per UAV pre-plan figures), ``notes``, ``version``, ``backend``.
+    Infinities (e.g. the minimum separation of a fleet of one) become ``None``.
+    """
+    summary: dict[str, Any] = _clean(
+        {
+            "scenario": result.scenario,
+            "seed": result.seed,
+            "uavs": len(result.statuses),
+            "moving_obstacles": int(result.obstacle_positions.shape[1]),
+            "steps": len(result.times),
+            "duration": float(result.times[-1]) if len(result.times) else 0.0,
+            "statuses": [s.value for s in result.statuses],
+            "metrics": result.metrics.to_dict(),
+            "separation": result.separation.to_dict(),
+            "parameters": result.params.to_dict(),
+            "rrt": [_rrt_summary(r) for r in result.rrt],
+            "notes": list(result.notes),
+            "version": __version__,
+            "backend": backend.NAME,
+        }
+    )
+    return summary
+
+
+def _fleet_rows(
+    times: FloatArray, values: FloatArray, extra: FloatArray | None
+) -> Iterator[list[str]]:
+    """Rows ``t, index, *values[k, j], *extra[j]`` for every sample ``k`` and item ``j``."""
+    for k in range(values.shape[0]):
+        t = repr(float(times[k]))
+        for j, row in enumerate(values[k].tolist()):
+            cells = [t, str(j), *(repr(float(x)) for x in row)]
+            if extra is not None:
+                cells.append(repr(float(extra[j])))
+            yield cells
+
+
+def write_fleet_csv(result: FleetResult, path: str | Path) -> Path:
+    """Write ``t,uav,x,y,z,vx,vy,vz`` rows (s, UAV index, m, m/s) to ``path``.
+
+    One row per time sample per UAV (T x N rows), time-major: all UAVs at ``t[0]``, then
+    all at ``t[1]``, ...
+    """
+    out = Path(path)
+    values = np.concatenate([result.positions, result.velocities], axis=2)
+    with out.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(FLEET_HEADER)
+        writer.writerows(_fleet_rows(result.times, values, None))
+    return out
+
+
+def write_obstacles_csv(result: FleetResult, path: str | Path) -> Path:
+    """Write ``t,obstacle,x,y,z,radius`` rows (s, obstacle index, m, m) to ``path``.
+
+    The moving obstacles' centres over time (T x M rows, time-major); ``radius`` is the
+    obstacle's bounding radius (``result.obstacle_radius``). Header only when there are
+    no moving obstacles.
+    """
+    out = Path(path)
+    with out.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(OBSTACLES_HEADER)
+        writer.writerows(
+            _fleet_rows(result.times, result.obstacle_positions, result.obstacle_radius)
+        )
+    return out
 
 
 def write_trajectory_csv(result: PlanResult, path: str | Path) -> Path:

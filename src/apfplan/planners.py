@@ -156,6 +156,17 @@ def warm_up() -> None:
     )
     for name in PLANNERS:
         plan(tiny, name, seed=0)
+    from apfplan.fleet import Comms, MovingObstacleSpec, Separation, UAVSpec
+    from apfplan.swarm import simulate
+
+    pair = (UAVSpec((0.5, 0.5, 2.5), (3.5, 3.5, 2.5)), UAVSpec((3.5, 0.5, 2.5), (0.5, 3.5, 2.5)))
+    moving = (MovingObstacleSpec("sphere", (2.0, 0.5, 3.5), (0.2, 0.0, 0.0), radius=0.2),)
+    fleet = Scenario(
+        "warm-up-fleet", tiny.bounds, pair[0].start, pair[0].goal, 0.05, obstacles,
+        uavs=pair, separation=Separation(1.0, 3.0), moving_obstacles=moving,
+        comms=Comms(rate_hz=10, latency_s=0.1, loss=0.1),
+    )  # fmt: skip
+    simulate(fleet, seed=0, duration=0.5)
 
 
 def _f(x: float | int | None) -> float:

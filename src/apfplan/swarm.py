@@ -191,6 +191,7 @@ def simulate(
     seed: int | None = None,
     duration: float | None = None,
     swirl: float = 1.0,
+    lift: float = 0.0,
     **overrides: Any,
 ) -> FleetResult:
     """Fly the scenario's fleet (a single-UAV scenario flies as a fleet of one).
@@ -265,6 +266,7 @@ def simulate(
             sep.floor,
             sense,
             swirl,
+            lift,
         ]
     )
     network = Network(scenario.comms, n, dt) if scenario.comms is not None else None
@@ -327,6 +329,7 @@ def simulate(
             for i in np.flatnonzero(hit & present):
                 if status[i] in (None, Status.REACHED, Status.STUCK):
                     status[i] = Status.COLLIDED
+                    arrival[i] = None
                 flying[i] = False
                 present[i] = False
         in_interval += flying_start & (nearest >= sep.d_min) & (nearest <= sep.d_max)
