@@ -811,9 +811,14 @@ def fleet_step(
     mc1,
     m_half,
     m_round,
-    BP,
-    BVALID,
+    t,
+    central,
+    alive,
+    BT,
+    BPOS,
+    BVEL,
     BFLY,
+    stale,
     EDGES,
     refresh,
     sep,
@@ -822,9 +827,14 @@ def fleet_step(
 
     Each UAV perceives the moving obstacles within the sensing range (their state at the
     start of the step, ``mc0``), feels the inter-UAV interval forces from its *beliefs*
-    ``BP`` of the others (pulling along its RNG edges ``EDGES``, re-chosen when
-    ``refresh``), and runs :func:`uav_advance`. Its step is then checked
-    against every moving obstacle continuously (relative motion, exact segment test).
+    of the others (pulling along its RNG edges ``EDGES``, re-chosen when ``refresh``),
+    and runs :func:`uav_advance`. Its step is then checked against every moving obstacle
+    continuously (relative motion, exact segment test).
+
+    Beliefs: with ``central`` every UAV reads the true ``P`` of the ``alive`` others;
+    otherwise row i of the tables ``[receiver, sender]`` (time sent ``BT``, position,
+    velocity, flying) extrapolated at constant velocity to ``t``, dropped when older
+    than ``stale`` (s).
     """
     n = P.shape[0]
     nm = mc0.shape[0]
@@ -840,10 +850,25 @@ def fleet_step(
         m_moved[m] = _dist(mc1[m], mc0[m])
     zero = np.zeros((1, 3))
     step_len = prm[P_SPEED] * prm[P_DT]
+    others = np.empty((n, 3))
+    valid = np.zeros(n, dtype=np.bool_)
+    fly = np.zeros(n, dtype=np.bool_)
     for i in range(n):
         if not flying[i]:
             continue
         p = P[i]
+        for j in range(n):
+            if central:
+                valid[j] = alive[j] and j != i
+                fly[j] = valid[j] and flying[j]
+                for c in range(3):
+                    others[j, c] = P[j, c]
+            else:
+                age = t - BT[i, j]
+                valid[j] = age <= stale
+                fly[j] = valid[j] and BFLY[i, j]
+                for c in range(3):
+                    others[j, c] = BPOS[i, j, c] + BVEL[i, j, c] * age if valid[j] else 0.0
         # moving obstacles within the sensing range
         ed = np.empty(nm)
         en = np.empty((nm, 3))
@@ -857,8 +882,8 @@ def fleet_step(
                     ne += 1
         # the safe interval, from what i believes of the others
         if refresh:
-            EDGES[i] = rng_edges_row(i, p, BP[i], BVALID[i], BFLY[i], sep[S_DMAX])
-        extra = interval_force(i, p, goals[i], BP[i], BVALID[i], BFLY[i], EDGES[i], sep)
+            EDGES[i] = rng_edges_row(i, p, others, valid, fly, sep[S_DMAX])
+        extra = interval_force(i, p, goals[i], others, valid, fly, EDGES[i], sep)
         code, p_new, heading = uav_advance(
             i,
             k,
@@ -992,8 +1017,9 @@ def comms_deliver(s, s_sent, s_reach, s_pos, s_vel, s_fly, time, pos, vel, flyin
         for j in range(n):
             if s_reach[s, r, j] and sent > time[r, j]:
                 time[r, j] = sent
-                pos[r, j] = s_pos[s, j]
-                vel[r, j] = s_vel[s, j]
+                for c in range(3):  # element-wise: slice copies cost more here
+                    pos[r, j, c] = s_pos[s, j, c]
+                    vel[r, j, c] = s_vel[s, j, c]
                 flying[r, j] = s_fly[s, j]
 
 
@@ -1016,3 +1042,31 @@ def comms_beliefs(t, stale, time, pos, vel, flying):
                 for c in range(3):
                     out[r, j, c] = pos[r, j, c]
     return out, valid, fly
+
+
+# ---------------------------------------------------------------- moving obstacles
+@njit(cache=True)
+def moving_step(
+    center, velocity, half, rounding, random, turn_p, speed, turn_draw, new_dir, lo, hi, dt
+):
+    """Random turns and free flight with reflection off the bounds (see ``moving.advance``)."""
+    m = center.shape[0]
+    c_out = np.empty((m, 3))
+    v_out = velocity.copy()
+    for i in range(m):
+        norm = _norm3(new_dir[i])
+        if random[i] and turn_draw[i] < turn_p[i] and norm > 1e-12:
+            for a in range(3):
+                v_out[i, a] = speed[i] / norm * new_dir[i, a]
+        for a in range(3):
+            ext = half[i, a] + rounding[i]
+            low, high = lo[a] + ext, hi[a] - ext
+            x = center[i, a] + dt * v_out[i, a]
+            if x < low:
+                x = min(max(2.0 * low - x, low), high)
+                v_out[i, a] = -v_out[i, a]
+            elif x > high:
+                x = min(max(2.0 * high - x, low), high)
+                v_out[i, a] = -v_out[i, a]
+            c_out[i, a] = x
+    return c_out, v_out

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from apfplan import _kernels as K
 from apfplan.fleet import MovingObstacleSpec
 from apfplan.geometry import FloatArray
 from apfplan.world import Bounds
@@ -110,19 +111,11 @@ def advance(
     dt = model.dt
     turn_draw = rng.random(m)
     new_dir = rng.normal(size=(m, 3))
-    velocity = state.velocity.copy()
-    norm = np.linalg.norm(new_dir, axis=1)
-    turn = model.random & (turn_draw < model.turn_probability) & (norm > 1e-12)
-    if turn.any():
-        velocity[turn] = (model.speed[turn] / norm[turn])[:, None] * new_dir[turn]
-    # free flight with reflection off the walls (the bounding box stays inside)
-    ext = state.half + state.rounding[:, None]
-    lo, hi = bounds.lo + ext, bounds.hi - ext
-    c = state.center + dt * velocity
-    below, above = c < lo, c > hi
-    if below.any() or above.any():
-        c = np.clip(np.where(below, 2 * lo - c, np.where(above, 2 * hi - c, c)), lo, hi)
-        velocity = np.where(below | above, -velocity, velocity)
+    # random turns, then free flight reflecting off the walls (bounding box stays inside)
+    c, velocity = K.moving_step(
+        state.center, state.velocity, state.half, state.rounding, model.random,
+        model.turn_probability, model.speed, turn_draw, new_dir, bounds.lo, bounds.hi, dt,
+    )  # fmt: skip
     arc = state.arc
     if len(model.scripted):
         arc = arc.copy()

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from apfplan import _kernels as K
-from apfplan.comms import Network, true_beliefs
+from apfplan.comms import Network
 from apfplan.fleet import Separation
 from apfplan.geometry import FloatArray
 from apfplan.moving import MovingState, advance, initial_state, model_of
@@ -272,6 +272,8 @@ def simulate(
     network = Network(scenario.comms, n, dt) if scenario.comms is not None else None
 
     edges = np.zeros((n, n), dtype=bool)
+    # belief tables [receiver, sender]: (time sent, position, velocity, flying)
+    no_tables = (np.zeros((n, n)), np.zeros((n, n, 3)), np.zeros((n, n, 3)), np.zeros((n, n), bool))
     topology_steps = max(1, round(1.0 / dt))  # pulling pairs re-chosen every second
     pos_log = [P.copy()]
     velocity = np.where(flying[:, None], speed * H, 0.0)
@@ -288,18 +290,19 @@ def simulate(
         t = k * dt
         alive = present.copy()
         flying_start = flying.copy()
-        if network is None:
-            bp, bvalid, bfly = true_beliefs(P, flying, alive)
-        else:
+        if network is not None:
             network.exchange(t, P, velocity, flying, alive, comms_rng)
-            bp, bvalid, bfly = network.beliefs(t)
+            tables = (network.time, network.position, network.velocity, network.flying)
+            stale = network.stale_s
+        else:
+            tables, stale = no_tables, 0.0
         mnext = advance(mstate, mmodel, world.bounds, moving_rng)
         codes, p_new, h_new, hit_moving = K.fleet_step(
             k, P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND, flying,
             goals, wps, wp_off, shapes.center, shapes.half, shapes.rounding, shapes.radial,
             brad, lo, hi, float(world.clearance), prm,
             mstate.center, mnext.center, mstate.half, mstate.rounding,
-            bp, bvalid, bfly, edges, k % topology_steps == 0, sep_vec,
+            t, network is None, alive, *tables, stale, edges, k % topology_steps == 0, sep_vec,
         )  # fmt: skip
         uav_steps += int(flying.sum())
         # the step was taken unless it left the bounds or hit something
