@@ -115,3 +115,12 @@ def test_console_script_runs_as_a_process(tmp_path: Path) -> None:
 def test_parser_lists_the_commands() -> None:
     text = build_parser().format_help()
     assert "plan" in text and "compare" in text
+
+
+def test_cli_reference_matches_the_parser() -> None:
+    from apfplan.cli import cli_reference
+
+    doc = Path(__file__).parents[1] / "docs" / "cli.md"
+    assert doc.read_text() == cli_reference(), (
+        "docs/cli.md is stale: python -m apfplan.cli --reference > docs/cli.md"
+    )

@@ -124,3 +124,15 @@ def test_draw_obstacles_adds_surfaces() -> None:
 def test_import_is_lazy() -> None:
     code = "import sys, apfplan.viz; assert 'matplotlib' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_field_slice_figure(tmp_path: Path) -> None:
+    from apfplan.schema import load_scenario
+    from apfplan.viz import plot_field_slice, slice_axes
+
+    sc = load_scenario("paper")
+    origin, e1, e2 = slice_axes(sc)
+    assert np.array_equal(origin, sc.start_array)
+    assert abs(float(e1 @ e2)) < 1e-12 and np.isclose(np.linalg.norm(e2), 1.0)
+    out = plot_field_slice(sc, tmp_path / "field.png", resolution=60)
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 import math
 import sys
 from collections.abc import Sequence
@@ -109,6 +110,40 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def cli_reference() -> str:
+    """The CLI reference in Markdown, rendered from the parser itself (``docs/cli.md``).
+
+    Regenerate the file with ``python -m apfplan.cli --reference > docs/cli.md``; a test
+    checks that the file matches, so the reference cannot drift from the code.
+    """
+    parser = build_parser()
+    width = {"COLUMNS": "100"}  # argparse wraps help text to the terminal width
+    saved = {k: os.environ.get(k) for k in width}
+    os.environ.update(width)
+    try:
+        parts = [
+            "# Command-line reference",
+            "",
+            "Generated from the argument parser (`python -m apfplan.cli --reference`).",
+            "Exit status: 0 success (goal reached by every UAV for `plan` and `swarm`),",
+            "1 planning failed, 2 bad input (a message on stderr naming the file and field).",
+            "",
+            "```text",
+            parser.format_help().rstrip(),
+            "```",
+        ]
+        actions = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+        for name, sp in actions[0].choices.items():
+            parts += ["", f"## apfplan {name}", "", "```text", sp.format_help().rstrip(), "```"]
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return "\n".join(parts) + "\n"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``apfplan`` command; returns the exit status."""
     args = build_parser().parse_args(argv)
@@ -191,7 +226,7 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 
 def _cmd_compare(scenario: Scenario, seed: int | None, overrides: dict[str, Any], out: Path) -> int:
     from apfplan.output import result_summary, write_json, write_trajectory_csv
-    from apfplan.viz import plot_compare
+    from apfplan.viz import plot_compare, plot_field_slice
 
     warm_up()  # keep numba's one-off compilation out of the first planner's time
     results = {name: plan(scenario, name, seed=seed, **overrides) for name in PLANNERS}
@@ -205,9 +240,15 @@ def _cmd_compare(scenario: Scenario, seed: int | None, overrides: dict[str, Any]
         write_trajectory_csv(r, out / f"trajectory-{name}.csv")
     write_json({n: result_summary(r) for n, r in results.items()}, out / "result.json")
     plot_compare(results, scenario, out / "compare.png")
+    plot_field_slice(
+        scenario,
+        out / "field.png",
+        results["traditional"].params,
+        {n: r.positions for n, r in results.items()},
+    )
     print(f"scenario {scenario.name}, seed {next(iter(results.values())).seed}")
     print(format_table(rows))
-    print(f"wrote {out / 'compare.png'}, {out / 'compare.csv'}")
+    print(f"wrote {out / 'compare.png'}, {out / 'field.png'}, {out / 'compare.csv'}")
     return EXIT_OK
 
 
@@ -267,4 +308,7 @@ def _count(n: int, noun: str) -> str:
 
 
 if __name__ == "__main__":  # pragma: no cover
+    if sys.argv[1:] == ["--reference"]:
+        sys.stdout.write(cli_reference())
+        sys.exit(0)
     sys.exit(main())

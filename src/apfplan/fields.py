@@ -189,3 +189,34 @@ def improved_force(
         scale = float(goal_shield(dg, shield))
         f = f + scale * (improved_repulsive_magnitude(d, k_rep, rho0, floor) @ normals)
     return f
+
+
+def traditional_field(
+    points: FloatArray,
+    goal: FloatArray,
+    sd: FloatArray,
+    normals: FloatArray,
+    k_att: float,
+    k_rep: float,
+    rho0: float,
+    floor: float,
+) -> tuple[FloatArray, FloatArray]:
+    """Traditional potential (N,) and force (N, 3) at many points (eqs 1-5).
+
+    ``sd`` (N, M) and ``normals`` (N, M, 3): distance from every point to every inflated
+    obstacle surface and its outward normal. The potential uses the same floor as the
+    force (``max(d, floor)``), so it stays finite inside obstacles.
+
+    >>> u, f = traditional_field(np.zeros((1, 3)), np.array([1.0, 0, 0]),
+    ...                          np.array([[0.25]]), np.array([[[0.0, 1, 0]]]),
+    ...                          5.0, 3.0, 0.5, 0.025)
+    >>> float(u[0]), f[0].tolist()
+    (17.0, [10.0, 192.0, 0.0])
+    """
+    de = np.maximum(sd, floor)
+    u = attractive_potential(points, goal, k_att) + np.sum(
+        repulsive_potential(de, k_rep, rho0), axis=1
+    )
+    mag = repulsive_magnitude(sd, k_rep, rho0, floor)
+    f = attractive_force(points, goal, k_att) + np.einsum("nm,nmk->nk", mag, normals)
+    return np.asarray(u), np.asarray(f)

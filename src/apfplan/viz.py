@@ -229,6 +229,114 @@ def plot_compare(
     return _save(fig, path)
 
 
+def slice_axes(scenario: Scenario) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Origin and unit axes (e1, e2) of the plane through start and goal used for field slices.
+
+    ``e1`` runs from start to goal; ``e2`` is the direction in that plane closest to
+    vertical (the horizontal normal-ish ``e_x`` when the line itself is vertical).
+    """
+    s, g = scenario.start_array, scenario.goal_array
+    e1 = (g - s) / max(float(np.linalg.norm(g - s)), 1e-12)
+    up = np.array([0.0, 0.0, 1.0]) if abs(e1[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
+    e2 = up - (up @ e1) * e1
+    return s, e1, e2 / float(np.linalg.norm(e2))
+
+
+def plot_field_slice(
+    scenario: Scenario,
+    path: str | os.PathLike[str],
+    params: Any = None,
+    trajectories: Mapping[str, FloatArray] | None = None,
+    resolution: int = 160,
+) -> pathlib.Path:
+    """Traditional potential on the plane through start and goal: heat map and force arrows.
+
+    This is what shows why traditional APF stalls: the goal's bowl, the obstacle on the
+    start-goal line, and the point in front of it where the arrows meet head-on.
+    Trajectories (N, 3) are drawn projected onto the plane. The potential uses the
+    scenario's resolved planner parameters (``params``: a resolved
+    :class:`~apfplan.params.PlannerParams`; None: the scenario's own, for the
+    traditional planner).
+
+    Parameters
+    ----------
+    scenario : the scenario (m).
+    path : output PNG file.
+    params : resolved planner parameters, or None.
+    trajectories : name -> positions (N, 3) to overlay, m.
+    resolution : grid cells along the longer side.
+
+    Returns
+    -------
+    pathlib.Path
+        The written file (PNG, 120 dpi).
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import LogNorm
+    from matplotlib.figure import Figure
+
+    from apfplan.fields import traditional_field
+    from apfplan.geometry import signed_distance_and_gradient
+
+    world = scenario.world
+    if params is None:
+        params = scenario.planner_params().resolve(world.bounds.extent, world.clearance, "gradient")
+    o, e1, e2 = slice_axes(scenario)
+    length = float(np.linalg.norm(scenario.goal_array - o))
+    diag = float(np.linalg.norm(world.bounds.hi - world.bounds.lo))
+    a = np.linspace(-0.15 * length, 1.15 * length, resolution)
+    b = np.linspace(-0.5 * diag, 0.5 * diag, resolution)
+    aa, bb = np.meshgrid(a, b)
+    pts = o + aa.reshape(-1, 1) * e1 + bb.reshape(-1, 1) * e2
+    inside = world.bounds.contains(pts)
+    rho0 = float(params.rho0)
+    if len(world.shapes):
+        sd, normals = signed_distance_and_gradient(pts, world.shapes)
+        sd = sd - world.clearance
+        blocked = np.min(sd, axis=1) <= 0
+    else:
+        sd, normals = np.full((len(pts), 0), np.inf), np.zeros((len(pts), 0, 3))
+        blocked = np.zeros(len(pts), dtype=bool)
+    u, f = traditional_field(
+        pts, scenario.goal_array, sd, normals, params.k_att, float(params.k_rep), rho0,
+        params.force_floor * rho0,
+    )  # fmt: skip
+    u = np.where(inside & ~blocked, u, np.nan).reshape(aa.shape)
+    fig = Figure(figsize=(8.0, 6.0))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    finite = u[np.isfinite(u)]
+    vmin = max(float(finite.min()), 1e-3) if finite.size else 1e-3
+    vmax = max(float(finite.max()) if finite.size else 1.0, vmin * 10)
+    mesh = ax.pcolormesh(aa, bb, u, shading="auto", cmap="viridis", norm=LogNorm(vmin, vmax))
+    fig.colorbar(mesh, ax=ax, label="traditional potential U_att + sum U_rep")
+    obstacle = np.where(blocked & inside, 1.0, np.nan).reshape(aa.shape)
+    ax.contourf(aa, bb, obstacle, levels=[0.5, 1.5], colors=[OBSTACLE_COLOR], alpha=0.9)
+    step = max(1, resolution // 24)
+    fa = (f @ e1).reshape(aa.shape)[::step, ::step]
+    fb = (f @ e2).reshape(aa.shape)[::step, ::step]
+    norm = np.hypot(fa, fb)
+    keep = (inside & ~blocked).reshape(aa.shape)[::step, ::step] & (norm > 0)
+    fa, fb = (
+        np.where(keep, fa / np.where(norm > 0, norm, 1), np.nan),
+        np.where(keep, fb / np.where(norm > 0, norm, 1), np.nan),
+    )
+    ax.quiver(aa[::step, ::step], bb[::step, ::step], fa, fb, color="white", width=0.002,
+              scale=40, alpha=0.85)  # fmt: skip
+    for name, traj in (trajectories or {}).items():
+        rel = np.asarray(traj) - o
+        ax.plot(rel @ e1, rel @ e2, PLANNER_STYLES.get(name, "-"), lw=2,
+                color=PLANNER_COLORS.get(name, "white"), label=name)  # fmt: skip
+    ax.plot(0, 0, "o", color="green", ms=8, mec="black", label="start")
+    ax.plot(length, 0, "*", color="red", ms=14, mec="black", label="goal")
+    ax.set_xlabel("along start -> goal (m)")
+    ax.set_ylabel("across, in the vertical plane (m)")
+    ax.set_aspect("equal")
+    ax.set_title(f"{scenario.name}: traditional field on the start-goal plane", fontsize=10)
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.8)
+    return _save(fig, path)
+
+
 # --------------------------------------------------------------------------- fleets
 
 
