@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import argparse
 import csv
-import os
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
