@@ -505,14 +505,23 @@ def uav_advance(
             rep += (_lam(ed[j], rho0) * _rep_mag(ed[j], k_rep, 2.0 * rho0, floor)) * en[j]
         else:
             rep += _rep_mag(ed[j], k_rep, rho0, floor) * en[j]
+    # the bounds' faces repel like obstacle surfaces (not part of eta)
+    walls = np.zeros(3)
+    for a in range(3):
+        for side, dw in ((1.0, p[a] - lo[a]), (-1.0, hi[a] - p[a])):
+            walls[a] += side * _rep_mag(dw, k_rep, rho0, floor)
     if improved:
+        e = _eta(dmin, rho0) if nc + ne > 0 else 1.0
+        r = min(_dist(p, goal) / prm[P_SHIELD], 1.0)
         if nc + ne > 0:
-            r = min(_dist(p, goal) / prm[P_SHIELD], 1.0)
-            force = (_eta(dmin, rho0) * k_att) * (attractor - p) + (r * r) * rep
+            force = (e * k_att) * (attractor - p) + (r * r) * (rep + walls)
         else:
-            force = k_att * (attractor - p)
+            force = (e * k_att) * (attractor - p) + (r * r) * walls
     else:
-        force = 2.0 * k_att * (attractor - p) + rep
+        if nc + ne > 0:
+            force = 2.0 * k_att * (attractor - p) + rep + walls
+        else:
+            force = 2.0 * k_att * (attractor - p) + walls
     force = force + extra
     heading = H[i]
     if prm[P_HEADING] > 0.5:

@@ -137,6 +137,31 @@ def goal_shield(d_g: ArrayLike, radius: float) -> FloatArray:
     return np.asarray(r * r)
 
 
+def wall_force(
+    p: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    k_rep: float,
+    rho0: float,
+    floor: float,
+) -> FloatArray:
+    """Repulsion (3,) from the six faces of the flight bounds.
+
+    The bounds are the flight volume (a geofence), not obstacles: each face repels only
+    within rho0 of it, with the traditional shape of eqs 3-4 at the UAV's distance to
+    the face, for every planner. That is enough to turn a UAV whose turning radius is
+    below rho0 (the default is rho0 / 2) and leaves small rooms mostly free of it.
+
+    >>> wall_force(np.array([0.25, 5, 5]), np.zeros(3), np.full(3, 10.0),
+    ...            3.0, 0.5, 0.025).tolist()
+    [192.0, 0.0, 0.0]
+    """
+    out = np.zeros(3)
+    for side, dist in ((1.0, p - lo), (-1.0, hi - p)):
+        out = out + side * repulsive_magnitude(dist, k_rep, rho0, floor)
+    return out
+
+
 def traditional_force(
     p: FloatArray,
     attractor: FloatArray,
@@ -146,8 +171,11 @@ def traditional_force(
     k_rep: float,
     rho0: float,
     floor: float,
+    walls: FloatArray | None = None,
 ) -> FloatArray:
     """Resultant traditional force (eq 5) at ``p`` (3,), obstacles ``d`` (K,), ``normals`` (K, 3).
+
+    ``walls``: the repulsion of the bounds' faces (:func:`wall_force`), added last.
 
     >>> traditional_force(np.zeros(3), np.array([1.0, 0, 0]), np.array([0.25]),
     ...                   np.array([[0.0, 1, 0]]), 5.0, 3.0, 0.5, 0.025).tolist()
@@ -156,6 +184,8 @@ def traditional_force(
     f = attractive_force(p, attractor, k_att)
     if len(d):
         f = f + repulsive_magnitude(d, k_rep, rho0, floor) @ normals
+    if walls is not None:
+        f = f + walls
     return f
 
 
@@ -170,12 +200,14 @@ def improved_force(
     rho0: float,
     floor: float,
     shield: float,
+    walls: FloatArray | None = None,
 ) -> FloatArray:
     """Resultant improved force at ``p`` (3,): eta-scaled attraction plus limited repulsion.
 
     F = eta(d_min) k_att (X_a - X_u)  (from U_att = 1/2 k_att eta d_g^2, eq 7, with eta a
     coefficient) + goal_shield(d_goal) * sum_i lambda(d_i) |F_rep,i| n_i  (eqs 9-10).
-    ``d_min`` is the distance to the nearest inflated surface.
+    ``d_min`` is the distance to the nearest inflated surface; ``walls`` (the bounds'
+    faces, :func:`wall_force`) are shielded like obstacles but do not enter eta.
 
     >>> improved_force(np.zeros(3), np.array([2.0, 0, 0]), np.array([2.0, 0, 0]),
     ...                np.array([5.0]), np.array([[0.0, 1, 0]]),
@@ -184,10 +216,12 @@ def improved_force(
     """
     e = float(eta(np.min(d), rho0)) if len(d) else 1.0
     f = (e * k_att) * (attractor - p)
-    if len(d):
+    rep = improved_repulsive_magnitude(d, k_rep, rho0, floor) @ normals if len(d) else None
+    if walls is not None:
+        rep = walls if rep is None else rep + walls
+    if rep is not None:
         dg = float(np.linalg.norm(p - goal))
-        scale = float(goal_shield(dg, shield))
-        f = f + scale * (improved_repulsive_magnitude(d, k_rep, rho0, floor) @ normals)
+        f = f + float(goal_shield(dg, shield)) * rep
     return f
 
 

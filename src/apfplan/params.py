@@ -26,8 +26,9 @@ class PlannerParams:
     k_rep : repulsion gain (paper: 3). None: 3 (rho0 / 0.5 m)^3 (E / 10 m), the paper's
         value carried to other scales so that repulsion at rho0 keeps the same ratio to
         the attraction across the map (repulsion ~ k_rep / rho0^3, attraction ~ k_att E).
-    rho0 : obstacle influence radius rho0, m (paper: 0.5). None: max(0.5, E/40, 5 c)
-        with E the largest side of the bounds and c the clearance.
+    rho0 : obstacle influence radius rho0, m (paper: 0.5). None: max(0.5, E/40) with E
+        the largest side of the bounds (distances are already to the inflated surface,
+        so the clearance does not enlarge it).
     speed : constant UAV speed v, m/s. None: 2 rho0 per second.
     dt : time step, s. None: rho0 / (10 v), so the field is sampled ten times across
         the influence radius.
@@ -122,7 +123,7 @@ class PlannerParams:
         >>> p.k_rep, p.rho0, p.speed, p.dt, p.rrt_step, p.waypoint_spacing
         (3.0, 0.5, 1.0, 0.05, 0.5, 1.0)
         """
-        rho0 = self.rho0 if self.rho0 is not None else max(0.5, extent / 40.0, 5.0 * clearance)
+        rho0 = self.rho0 if self.rho0 is not None else max(0.5, extent / 40.0)
         k_rep = self.k_rep if self.k_rep is not None else 3.0 * (rho0 / 0.5) ** 3 * extent / 10.0
         speed = self.speed if self.speed is not None else 2.0 * rho0
         dt = self.dt if self.dt is not None else rho0 / (10.0 * speed)

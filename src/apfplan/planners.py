@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from apfplan import backend
-from apfplan.fields import improved_force, traditional_force
+from apfplan.fields import improved_force, traditional_force, wall_force
 from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
@@ -270,6 +270,7 @@ def rollout_numpy(
     use_heading = params.vehicle == "heading"
     max_turn = _f(params.max_turn_rate)
     sd_grad_point = backend.NumpyBackend.sd_grad_point
+    lo, hi = world.bounds.lo, world.bounds.hi
 
     # neighbour list: obstacles within influence + skin of the last query point
     skin = max(influence, 10.0 * step_len)
@@ -303,13 +304,15 @@ def rollout_numpy(
             d = sd - clearance
         else:
             d, normals = np.zeros(0), np.zeros((0, 3))
+        walls = wall_force(p, lo, hi, _f(params.k_rep), rho0, floor)
         if strategy.improved_fields:
             force = improved_force(
-                p, attractor, goal, d, normals, params.k_att, _f(params.k_rep), rho0, floor, shield
-            )
+                p, attractor, goal, d, normals, params.k_att, _f(params.k_rep), rho0, floor,
+                shield, walls,
+            )  # fmt: skip
         else:
             force = traditional_force(
-                p, attractor, d, normals, params.k_att, _f(params.k_rep), rho0, floor
+                p, attractor, d, normals, params.k_att, _f(params.k_rep), rho0, floor, walls
             )
         if use_heading:
             p_new, heading = heading_step(p, heading, force, v, dt, max_turn)

@@ -1,0 +1,1116 @@
+"""Interactive 3D viewer: a result dir as ONE self-contained HTML file (plotly, optional).
+
+:func:`write_view` reads the files that ``apfplan plan`` / ``compare`` / ``swarm``
+write into a result dir (see :mod:`apfplan.output`) and writes ``view.html``: plotly.js
+is embedded, so the file opens offline in any browser and needs no server.
+
+What it shows (trace order, which :func:`expected_trace_count` follows):
+
+1. static obstacles as translucent meshes, one trace per kind present (sphere, box,
+   cylinder), from the scenario that ``result.json`` names;
+2. saved RRT paths and waypoints, one trace per file (``rrt_path.csv``,
+   ``waypoints.csv``; ``rrt_path-PLANNER.csv``, ``waypoints-PLANNER.csv`` in compare dirs;
+   columns ``x,y,z``, fleets ``uav,x,y,z``), when the dir has them -- nothing is
+   recomputed, a missing file is only noted on the figure;
+3. the trajectories: one trace for ``plan``, one per ``trajectory-PLANNER.csv`` for
+   ``compare``, one per UAV for fleets; hovering a point shows time (s), speed (m/s)
+   and clearance (m, to the nearest static obstacle surface, from
+   :meth:`apfplan.world.World.signed_distance`; fleets also to the nearest moving one);
+4. start and goal markers (two traces; all UAVs' in fleets);
+5. fleets only: the moving obstacles' tracks (when there are moving obstacles), then
+   the animated traces -- UAV positions, their short trails and the moving obstacles
+   (when any) -- with a time slider and play/pause buttons (at most
+   :data:`MAX_FRAMES` frames).
+
+plotly is an optional extra (``pip install apfplan[viewer]``): it is imported only when
+a figure is built, and its absence raises :class:`ViewerUnavailable`. All lengths are
+metres.
+"""
+
+from __future__ import annotations
+
+import csv
+import importlib
+import json
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from functools import cache, partial
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from apfplan.errors import ScenarioError
+from apfplan.geometry import Box, Cylinder, FloatArray, Obstacle, Sphere
+from apfplan.output import FLEET_HEADER, OBSTACLES_HEADER, TRAJECTORY_HEADER
+from apfplan.scenario import Scenario
+
+__all__ = [
+    "MAX_FRAMES",
+    "ViewerError",
+    "ViewerUnavailable",
+    "build_figure",
+    "expected_trace_count",
+    "write_html",
+    "write_view",
+]
+
+IntArray = NDArray[np.int64]
+
+#: at most this many animation frames (the file grows with every frame)
+MAX_FRAMES = 150
+#: at most this many points per trajectory trace ...
+MAX_TRACK_POINTS = 2000
+#: ... and about this many over all trajectory traces of a figure
+MAX_TOTAL_POINTS = 60_000
+#: length of the UAVs' trails in the animation, s
+TRAIL_SECONDS = 3.0
+#: name of the file :func:`write_view` writes by default
+VIEW_FILE = "view.html"
+#: obstacle kinds, in trace order
+OBSTACLE_KINDS = ("sphere", "box", "cylinder")
+OBSTACLE_COLOR = "#808080"
+MOVING_COLOR = "#303030"
+OBSTACLE_OPACITY = 0.3
+#: legend entries for at most this many UAVs (the others' traces are still drawn)
+LEGEND_UAVS = 8
+#: saved pre-plan files: stem -> (legend name, drawn as markers)
+SAVED_PATHS: dict[str, tuple[str, bool]] = {
+    "rrt_path": ("RRT path", False),
+    "waypoints": ("waypoints", True),
+}
+
+_LINE_DASH = {":": "dot", "--": "dash", "-.": "dashdot", "-": "solid"}
+_EXTRA_COLORS = ("#8c564b", "#17becf", "#bcbd22", "#e377c2", "#000000")
+_START_COLOR, _GOAL_COLOR = "#2ca02c", "#d62728"
+_PLAN_COLOR = "#1f77b4"
+
+
+class ViewerUnavailable(ImportError):
+    """plotly is not installed: the viewer is an optional extra."""
+
+
+class ViewerError(ValueError):
+    """A result dir the viewer cannot show (missing or inconsistent files)."""
+
+
+# --------------------------------------------------------------------------- public API
+
+
+def build_figure(result_dir: str | Path, scenario: Scenario | str | Path | None = None) -> Any:
+    """The interactive figure (a ``plotly.graph_objects.Figure``) of a result dir.
+
+    Parameters
+    ----------
+    result_dir : a folder written by ``apfplan plan``, ``compare`` or ``swarm``.
+    scenario : the run's scenario (a :class:`~apfplan.scenario.Scenario`, file or
+        built-in name); None: a ``scenario.yaml``/``.json`` saved in the dir, else the
+        scenario ``result.json`` names.
+
+    Raises
+    ------
+    ViewerUnavailable : plotly is not installed.
+    ViewerError : the dir lacks files, or its trajectories do not start at the
+        scenario's start(s).
+    ScenarioError : ``scenario`` cannot be loaded.
+    """
+    go = _plotly()
+    run = _load(Path(result_dir), scenario)
+    traces: list[Any] = []
+    traces += _obstacle_traces(go, run.scenario.obstacles)
+    traces += [_saved_path_trace(go, p) for p in run.saved]
+    traces += _track_traces(go, run)
+    traces += _endpoint_traces(go, run)
+    frames: list[Any] = []
+    if run.fleet is not None:
+        fleet_traces, frames = _fleet_animation(go, run, run.fleet, first=len(traces))
+        traces += fleet_traces
+    n = _count(run)
+    assert len(traces) == n, (len(traces), n)
+    fig = go.Figure(data=traces, frames=frames)
+    fig.update_layout(_layout(run, n, frames))
+    return fig
+
+
+def expected_trace_count(
+    result_dir: str | Path, scenario: Scenario | str | Path | None = None
+) -> int:
+    """How many traces :func:`build_figure` draws for ``result_dir`` (plotly not needed).
+
+    Counted from the files and the scenario alone (see the module docstring), so a
+    browser test can check the rendered plot against it.
+    """
+    return _count(_load(Path(result_dir), scenario))
+
+
+def write_html(fig: Any, path: str | Path) -> Path:
+    """Write ``fig`` as one self-contained HTML file (plotly.js embedded, works offline).
+
+    The animation, if any, does not start on its own; missing parent folders are
+    created.
+    """
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.write_html(
+        str(out),
+        include_plotlyjs=True,
+        full_html=True,
+        auto_play=False,
+        config={"displaylogo": False, "responsive": True},
+    )
+    return out
+
+
+def write_view(
+    result_dir: str | Path,
+    out: str | Path | None = None,
+    scenario: Scenario | str | Path | None = None,
+) -> Path:
+    """Build the figure of ``result_dir`` and write it to ``out`` (default
+    ``RESULT_DIR/view.html``); returns the written path. Raises as :func:`build_figure`.
+    """
+    target = Path(result_dir) / VIEW_FILE if out is None else Path(out)
+    return write_html(build_figure(result_dir, scenario), target)
+
+
+def _plotly() -> ModuleType:
+    """``plotly.graph_objects``, or :class:`ViewerUnavailable`."""
+    try:
+        return importlib.import_module("plotly.graph_objects")
+    except ImportError as exc:
+        raise ViewerUnavailable(
+            "the interactive viewer needs plotly: install apfplan[viewer] "
+            "(pip install 'apfplan[viewer]')"
+        ) from exc
+
+
+# --------------------------------------------------------------------------- reading a dir
+
+
+@dataclass
+class _Track:
+    """One trajectory trace: samples (decimated), styling, hover data."""
+
+    name: str
+    legend: str
+    times: FloatArray
+    positions: FloatArray
+    velocities: FloatArray
+    color: str
+    dash: str = "solid"
+    show_legend: bool = True
+    moving_clearance: FloatArray | None = None
+
+
+@dataclass
+class _Saved:
+    """A saved pre-plan polyline (RRT path) or point set (waypoints)."""
+
+    name: str
+    points: FloatArray  # (K, 3), NaN rows separate UAVs
+    markers: bool
+    color: str
+
+
+@dataclass
+class _Fleet:
+    """What the animation needs: full-rate samples of every UAV and moving obstacle."""
+
+    times: FloatArray  # (T,)
+    positions: FloatArray  # (T, N, 3)
+    obstacles: FloatArray  # (T, M, 3)
+    radius: FloatArray  # (M,)
+    colors: list[str]
+    statuses: list[str]
+
+
+@dataclass
+class _Run:
+    kind: str  # "plan", "compare" or "fleet"
+    scenario: Scenario
+    summary: Any
+    tracks: list[_Track]
+    saved: list[_Saved]
+    fleet: _Fleet | None = None
+    notes: list[str] = field(default_factory=list)
+
+
+def _load(result_dir: Path, given: Scenario | str | Path | None) -> _Run:
+    if not result_dir.is_dir():
+        raise ViewerError(f"{result_dir}: no such result dir")
+    summary_path = result_dir / "result.json"
+    if not summary_path.is_file():
+        raise ViewerError(f"{result_dir}: no result.json (not a result dir of apfplan)")
+    summary = json.loads(summary_path.read_text())
+    compare = sorted(result_dir.glob("trajectory-*.csv"))
+    single = result_dir / "trajectory.csv"
+    if compare:
+        return _load_compare(result_dir, summary, compare, given)
+    if not single.is_file():
+        raise ViewerError(f"{result_dir}: no trajectory.csv or trajectory-PLANNER.csv")
+    header = _header(single)
+    if header == list(FLEET_HEADER):
+        return _load_fleet(result_dir, summary, single, given)
+    if header != list(TRAJECTORY_HEADER):
+        raise ViewerError(f"{single}: unexpected columns {','.join(header)}")
+    return _load_plan(result_dir, summary, single, given)
+
+
+def _load_plan(
+    result_dir: Path, summary: Any, path: Path, given: Scenario | str | Path | None
+) -> _Run:
+    if not isinstance(summary, dict) or "status" not in summary:
+        raise ViewerError(f"{result_dir / 'result.json'}: not the summary of a plan run")
+    scenario = _resolve_scenario(result_dir, summary.get("scenario"), given)
+    t, p, v = _read_trajectory(path)
+    _check_starts(scenario, p[:1], path)
+    legend = f"trajectory ({_status_text(summary)})"
+    tracks = [_track(scenario, "trajectory", legend, t, p, v, _PLAN_COLOR, "solid", True)]
+    saved, notes = _saved_paths(result_dir, "", summary.get("rrt") is not None, "")
+    return _Run("plan", scenario, summary, tracks, saved, notes=notes)
+
+
+def _load_compare(
+    result_dir: Path, summary: Any, files: list[Path], given: Scenario | str | Path | None
+) -> _Run:
+    from apfplan.viz import PLANNER_COLORS, PLANNER_STYLES
+
+    by_name = {f.stem.removeprefix("trajectory-"): f for f in files}
+    if not isinstance(summary, dict):
+        raise ViewerError(f"{result_dir / 'result.json'}: not the summary of a compare run")
+    # result.json keeps the planners in run order; files it does not know come after
+    names = [n for n in summary if n in by_name] + [n for n in by_name if n not in summary]
+    first = next((summary[n] for n in names if isinstance(summary.get(n), dict)), {})
+    scenario = _resolve_scenario(result_dir, first.get("scenario"), given)
+    limit = _points_per_track(len(names))
+    tracks, saved, notes = [], [], []
+    extra = iter(_cycle(_EXTRA_COLORS))
+    missing_rrt: list[str] = []
+    for name in names:
+        t, p, v = _read_trajectory(by_name[name])
+        _check_starts(scenario, p[:1], by_name[name])
+        color = _hex(PLANNER_COLORS[name]) if name in PLANNER_COLORS else next(extra)
+        dash = _LINE_DASH.get(PLANNER_STYLES.get(name, "-"), "solid")
+        info = summary.get(name) if isinstance(summary.get(name), dict) else {}
+        legend = f"{name} ({_status_text(info)})"
+        idx = _decimate(len(t), limit)
+        tracks.append(_track(scenario, name, legend, t[idx], p[idx], v[idx], color, dash, True))
+        had_rrt = info.get("rrt") is not None
+        s, n = _saved_paths(result_dir, f"-{name}", had_rrt, f" ({name})", color)
+        saved += s
+        if n:
+            missing_rrt.append(name)
+    if missing_rrt:
+        notes.append(_missing_note(", ".join(missing_rrt)))
+    return _Run("compare", scenario, summary, tracks, saved, notes=notes)
+
+
+def _load_fleet(
+    result_dir: Path, summary: Any, path: Path, given: Scenario | str | Path | None
+) -> _Run:
+    if not isinstance(summary, dict) or "statuses" not in summary:
+        raise ViewerError(f"{result_dir / 'result.json'}: not the summary of a swarm run")
+    scenario = _resolve_scenario(result_dir, summary.get("scenario"), given)
+    rows = _read_rows(path, len(FLEET_HEADER))
+    times, values = _time_major(rows, path)
+    positions, velocities = values[..., :3], values[..., 3:6]
+    n_uav = positions.shape[1]
+    if n_uav != len(scenario.fleet):
+        raise ViewerError(
+            f"{path}: {n_uav} UAVs, but scenario {scenario.name!r} has {len(scenario.fleet)}; "
+            "pass the run's scenario"
+        )
+    _check_starts(scenario, positions[0], path)
+    notes: list[str] = []
+    obstacles_path = result_dir / "obstacles.csv"
+    if obstacles_path.is_file():
+        obs_rows = _read_rows(obstacles_path, len(OBSTACLES_HEADER), OBSTACLES_HEADER)
+    else:
+        obs_rows = np.zeros((0, len(OBSTACLES_HEADER)))
+        if scenario.moving_obstacles:
+            notes.append("obstacles.csv is missing: moving obstacles are not drawn")
+    if len(obs_rows):
+        obs_times, obs_values = _time_major(obs_rows, obstacles_path)
+        if len(obs_times) != len(times) or not np.allclose(obs_times, times):
+            raise ViewerError(f"{obstacles_path}: its times differ from {path}'s")
+        centres, radius = obs_values[..., :3], obs_values[0, :, 3]
+    else:
+        centres, radius = np.zeros((len(times), 0, 3)), np.zeros(0)
+    statuses = [str(s) for s in summary.get("statuses", [])]
+    statuses += ["?"] * (n_uav - len(statuses))
+    colors = _uav_colors(n_uav)
+    limit = _points_per_track(n_uav)
+    stop = _stop_index(velocities)
+    tracks = []
+    for j in range(n_uav):
+        keep = np.arange(min(len(times), int(stop[j]) + 1))
+        idx = keep[_decimate(len(keep), limit)]
+        legend = f"UAV {j} ({statuses[j]})"
+        track = _track(
+            scenario,
+            f"UAV {j}",
+            legend,
+            times[idx],
+            positions[idx, j],
+            velocities[idx, j],
+            colors[j],
+            "solid",
+            j < LEGEND_UAVS,
+        )
+        if centres.shape[1]:
+            track.moving_clearance = _moving_distance(
+                scenario, positions[idx, j], centres[idx], radius
+            )
+        tracks.append(track)
+    any_rrt = bool(summary.get("rrt"))
+    saved, missing = _saved_paths(result_dir, "", any_rrt, "")
+    notes += missing
+    fleet = _Fleet(times, positions, centres, radius, colors, statuses)
+    return _Run("fleet", scenario, summary, tracks, saved, fleet, notes)
+
+
+def _header(path: Path) -> list[str]:
+    with path.open(newline="") as fh:
+        return [c.strip() for c in next(csv.reader(fh), [])]
+
+
+def _read_rows(path: Path, width: int, header: Sequence[str] | None = None) -> FloatArray:
+    """Numeric rows (R, width) of a CSV file with a header line."""
+    if header is not None and _header(path) != list(header):
+        raise ViewerError(f"{path}: expected columns {','.join(header)}")
+    with path.open(newline="") as fh:
+        reader = csv.reader(fh)
+        next(reader, None)
+        try:
+            rows = [[float(x) for x in row] for row in reader if row]
+        except ValueError as exc:
+            raise ViewerError(f"{path}: {exc}") from None
+    if any(len(r) != width for r in rows):
+        raise ViewerError(f"{path}: every row must have {width} numbers")
+    return np.array(rows, dtype=np.float64).reshape(len(rows), width)
+
+
+def _read_trajectory(path: Path) -> tuple[FloatArray, FloatArray, FloatArray]:
+    rows = _read_rows(path, len(TRAJECTORY_HEADER), TRAJECTORY_HEADER)
+    if not len(rows):
+        raise ViewerError(f"{path}: no samples")
+    return rows[:, 0], rows[:, 1:4], rows[:, 4:7]
+
+
+def _time_major(rows: FloatArray, path: Path) -> tuple[FloatArray, FloatArray]:
+    """``t, index, values...`` rows (time-major) -> times (T,) and values (T, K, V)."""
+    if not len(rows):
+        raise ViewerError(f"{path}: no samples")
+    index = rows[:, 1].astype(np.int64)
+    k = int(index.max()) + 1
+    if len(rows) % k or not np.array_equal(index, np.tile(np.arange(k), len(rows) // k)):
+        raise ViewerError(f"{path}: rows are not time-major (every index at every time)")
+    table = rows.reshape(len(rows) // k, k, rows.shape[1])
+    return table[:, 0, 0].copy(), table[:, :, 2:].copy()
+
+
+def _saved_paths(
+    result_dir: Path, suffix: str, had_rrt: bool, label: str, color: str = "#ff7f0e"
+) -> tuple[list[_Saved], list[str]]:
+    """Saved RRT path / waypoints of one run; a note when the run had them but the dir not."""
+    out: list[_Saved] = []
+    for stem, (name, markers) in SAVED_PATHS.items():
+        path = result_dir / f"{stem}{suffix}.csv"
+        if path.is_file():
+            out.append(
+                _Saved(name + label, _read_points(path), markers, "#000000" if markers else color)
+            )
+    notes = [] if out or not had_rrt else [_missing_note("")]
+    return out, notes
+
+
+def _missing_note(which: str) -> str:
+    runs = f" of {which}" if which else ""
+    return (
+        f"the RRT path and waypoints{runs} are not saved in this result dir (result.json "
+        "only counts them): not drawn"
+    )
+
+
+def _read_points(path: Path) -> FloatArray:
+    """``x,y,z`` rows, or ``uav,x,y,z`` rows (one polyline per UAV, NaN rows between)."""
+    header = _header(path)
+    if header not in (["x", "y", "z"], ["uav", "x", "y", "z"]):
+        raise ViewerError(f"{path}: expected columns x,y,z or uav,x,y,z")
+    rows = _read_rows(path, len(header))
+    if header[0] != "uav":
+        return rows
+    parts: list[FloatArray] = []
+    for uav in np.unique(rows[:, 0]):
+        parts += [rows[rows[:, 0] == uav, 1:], np.full((1, 3), np.nan)]
+    return np.concatenate(parts[:-1]) if parts else np.zeros((0, 3))
+
+
+# --------------------------------------------------------------------------- scenario
+
+
+def _resolve_scenario(
+    result_dir: Path, name: object, given: Scenario | str | Path | None
+) -> Scenario:
+    """The run's scenario: given, saved in the dir, a built-in by name, or generated."""
+    from apfplan.schema import load_scenario
+
+    if isinstance(given, Scenario):
+        return given
+    if given is not None:
+        return load_scenario(given)
+    for saved in ("scenario.yaml", "scenario.yml", "scenario.json"):
+        if (result_dir / saved).is_file():
+            return load_scenario(result_dir / saved)
+    if not isinstance(name, str) or not name:
+        raise ViewerError(f"{result_dir / 'result.json'}: names no scenario; pass it")
+    try:
+        return load_scenario(name)
+    except ScenarioError:
+        pass
+    generated = _generated(name)
+    if generated is not None:
+        return generated
+    raise ViewerError(
+        f"{result_dir / 'result.json'} names scenario {name!r}, which is not a built-in, "
+        "and no scenario.yaml is saved in the result dir: pass the scenario file "
+        "(apfplan view RESULT_DIR --scenario FILE)"
+    )
+
+
+def _generated(name: str) -> Scenario | None:
+    """A generated built-in by the name it gives its scenarios (``swarm-demo-s3``)."""
+    from apfplan.generators import GENERATED_BUILTINS
+
+    match = re.fullmatch(r"(?P<base>.+)-s(?P<seed>\d+)", name)
+    if match is None:
+        return None
+    make = GENERATED_BUILTINS.get(match["base"])
+    if not isinstance(make, partial) or not make.args:
+        return None
+    try:  # the built-ins are partials whose last argument is the seed
+        scenario = make.func(*make.args[:-1], int(match["seed"]), **make.keywords)
+    except (TypeError, ValueError):
+        return None
+    return scenario if isinstance(scenario, Scenario) and scenario.name == name else None
+
+
+def _check_starts(scenario: Scenario, first: FloatArray, path: Path) -> None:
+    """The trajectories must start at the scenario's start(s): else the wrong scenario."""
+    expected = np.array([u.start for u in scenario.fleet[: len(first)]])
+    tol = 1e-6 * max(1.0, scenario.bounds.extent)
+    if expected.shape != first.shape or not np.allclose(first, expected, rtol=0.0, atol=tol):
+        raise ViewerError(
+            f"{path}: the trajectory does not start at the start of scenario "
+            f"{scenario.name!r} ({scenario.source}); pass the run's scenario"
+        )
+
+
+# --------------------------------------------------------------------------- data helpers
+
+
+def _track(
+    scenario: Scenario,
+    name: str,
+    legend: str,
+    t: FloatArray,
+    p: FloatArray,
+    v: FloatArray,
+    color: str,
+    dash: str,
+    show_legend: bool,
+) -> _Track:
+    return _Track(name, legend, t, p, v, color, dash, show_legend)
+
+
+def _status_text(info: Any) -> str:
+    status = info.get("status", "?") if isinstance(info, dict) else "?"
+    length = (info.get("metrics") or {}).get("length") if isinstance(info, dict) else None
+    return f"{status}, {length:.1f} m" if isinstance(length, int | float) else str(status)
+
+
+def _points_per_track(n_tracks: int) -> int:
+    return max(200, min(MAX_TRACK_POINTS, MAX_TOTAL_POINTS // max(1, n_tracks)))
+
+
+def _decimate(n: int, limit: int) -> IntArray:
+    """At most ``limit`` indices into ``range(n)``, evenly spread, first and last kept.
+
+    >>> _decimate(10, 4).tolist()
+    [0, 3, 6, 9]
+    >>> _decimate(3, 10).tolist()
+    [0, 1, 2]
+    """
+    if n <= limit:
+        return np.arange(n, dtype=np.int64)
+    return np.unique(np.round(np.linspace(0, n - 1, limit)).astype(np.int64))
+
+
+def _stop_index(velocities: FloatArray) -> IntArray:
+    """Per UAV, the last sample it moves at (T - 1 when it never stops; 0 if never moves)."""
+    moving = np.any(velocities != 0.0, axis=2)  # (T, N)
+    last = moving.shape[0] - 1 - np.argmax(moving[::-1], axis=0)
+    return np.where(moving.any(axis=0), np.minimum(last + 1, moving.shape[0] - 1), 0)
+
+
+def _clearance(scenario: Scenario, points: FloatArray) -> FloatArray:
+    """Distance (N,) to the nearest static obstacle surface, m (inf without obstacles)."""
+    if not len(points):
+        return np.zeros(0)
+    return scenario.world.signed_distance(points)[0]
+
+
+def _moving_distance(
+    scenario: Scenario, points: FloatArray, centres: FloatArray, radius: FloatArray
+) -> FloatArray:
+    """Distance (K,) from ``points[k]`` to the nearest moving obstacle at sample ``k``, m.
+
+    Spheres by their radius, boxes by the scenario's half extents (the bounding radius
+    of ``obstacles.csv`` when the scenario does not describe them).
+    """
+    specs = scenario.moving_obstacles
+    out = np.full(len(points), np.inf)
+    for m in range(centres.shape[1]):
+        u = points - centres[:, m]
+        if m < len(specs) and specs[m].kind == "box":
+            q = np.abs(u) - np.array(specs[m].half)
+            d = np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+        else:
+            r = specs[m].radius if m < len(specs) else float(radius[m])
+            d = np.linalg.norm(u, axis=1) - r
+        out = np.minimum(out, d)
+    return out
+
+
+def _hex(color: str) -> str:
+    from matplotlib.colors import to_hex
+
+    return str(to_hex(color))
+
+
+def _cycle(colors: Sequence[str]) -> Any:
+    import itertools
+
+    return itertools.cycle(colors)
+
+
+def _uav_colors(n: int) -> list[str]:
+    """The fleet figures' colours (tab10, tab20, else turbo) as hex strings."""
+    from matplotlib import colormaps
+    from matplotlib.colors import to_hex
+
+    if n <= 10:
+        return [str(to_hex(colormaps["tab10"](i))) for i in range(n)]
+    if n <= 20:
+        return [str(to_hex(colormaps["tab20"](i))) for i in range(n)]
+    cmap = colormaps["turbo"]
+    return [str(to_hex(cmap(float(x)))) for x in np.linspace(0.05, 0.95, n)]
+
+
+def _f32(a: FloatArray) -> NDArray[np.float32]:
+    """Compact copy for the HTML file (plotly writes numpy arrays as typed arrays)."""
+    return np.ascontiguousarray(a, dtype=np.float32)
+
+
+# --------------------------------------------------------------------------- meshes
+
+
+@cache
+def _icosphere(subdivisions: int) -> tuple[FloatArray, IntArray]:
+    """Unit icosphere: vertices (V, 3) and triangles (F, 3)."""
+    g = (1.0 + math.sqrt(5.0)) / 2.0
+    verts = [
+        (-1, g, 0), (1, g, 0), (-1, -g, 0), (1, -g, 0), (0, -1, g), (0, 1, g),
+        (0, -1, -g), (0, 1, -g), (g, 0, -1), (g, 0, 1), (-g, 0, -1), (-g, 0, 1),
+    ]  # fmt: skip
+    faces = [
+        (0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4),
+        (11, 10, 2), (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8),
+        (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1),
+    ]  # fmt: skip
+    v: list[tuple[float, float, float]] = [(float(a), float(b), float(c)) for a, b, c in verts]
+    for _ in range(subdivisions):
+        mids: dict[tuple[int, int], int] = {}
+
+        def mid(a: int, b: int) -> int:
+            key = (min(a, b), max(a, b))
+            if key not in mids:
+                pa, pb = v[a], v[b]
+                v.append(((pa[0] + pb[0]) / 2, (pa[1] + pb[1]) / 2, (pa[2] + pb[2]) / 2))
+                mids[key] = len(v) - 1
+            return mids[key]
+
+        split = []
+        for a, b, c in faces:
+            ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
+            split += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
+        faces = split
+    arr = np.array(v)
+    arr /= np.linalg.norm(arr, axis=1, keepdims=True)
+    return arr, np.array(faces, dtype=np.int64)
+
+
+_BOX_QUADS = ((0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5))
+#: the 12 triangles of a box whose corner ``k`` takes ``max`` on the axes of ``k``'s bits
+BOX_TRIANGLES = np.array(
+    [t for a, b, c, d in _BOX_QUADS for t in ((a, b, c), (a, c, d))], dtype=np.int64
+)
+
+
+def _box_mesh(lo: FloatArray, hi: FloatArray) -> tuple[FloatArray, IntArray]:
+    """8 corners and 12 triangles of an axis-aligned box."""
+    corners = np.array([[hi[i] if (k >> i) & 1 else lo[i] for i in range(3)] for k in range(8)])
+    return corners, BOX_TRIANGLES
+
+
+def _cylinder_mesh(
+    cx: float, cy: float, r: float, z0: float, z1: float, segments: int = 32
+) -> tuple[FloatArray, IntArray]:
+    """Vertical cylinder: side (2 x segments triangles) and both caps (fans)."""
+    a = np.linspace(0.0, 2.0 * np.pi, segments, endpoint=False)
+    ring = np.column_stack([cx + r * np.cos(a), cy + r * np.sin(a)])
+    verts = np.vstack(
+        [
+            np.column_stack([ring, np.full(segments, z0)]),
+            np.column_stack([ring, np.full(segments, z1)]),
+            [[cx, cy, z0], [cx, cy, z1]],
+        ]
+    )
+    i = np.arange(segments)
+    i1 = (i + 1) % segments
+    n = segments
+    tris = np.concatenate(
+        [
+            np.column_stack([i, i1, n + i1]),
+            np.column_stack([i, n + i1, n + i]),
+            np.column_stack([np.full(n, 2 * n), i1, i]),
+            np.column_stack([np.full(n, 2 * n + 1), n + i, n + i1]),
+        ]
+    )
+    return verts, tris.astype(np.int64)
+
+
+def _sphere_mesh(center: FloatArray, radius: float, subdivisions: int = 2) -> Any:
+    verts, tris = _icosphere(subdivisions)
+    return center + radius * verts, tris
+
+
+def _obstacle_mesh(obs: Obstacle) -> tuple[str, FloatArray, IntArray]:
+    """(kind, vertices, triangles) of a static obstacle; foreign kinds by shape record."""
+    if isinstance(obs, Sphere):
+        v, t = _sphere_mesh(np.array(obs.center), obs.radius)
+        return "sphere", v, t
+    if isinstance(obs, Box):
+        v, t = _box_mesh(np.array(obs.min), np.array(obs.max))
+        return "box", v, t
+    if isinstance(obs, Cylinder):
+        v, t = _cylinder_mesh(obs.center[0], obs.center[1], obs.radius, obs.z_min, obs.z_max)
+        return "cylinder", v, t
+    s = obs.shapes()
+    c, h, rounding = s.center[0], s.half[0], float(s.rounding[0])
+    if bool(s.radial[0]):
+        z0, z1 = c[2] - h[2] - rounding, c[2] + h[2] + rounding
+        v, t = _cylinder_mesh(c[0], c[1], h[0] + rounding, z0, z1)
+        return "cylinder", v, t
+    if not np.any(h > 0.0):
+        v, t = _sphere_mesh(c, rounding)
+        return "sphere", v, t
+    v, t = _box_mesh(c - h - rounding, c + h + rounding)
+    return "box", v, t
+
+
+def _merge(parts: list[tuple[FloatArray, IntArray]]) -> tuple[FloatArray, IntArray]:
+    """One mesh from several (vertex indices shifted)."""
+    verts, tris, offset = [], [], 0
+    for v, t in parts:
+        verts.append(v)
+        tris.append(t + offset)
+        offset += len(v)
+    return np.concatenate(verts), np.concatenate(tris)
+
+
+def _obstacle_kinds(obstacles: Sequence[Obstacle]) -> list[str]:
+    """The kinds drawn (one trace each), in :data:`OBSTACLE_KINDS` order."""
+    kinds = {_obstacle_mesh(o)[0] if o.kind not in OBSTACLE_KINDS else o.kind for o in obstacles}
+    return [k for k in OBSTACLE_KINDS if k in kinds]
+
+
+# --------------------------------------------------------------------------- traces
+
+
+def _count(run: _Run) -> int:
+    """Trace count, from the run's description alone (see the module docstring)."""
+    n = len(_obstacle_kinds(run.scenario.obstacles)) + len(run.saved) + len(run.tracks) + 2
+    if run.fleet is not None:
+        moving = run.fleet.obstacles.shape[1] > 0
+        n += 2 + 2 * int(moving)  # [tracks of moving obstacles], UAVs, trails, [moving]
+    return n
+
+
+def _mesh_trace(
+    go: ModuleType, name: str, verts: FloatArray, tris: IntArray, color: str, **kw: Any
+) -> Any:
+    return go.Mesh3d(
+        x=_f32(verts[:, 0]),
+        y=_f32(verts[:, 1]),
+        z=_f32(verts[:, 2]),
+        i=tris[:, 0].astype(np.int32),
+        j=tris[:, 1].astype(np.int32),
+        k=tris[:, 2].astype(np.int32),
+        name=name,
+        color=color,
+        opacity=OBSTACLE_OPACITY,
+        flatshading=False,
+        lighting={"ambient": 0.6, "diffuse": 0.6, "specular": 0.1, "roughness": 0.9},
+        hoverinfo="name",
+        showlegend=True,
+        **kw,
+    )
+
+
+def _obstacle_traces(go: ModuleType, obstacles: Sequence[Obstacle]) -> list[Any]:
+    meshes: dict[str, list[tuple[FloatArray, IntArray]]] = {k: [] for k in OBSTACLE_KINDS}
+    for obs in obstacles:
+        kind, v, t = _obstacle_mesh(obs)
+        meshes[kind].append((v, t))
+    out = []
+    for kind in OBSTACLE_KINDS:
+        if meshes[kind]:
+            verts, tris = _merge(meshes[kind])
+            n = len(meshes[kind])
+            name = f"{n} {kind}{'s' if n != 1 else ''}" if kind != "box" else f"{n} box"
+            name += "es" if kind == "box" and n != 1 else ""
+            out.append(_mesh_trace(go, name, verts, tris, OBSTACLE_COLOR, legendgroup="static"))
+    return out
+
+
+def _saved_path_trace(go: ModuleType, saved: _Saved) -> Any:
+    p = saved.points
+    style: dict[str, Any] = (
+        {"mode": "markers", "marker": {"size": 3, "color": saved.color}}
+        if saved.markers
+        else {"mode": "lines", "line": {"width": 3, "color": saved.color, "dash": "dashdot"}}
+    )
+    return go.Scatter3d(
+        x=_f32(p[:, 0]),
+        y=_f32(p[:, 1]),
+        z=_f32(p[:, 2]),
+        name=saved.name,
+        hovertemplate=f"{saved.name}<br>({_XYZ})<extra></extra>",
+        **style,
+    )
+
+
+_XYZ = "%{x:.2f}, %{y:.2f}, %{z:.2f}) m"
+
+
+def _track_traces(go: ModuleType, run: _Run) -> list[Any]:
+    out = []
+    for tr in run.tracks:
+        speed = np.linalg.norm(tr.velocities, axis=1)
+        clear = _clearance(run.scenario, tr.positions)
+        cols = [tr.times, speed]
+        lines = [
+            f"<b>{tr.name}</b>",
+            "t = %{customdata[0]:.2f} s",
+            "speed = %{customdata[1]:.2f} m/s",
+        ]
+        if np.all(np.isfinite(clear)):
+            cols.append(clear)
+            lines.append(f"clearance = %{{customdata[{len(cols) - 1}]:.3f}} m")
+        else:
+            lines.append("clearance: no static obstacles")
+        if tr.moving_clearance is not None:
+            cols.append(tr.moving_clearance)
+            lines.append(f"to moving obstacles = %{{customdata[{len(cols) - 1}]:.2f}} m")
+        lines.append(f"({_XYZ}")
+        out.append(
+            go.Scatter3d(
+                x=_f32(tr.positions[:, 0]),
+                y=_f32(tr.positions[:, 1]),
+                z=_f32(tr.positions[:, 2]),
+                mode="lines",
+                name=tr.legend,
+                legendgroup=tr.name,
+                showlegend=tr.show_legend,
+                line={"color": tr.color, "width": 5, "dash": tr.dash},
+                customdata=_f32(np.column_stack(cols)),
+                hovertemplate="<br>".join(lines) + "<extra></extra>",
+            )
+        )
+    return out
+
+
+def _endpoint_traces(go: ModuleType, run: _Run) -> list[Any]:
+    fleet = run.scenario.fleet
+    fleet_run = run.kind == "fleet"
+    out = []
+    for end, color, symbol, size in (
+        ("start", _START_COLOR, "circle", 7),
+        ("goal", _GOAL_COLOR, "diamond", 8),
+    ):
+        p = np.array([getattr(u, end) for u in fleet])
+        text = [f"UAV {j} {end}" if fleet_run else end for j in range(len(p))]
+        out.append(
+            go.Scatter3d(
+                x=p[:, 0],
+                y=p[:, 1],
+                z=p[:, 2],
+                mode="markers",
+                name=f"{end}s" if fleet_run and len(p) > 1 else end,
+                text=text,
+                marker={
+                    "size": size,
+                    "color": color,
+                    "symbol": symbol,
+                    "line": {"color": "black", "width": 1},
+                },
+                hovertemplate=f"%{{text}}<br>({_XYZ}<extra></extra>",
+            )
+        )
+    return out
+
+
+# --------------------------------------------------------------------------- animation
+
+
+def _frame_indices(n_samples: int) -> IntArray:
+    return _decimate(n_samples, MAX_FRAMES)
+
+
+def _trail(fleet: _Fleet, k: int, window: int, points: int) -> tuple[FloatArray, FloatArray]:
+    """Trails of every UAV up to sample ``k`` (NaN rows between UAVs) and colour values."""
+    lo = max(0, k - window)
+    seg = fleet.positions[lo : k + 1]  # (W, N, 3)
+    idx = _decimate(len(seg), points)
+    n = seg.shape[1]
+    body = seg[idx].transpose(1, 0, 2)  # (N, P, 3)
+    gap = np.full((n, 1, 3), np.nan)
+    xyz = np.concatenate([body, gap], axis=1).reshape(-1, 3)
+    value = np.repeat(np.arange(n, dtype=np.float64) + 0.5, len(idx) + 1)
+    return xyz, value
+
+
+def _moving_mesh(scenario: Scenario, centres: FloatArray, radius: FloatArray) -> Any:
+    """Merged low-resolution meshes of the moving obstacles at ``centres`` (M, 3)."""
+    specs = scenario.moving_obstacles
+    parts = []
+    for m, c in enumerate(centres):
+        if m < len(specs) and specs[m].kind == "box":
+            h = np.array(specs[m].half)
+            parts.append(_box_mesh(c - h, c + h))
+        else:
+            r = specs[m].radius if m < len(specs) else float(radius[m])
+            parts.append(_sphere_mesh(c, r, subdivisions=1))
+    return _merge(parts)
+
+
+def _discrete_scale(colors: list[str]) -> list[list[Any]]:
+    """Colour scale giving ``colors[j]`` to values in [j, j + 1) over [0, len(colors)]."""
+    n = len(colors)
+    out: list[list[Any]] = []
+    for j, c in enumerate(colors):
+        out += [[j / n, c], [(j + 1) / n, c]]
+    return out
+
+
+def _fleet_animation(
+    go: ModuleType, run: _Run, fleet: _Fleet, first: int
+) -> tuple[list[Any], list[Any]]:
+    """Static moving-obstacle tracks plus the animated traces, and the frames."""
+    n_t, n = fleet.positions.shape[:2]
+    n_m = fleet.obstacles.shape[1]
+    dt = float(np.median(np.diff(fleet.times))) if n_t > 1 else 1.0
+    window = max(1, round(TRAIL_SECONDS / dt)) if dt > 0 else 1
+    trail_points = max(4, min(20, 2000 // max(1, n)))
+    traces: list[Any] = []
+    if n_m:
+        gap = np.full((1, n_m, 3), np.nan)
+        idx = _decimate(n_t, 400)
+        tracks = np.concatenate([fleet.obstacles[idx], gap]).transpose(1, 0, 2).reshape(-1, 3)
+        traces.append(
+            go.Scatter3d(
+                x=_f32(tracks[:, 0]),
+                y=_f32(tracks[:, 1]),
+                z=_f32(tracks[:, 2]),
+                mode="lines",
+                name="moving obstacle tracks",
+                line={"color": "#707070", "width": 2, "dash": "dot"},
+                hoverinfo="skip",
+            )
+        )
+    animated = first + len(traces)
+    text = [f"UAV {j} ({fleet.statuses[j]})" for j in range(n)]
+
+    def state(k: int) -> list[Any]:
+        p = fleet.positions[k]
+        xyz, value = _trail(fleet, k, window, trail_points)
+        data = [
+            go.Scatter3d(x=_f32(p[:, 0]), y=_f32(p[:, 1]), z=_f32(p[:, 2])),
+            go.Scatter3d(
+                x=_f32(xyz[:, 0]), y=_f32(xyz[:, 1]), z=_f32(xyz[:, 2]), line={"color": value}
+            ),
+        ]
+        if n_m:
+            v, _ = _moving_mesh(run.scenario, fleet.obstacles[k], fleet.radius)
+            data.append(go.Mesh3d(x=_f32(v[:, 0]), y=_f32(v[:, 1]), z=_f32(v[:, 2])))
+        return data
+
+    start = state(0)
+    start[0].update(
+        mode="markers",
+        name="UAVs (now)",
+        text=text,
+        marker={
+            "size": 6,
+            "color": fleet.colors,
+            "symbol": "circle",
+            "line": {"color": "black", "width": 1},
+        },
+        hovertemplate=f"%{{text}}<br>({_XYZ}<extra></extra>",
+    )
+    start[1].update(
+        mode="lines",
+        name=f"trails (last {TRAIL_SECONDS:g} s)",
+        showlegend=False,
+        hoverinfo="skip",
+        line={
+            "width": 7,
+            "colorscale": _discrete_scale(fleet.colors),
+            "cmin": 0.0,
+            "cmax": float(n),
+        },
+    )
+    if n_m:
+        _, tris = _moving_mesh(run.scenario, fleet.obstacles[0], fleet.radius)
+        mesh = _mesh_trace(go, f"{n_m} moving obstacles", np.zeros((0, 3)), tris, MOVING_COLOR)
+        mesh.update(x=start[2].x, y=start[2].y, z=start[2].z, opacity=0.45)
+        start[2] = mesh
+    traces += start
+    frames = []
+    if n_t > 1:
+        which = list(range(animated, animated + len(start)))
+        for k in _frame_indices(n_t).tolist():
+            frames.append(go.Frame(name=_frame_name(fleet.times[k]), data=state(k), traces=which))
+    return traces, frames
+
+
+def _frame_name(t: float) -> str:
+    return f"{t:.2f}"
+
+
+def _animation_controls(frames: list[Any], times: FloatArray) -> dict[str, Any]:
+    names = [f.name for f in frames]
+    step_s = float(np.median(np.diff([float(n) for n in names]))) if len(names) > 1 else 0.1
+    frame_ms = int(min(200, max(40, 1000 * step_s)))  # about real time, within limits
+    still = {"mode": "immediate", "frame": {"duration": 0, "redraw": True}, "transition": {"duration": 0}}  # fmt: skip
+    play = {
+        "frame": {"duration": frame_ms, "redraw": True},
+        "fromcurrent": True,
+        "transition": {"duration": 0},
+        "mode": "immediate",
+    }
+    return {
+        "updatemenus": [
+            {
+                "type": "buttons",
+                "direction": "left",
+                "showactive": False,
+                "x": 0.02,
+                "y": 0.02,
+                "xanchor": "left",
+                "yanchor": "bottom",
+                "pad": {"r": 10, "t": 10},
+                "buttons": [
+                    {"label": "▶ play", "method": "animate", "args": [None, play]},
+                    {"label": "❚❚ pause", "method": "animate", "args": [[None], still]},
+                ],
+            }
+        ],
+        "sliders": [
+            {
+                "active": 0,
+                "x": 0.2,
+                "len": 0.78,
+                "y": 0.02,
+                "yanchor": "bottom",
+                "pad": {"t": 0, "b": 10},
+                "currentvalue": {"prefix": "t = ", "suffix": " s", "font": {"size": 13}},
+                "steps": [
+                    {"label": n, "method": "animate", "args": [[n], still]} for n in names
+                ],
+            }
+        ],
+    }
+
+
+def _title(run: _Run) -> str:
+    s = run.scenario
+    if run.kind == "plan":
+        return f"{s.name}: {run.summary.get('planner', '?')} planner ({_status_text(run.summary)})"
+    if run.kind == "compare":
+        return f"{s.name}: planner comparison ({', '.join(t.name for t in run.tracks)})"
+    assert run.fleet is not None
+    reached = sum(st == "reached" for st in run.fleet.statuses)
+    n, n_m = len(run.fleet.statuses), run.fleet.obstacles.shape[1]
+    dur = float(run.fleet.times[-1])
+    return (
+        f"{s.name}: {n} UAVs, {reached} reached, {n_m} moving obstacles, "
+        f"{dur:.1f} s simulated"
+    )
+
+
+def _layout(run: _Run, n_traces: int, frames: list[Any]) -> dict[str, Any]:
+    b = run.scenario.bounds
+    pts = [b.lo[None], b.hi[None]] + [t.positions for t in run.tracks]
+    allp = np.concatenate(pts)
+    lo, hi = np.nanmin(allp, axis=0), np.nanmax(allp, axis=0)
+    ext = np.maximum(hi - lo, 1e-9)
+    ratio = ext / ext.max()
+
+    def axis(i: int, name: str) -> dict[str, Any]:
+        return {
+            "title": {"text": f"{name} (m)"},
+            "range": [float(lo[i]), float(hi[i])],
+            "backgroundcolor": "#f4f4f6",
+            "showbackground": True,
+        }
+
+    notes = list(run.notes)
+    layout: dict[str, Any] = {
+        "title": {"text": _title(run), "x": 0.01, "xanchor": "left", "font": {"size": 15}},
+        "scene": {
+            "xaxis": axis(0, "x"),
+            "yaxis": axis(1, "y"),
+            "zaxis": axis(2, "z"),
+            "aspectmode": "manual",
+            "aspectratio": {"x": ratio[0], "y": ratio[1], "z": ratio[2]},
+            "camera": {"eye": {"x": 1.35, "y": -1.35, "z": 0.9}},
+        },
+        "legend": {"x": 0.01, "y": 0.93, "bgcolor": "rgba(255,255,255,0.75)"},
+        "margin": {"l": 0, "r": 0, "t": 70 if notes else 50, "b": 0},
+        "uirevision": "apfplan",
+        "meta": {"apfplan": {"traces": n_traces, "frames": len(frames), "notes": notes}},
+    }
+    if notes:
+        layout["annotations"] = [
+            {
+                "text": "<br>".join(f"note: {n}" for n in notes),
+                "xref": "paper",
+                "yref": "paper",
+                "x": 0.01,
+                "y": 1.0,
+                "xanchor": "left",
+                "yanchor": "bottom",
+                "showarrow": False,
+                "align": "left",
+                "font": {"size": 11, "color": "#666666"},
+            }
+        ]
+    if frames and run.fleet is not None:
+        layout.update(_animation_controls(frames, run.fleet.times))
+    return layout
