@@ -247,3 +247,17 @@ def test_random_fleets_keep_apart_with_perfect_comms(seed: int) -> None:
     r = simulate(sc, seed=seed)
     assert r.metrics.uav_collisions == 0, f"reproduce: seed={seed}"
     assert r.metrics.min_separation > r.separation.collision, f"reproduce: seed={seed}"
+
+
+@pytest.mark.parametrize("name", ["swarm-demo", "swarm-large"])
+def test_fleet_builtins_run_and_repeat_bit_for_bit(name: str) -> None:
+    sc = load_scenario(name)
+    a = simulate(sc, seed=4, duration=3.0)
+    b = simulate(sc, seed=4, duration=3.0)
+    assert a.positions.tobytes() == b.positions.tobytes()
+    assert a.obstacle_positions.tobytes() == b.obstacle_positions.tobytes()
+    assert a.metrics.uav_collisions == 0 and a.metrics.obstacle_collisions == 0
+    assert a.positions.shape == (len(a.times), len(sc.uavs), 3)
+    speeds = np.linalg.norm(a.velocities, axis=2)
+    flying = speeds > 0
+    assert np.allclose(speeds[flying], a.params.speed)
