@@ -88,18 +88,7 @@ def plan(
     pre: RRTResult | None = None
     waypoints = np.zeros((0, 3))
     if strategy.guided:
-        pre = rrt(
-            world,
-            start,
-            goal,
-            rng,
-            step=_f(params.rrt_step),
-            goal_bias=params.rrt_goal_bias,
-            goal_range=params.rrt_goal_range,
-            max_iter=params.rrt_max_iter,
-            batch=params.rrt_batch,
-            spacing=params.waypoint_spacing,
-        )
+        pre = preplan(world, start, goal, params, rng)
         waypoints = pre.waypoints
     if pre is not None and not pre.success:
         # no flight: one sample at the start, heading for the goal at the cruise speed
@@ -134,6 +123,28 @@ def plan(
         seed=run_seed,
         scenario=scenario.name,
         notes=tuple(notes),
+    )
+
+
+def preplan(
+    world: World,
+    start: FloatArray,
+    goal: FloatArray,
+    params: PlannerParams,
+    rng: np.random.Generator,
+) -> RRTResult:
+    """The RRT pre-plan (shortcut, cut into waypoints) with the resolved ``params``."""
+    return rrt(
+        world,
+        start,
+        goal,
+        rng,
+        step=_f(params.rrt_step),
+        goal_bias=params.rrt_goal_bias,
+        goal_range=params.rrt_goal_range,
+        max_iter=params.rrt_max_iter,
+        batch=params.rrt_batch,
+        spacing=params.waypoint_spacing,
     )
 
 

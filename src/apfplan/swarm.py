@@ -33,9 +33,9 @@ from apfplan.fleet import Separation
 from apfplan.geometry import FloatArray
 from apfplan.moving import MovingState, advance, initial_state, model_of
 from apfplan.params import PlannerParams
-from apfplan.planners import PLANNERS, _f, kernel_params
+from apfplan.planners import PLANNERS, _f, kernel_params, preplan
 from apfplan.result import RRTResult, Status
-from apfplan.rrt import path_length, rrt
+from apfplan.rrt import path_length
 from apfplan.scenario import Scenario
 
 _CODES = {
@@ -219,21 +219,7 @@ def simulate(
     goals = np.array([u.goal for u in fleet], dtype=np.float64)
 
     t0 = time.perf_counter()
-    pre = tuple(
-        rrt(
-            world,
-            starts[i],
-            goals[i],
-            streams[i],
-            step=_f(params.rrt_step),
-            goal_bias=params.rrt_goal_bias,
-            goal_range=params.rrt_goal_range,
-            max_iter=params.rrt_max_iter,
-            batch=params.rrt_batch,
-            spacing=params.waypoint_spacing,
-        )
-        for i in range(n)
-    )
+    pre = tuple(preplan(world, starts[i], goals[i], params, streams[i]) for i in range(n))
     planning_time = time.perf_counter() - t0
     wp_off = np.concatenate([[0], np.cumsum([len(r.waypoints) for r in pre])]).astype(np.intp)
     wps = np.concatenate([r.waypoints.reshape(-1, 3) for r in pre]).reshape(-1, 3)
