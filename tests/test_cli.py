@@ -124,3 +124,18 @@ def test_cli_reference_matches_the_parser() -> None:
     assert doc.read_text() == cli_reference(), (
         "docs/cli.md is stale: python -m apfplan.cli --reference > docs/cli.md"
     )
+
+
+def test_export_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["plan", "paper", "--out", str(tmp_path / "run")]) == 0
+    code = main(
+        ["export", str(tmp_path / "run"), "--format", "qgc-plan", "--origin", "47.4,8.5,488"]
+    )
+    assert code == 0
+    plan_file = tmp_path / "run" / "mission.plan"
+    data = json.loads(plan_file.read_text())
+    assert data["fileType"] == "Plan" and data["mission"]["items"]
+    assert str(plan_file) in capsys.readouterr().out
+    # no origin anywhere: a clear error, exit 2
+    assert main(["export", str(tmp_path / "run"), "--format", "wpl"]) == 2
+    assert "origin" in capsys.readouterr().err

@@ -107,6 +107,27 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="simulated time limit, s (default: max_steps * dt)",
     )
+    p_exp = sub.add_parser(
+        "export", help="export a plan/swarm result as a PX4/ArduPilot mission file"
+    )
+    p_exp.add_argument("result_dir", type=Path, help="folder written by `apfplan plan` or `swarm`")
+    p_exp.add_argument(
+        "--format", dest="fmt", required=True, choices=("qgc-plan", "wpl", "csv"),
+        help="QGroundControl .plan JSON, QGC WPL 110 text, or a waypoint CSV",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--out", type=Path, default=None,
+        help="output file (a folder for fleets; default: in RESULT_DIR)",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--tolerance", type=float, default=0.5, metavar="M",
+        help="max distance of the mission from the flown trajectory, m (default %(default)s)",
+    )  # fmt: skip
+    p_exp.add_argument("--firmware", choices=("px4", "ardupilot"), default="px4")
+    p_exp.add_argument(
+        "--origin", default=None, metavar="LAT,LON,ALT",
+        help="geodetic origin of the local ENU frame (deg, deg, m AMSL); default: the scenario's",
+    )  # fmt: skip
     return parser
 
 
@@ -147,6 +168,8 @@ def cli_reference() -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``apfplan`` command; returns the exit status."""
     args = build_parser().parse_args(argv)
+    if args.command == "export":
+        return _cmd_export(args)
     try:
         scenario = load_scenario(args.scenario)
         overrides = parse_set(args.overrides)
@@ -198,6 +221,26 @@ def _cmd_plan(
         f"{m.turns} turns, {1e3 * m.planning_time:.1f} ms -> {out}"
     )
     return EXIT_OK if result.reached else EXIT_FAILED
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from apfplan.export import MissionError, export_result
+
+    try:
+        paths = export_result(
+            args.result_dir,
+            args.fmt,
+            args.out,
+            tolerance=args.tolerance,
+            firmware=args.firmware,
+            origin=args.origin,
+        )
+    except (MissionError, OSError) as exc:
+        print(f"apfplan: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    for p in paths:
+        print(p)
+    return EXIT_OK
 
 
 def compare_rows(results: dict[str, PlanResult]) -> list[dict[str, Any]]:

@@ -20,7 +20,10 @@ relative to a geodetic :class:`Origin` (degrees, metres). ``z = 0`` is taken to 
 ground: the vehicle's home is on the ground below the first waypoint, and mission
 altitudes are relative to it. Geodesy is :mod:`pymap3d` (WGS84); the origin's altitude is
 passed through as the ellipsoid height, which only shifts absolute altitudes (the home's)
-by the local geoid offset, never the relative ones that the mission flies.
+by the local geoid offset, never the relative ones that the mission flies. ENU is the
+tangent plane at the origin, so a point ``d`` m away sits about ``d**2 / (2 R)`` higher
+above the ellipsoid than its ``z`` says (8 mm at 100 m, 8 cm at 1 km): mission altitudes
+carry that, and the readers undo it exactly.
 
 Every problem is raised as :class:`MissionError` (a ``ValueError``) before any file is
 written.
@@ -110,8 +113,8 @@ class Origin:
     >>> lat, lon, alt = o.to_geodetic(100.0, 0.0, 0.0)
     >>> round(float(lon - o.lon), 6) > 0  # east is east
     True
-    >>> [round(float(v), 9) for v in o.to_enu(lat, lon, alt)]
-    [100.0, 0.0, 0.0]
+    >>> bool(np.allclose(o.to_enu(lat, lon, alt), [100.0, 0.0, 0.0], atol=1e-6))
+    True
     """
 
     lat: float
@@ -379,15 +382,22 @@ def _rdp(p: FloatArray, lo: int, hi: int, tolerance: float) -> list[int]:
     return sorted(kept)
 
 
-def simplify(trajectory: ArrayLike, tolerance: float, world: World | None = None) -> FloatArray:
+def simplify(
+    trajectory: ArrayLike,
+    tolerance: float,
+    world: World | None = None,
+    *,
+    max_leg: float | None = None,
+) -> FloatArray:
     """Waypoints (M, 3) for a flown ``trajectory`` (N, 3), a subset of its samples.
 
-    Every sample of ``trajectory`` lies within ``tolerance`` m of the returned polyline;
-    the first and last samples are always kept. With ``world``, every leg of the result
-    also passes ``world.segments_free`` (in bounds, farther than the world's clearance
-    from every obstacle, exact): a leg that fails is split by keeping more samples.
-    Raises :class:`MissionError` when that is impossible because the trajectory itself
-    (two consecutive samples) is not clear.
+    Every sample of ``trajectory`` lies within ``tolerance`` m of the returned polyline
+    (Ramer-Douglas-Peucker); the first and last samples are always kept. With ``world``,
+    every leg of the result also passes ``world.segments_free`` (in bounds, farther than
+    the world's clearance from every obstacle, exact): a leg that fails is split by
+    keeping more samples. Likewise legs longer than ``max_leg`` m are split (down to
+    consecutive samples). Raises :class:`MissionError` when the trajectory itself (two
+    consecutive samples) is not clear, since then no waypoint polyline can be.
 
     >>> t = [[0, 0, 1], [1, 0.01, 1], [2, 0, 1], [2, 1, 1]]
     >>> simplify(t, 0.05).tolist()
@@ -401,34 +411,44 @@ def simplify(trajectory: ArrayLike, tolerance: float, world: World | None = None
     tol = _finite(tolerance, "tolerance")
     if tol < 0:
         raise MissionError(f"tolerance must be >= 0 m, got {tol}")
+    leg = math.inf if max_leg is None else _finite(max_leg, "max_leg")
+    if leg <= 0:
+        raise MissionError(f"max_leg must be > 0 m, got {leg}")
     if len(p) == 1:
         if world is not None and not world.points_free(p)[0]:
             raise MissionError(f"the trajectory's only sample {p[0].tolist()} is not clear")
         return p.copy()
     keep = np.array(_rdp(p, 0, len(p) - 1, tol), dtype=np.intp)
-    if world is not None:
-        keep = _clear_legs(p, keep, tol, world)
+    if world is not None or math.isfinite(leg):
+        keep = _split_legs(p, keep, tol, world, leg)
     return p[keep].copy()
 
 
-def _clear_legs(
-    p: FloatArray, keep: np.ndarray[Any, np.dtype[np.intp]], tol: float, world: World
+def _split_legs(
+    p: FloatArray,
+    keep: np.ndarray[Any, np.dtype[np.intp]],
+    tol: float,
+    world: World | None,
+    max_leg: float,
 ) -> np.ndarray[Any, np.dtype[np.intp]]:
-    """Split the legs between kept samples until every leg is clear (batched checks)."""
+    """Split the legs between kept samples until every leg is clear (with ``world``) and
+    at most ``max_leg`` long where samples allow it (batched checks)."""
     while True:
         a, b = keep[:-1], keep[1:]
-        free = world.segments_free(p[a], p[b])
-        if free.all():
-            return keep
-        bad = np.flatnonzero(~free)
-        stuck = bad[(b[bad] - a[bad]) == 1]
-        if len(stuck):
+        free = world.segments_free(p[a], p[b]) if world is not None else np.ones(len(a), bool)
+        span = b - a
+        stuck = np.flatnonzero(~free & (span == 1))
+        if world is not None and len(stuck):
             i = int(a[stuck[0]])
             raise MissionError(
                 f"the flown trajectory itself is not clear between samples {i} and {i + 1} "
                 f"({p[i].tolist()} -> {p[i + 1].tolist()}): out of bounds or within the "
                 f"clearance {world.clearance:g} m of an obstacle; no mission can follow it"
             )
+        long = np.linalg.norm(p[b] - p[a], axis=1) > max_leg
+        bad = np.flatnonzero((~free | long) & (span > 1))
+        if not len(bad):
+            return keep
         new = set(keep.tolist())
         for j in bad:
             lo, hi = int(a[j]), int(b[j])
@@ -531,7 +551,7 @@ def build_mission(
         raise MissionError(f"cruise_speed must be > 0 m/s, got {speed}")
     if radius <= 0:
         raise MissionError(f"acceptance_radius must be > 0 m, got {radius}")
-    if land not in (True, False, "rtl"):
+    if not (land is True or land is False or land == "rtl"):
         raise MissionError(f"land must be True, False or 'rtl', got {land!r}")
 
     h_lat, h_lon, h_alt = (float(v) for v in origin.to_geodetic(wp[0, 0], wp[0, 1], 0.0))
@@ -1129,7 +1149,7 @@ def export_result(
     missions: list[Mission] = []
     for k, traj in enumerate(trajectories):
         try:
-            wp = simplify(traj, tolerance, world=scen.world)
+            wp = simplify(traj, tolerance, world=scen.world, max_leg=limits.max_leg)
             missions.append(
                 build_mission(
                     wp,

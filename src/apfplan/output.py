@@ -55,6 +55,7 @@ def result_summary(result: PlanResult) -> dict[str, Any]:
             "status": result.status.value,
             "planner": result.planner,
             "scenario": result.scenario,
+            "scenario_source": result.scenario_source,
             "seed": result.seed,
             "metrics": result.metrics.to_dict(),
             "parameters": result.params.to_dict(),
@@ -90,6 +91,7 @@ def fleet_summary(result: FleetResult) -> dict[str, Any]:
     summary: dict[str, Any] = _clean(
         {
             "scenario": result.scenario,
+            "scenario_source": result.scenario_source,
             "seed": result.seed,
             "uavs": len(result.statuses),
             "moving_obstacles": int(result.obstacle_positions.shape[1]),

@@ -123,6 +123,7 @@ def plan(
         seed=run_seed,
         scenario=scenario.name,
         notes=tuple(notes),
+        scenario_source=scenario.source_ref,
     )
 
 

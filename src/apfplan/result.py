@@ -92,6 +92,8 @@ class PlanResult:
     params : the resolved parameters used.
     seed : the seed used.
     scenario : scenario name.
+    scenario_source : where the scenario came from (``builtin:NAME``, an absolute file
+        path, or ``<memory>``), so that result files can be traced back to it.
     """
 
     status: Status
@@ -105,6 +107,7 @@ class PlanResult:
     seed: int
     scenario: str
     notes: tuple[str, ...] = field(default=())
+    scenario_source: str = ""
 
     @property
     def reached(self) -> bool:

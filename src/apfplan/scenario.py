@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -56,6 +57,13 @@ class Scenario:
     moving_obstacles: tuple[MovingObstacleSpec, ...] = ()
     sensing: Sensing | None = None
     comms: Comms | None = None
+
+    @property
+    def source_ref(self) -> str:
+        """``source`` with file paths made absolute (for result files)."""
+        if self.source.startswith("builtin:") or self.source.startswith("<"):
+            return self.source
+        return str(Path(self.source).resolve())
 
     @property
     def is_fleet(self) -> bool:

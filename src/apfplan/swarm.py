@@ -184,6 +184,7 @@ class FleetResult:
     seed: int
     scenario: str
     notes: tuple[str, ...] = field(default=())
+    scenario_source: str = ""
 
 
 def simulate(
@@ -363,4 +364,5 @@ def simulate(
         separation=sep,
         seed=run_seed,
         scenario=scenario.name,
+        scenario_source=scenario.source_ref,
     )
