@@ -1032,3 +1032,37 @@ def test_fleet_builtins_load(name: str) -> None:
     assert s.source == f"builtin:{name}"
     again = parse_scenario(s.to_dict(), "again")
     assert without_source(again) == without_source(s)
+
+
+def test_origin_and_geofence_keys_round_trip_and_validate(tmp_path: Path) -> None:
+    from apfplan.schema import load_scenario, parse_scenario, save_scenario
+
+    base = {
+        "name": "geo",
+        "bounds": {"min": [0, 0, 0], "max": [10, 10, 10]},
+        "start": [1, 1, 1],
+        "goal": [9, 9, 9],
+        "origin": {"lat": 47.397742, "lon": 8.545594, "alt": 488.0},
+        "geofence": {"circle": {"center_lat": 47.3978, "center_lon": 8.5456, "radius": 300.0}},
+    }
+    sc = parse_scenario(base, "geo.yaml")
+    assert sc.origin == (47.397742, 8.545594, 488.0)
+    for ext in ("yaml", "json"):
+        save_scenario(sc, tmp_path / f"geo.{ext}")
+        again = load_scenario(tmp_path / f"geo.{ext}")
+        assert again.origin == sc.origin and again.geofence == sc.geofence
+    poly = {**base, "geofence": {"polygon": [[47.39, 8.54], [47.40, 8.54], [47.40, 8.55]]}}
+    assert parse_scenario(poly, "p.yaml").geofence == ((47.39, 8.54), (47.40, 8.54), (47.40, 8.55))
+    for bad, field in (
+        ({**base, "origin": {"lat": 95.0, "lon": 8.5, "alt": 0.0}}, "origin.lat"),
+        ({**base, "origin": {"lat": 47.0, "lon": 8.5}}, "origin.alt"),
+        ({**base, "geofence": {"polygon": [[47.39, 8.54], [47.40, 8.54]]}}, "geofence.polygon"),
+        ({**base, "geofence": {"polygon": [[47.39, 8.54], [47.4, 8.54], [147.4, 8.55]]}},
+         "geofence.polygon[2]"),
+        ({**base, "geofence": {"circle": {"center_lat": 47.0, "center_lon": 8.0, "radius": -1.0}}},
+         "geofence.circle.radius"),
+        ({**base, "geofence": {}}, "geofence"),
+    ):  # fmt: skip
+        with pytest.raises(ScenarioError) as err:
+            parse_scenario(bad, "bad.yaml")
+        assert err.value.field == field, (field, err.value.field)

@@ -1045,13 +1045,14 @@ def _scenario_of(summary: dict[str, Any], scenario: Scenario | str | None) -> Sc
 def _origin_of(origin: Origin | Mapping[str, Any] | str | None, scenario: Scenario) -> Origin:
     if origin is not None:
         return as_origin(origin)
+    if scenario.origin is not None:
+        return Origin(*scenario.origin)
     meta = scenario.meta.get("origin")
     if meta is None:
         raise MissionError(
             f"no geodetic origin for scenario {scenario.name!r}: give one with "
             "--origin LAT,LON,ALT (degrees, degrees, metres AMSL: where x = y = z = 0 is on "
-            "the ground), or add `meta: {origin: {lat: ..., lon: ..., alt: ...}}` to the "
-            "scenario file"
+            "the ground), or add `origin: {lat: ..., lon: ..., alt: ...}` to the scenario file"
         )
     return Origin.from_mapping(meta, "scenario meta.origin")
 
@@ -1143,7 +1144,8 @@ def export_result(
             )
     geo = _origin_of(origin, scen)
     if limits is None:
-        limits = MissionLimits.for_firmware(firmware, geofence=scen.meta.get("geofence"))
+        fence = scen.geofence if scen.geofence is not None else scen.meta.get("geofence")
+        limits = MissionLimits.for_firmware(firmware, geofence=fence)
     speed = cruise_speed if cruise_speed is not None else _run_speed(summary)
 
     missions: list[Mission] = []

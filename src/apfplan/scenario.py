@@ -40,6 +40,10 @@ class Scenario:
     moving_obstacles : obstacles that move during a fleet simulation.
     sensing : how far a UAV perceives moving obstacles.
     comms : state sharing between UAVs (None: every UAV reads the others' true state).
+    origin : geodetic origin of the local frame (lat, lon in degrees, alt in m AMSL):
+        x = east, y = north, z = up (ENU); used by mission export.
+    geofence : keep-in fence for exported missions: a circle
+        ``{center_lat, center_lon, radius}`` (degrees, m) or a polygon of (lat, lon).
     """
 
     name: str
@@ -57,6 +61,8 @@ class Scenario:
     moving_obstacles: tuple[MovingObstacleSpec, ...] = ()
     sensing: Sensing | None = None
     comms: Comms | None = None
+    origin: tuple[float, float, float] | None = None
+    geofence: dict[str, float] | tuple[tuple[float, float], ...] | None = None
 
     @property
     def source_ref(self) -> str:
@@ -125,6 +131,13 @@ class Scenario:
             c = self.comms
             comms = {"rate_hz": c.rate_hz, "latency_s": c.latency_s, "loss": c.loss}
             out["comms"] = _finite_range(comms, c.range)
+        if self.origin is not None:
+            out["origin"] = dict(zip(("lat", "lon", "alt"), self.origin, strict=True))
+        if self.geofence is not None:
+            g = self.geofence
+            out["geofence"] = (
+                {"circle": dict(g)} if isinstance(g, dict) else {"polygon": [list(p) for p in g]}
+            )
         if self.seed is not None:
             out["seed"] = self.seed
         if self.planner:

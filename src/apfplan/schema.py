@@ -325,6 +325,35 @@ class SensingSpec(_Spec):
         return Sensing(self.range)
 
 
+class OriginSpec(_Spec):
+    """``origin``: geodetic origin of the local ENU frame (degrees, metres AMSL)."""
+
+    lat: float = Field(ge=-90, le=90)
+    lon: float = Field(ge=-180, le=180)
+    alt: float
+
+
+class CircleFenceSpec(_Spec):
+    """``geofence`` as a circle: centre (degrees) and radius (m)."""
+
+    center_lat: float = Field(ge=-90, le=90)
+    center_lon: float = Field(ge=-180, le=180)
+    radius: float = Field(gt=0)
+
+
+class GeofenceSpec(_Spec):
+    """``geofence``: exactly one of ``circle`` or ``polygon`` (>= 3 [lat, lon] points)."""
+
+    circle: CircleFenceSpec | None = None
+    polygon: Annotated[list[Vec2], Field(min_length=3)] | None = None
+
+    @model_validator(mode="after")
+    def _one(self) -> GeofenceSpec:
+        if (self.circle is None) == (self.polygon is None):
+            raise PydanticCustomError("fence_kind", "give exactly one of circle or polygon", {})
+        return self
+
+
 class CommsSpec(_Spec):
     """``comms``: how UAVs share their state (see fleet.Comms)."""
 
@@ -355,6 +384,8 @@ class ScenarioSpec(_Spec):
     moving_obstacles: list[MovingSpec] = Field(default_factory=list)
     sensing: SensingSpec | None = None
     comms: CommsSpec | None = None
+    origin: OriginSpec | None = None
+    geofence: GeofenceSpec | None = None
     seed: int | None = Field(default=None, ge=0)
     planner: dict[str, Any] = Field(default_factory=dict)
     meta: dict[str, Any] = Field(default_factory=dict)
@@ -570,11 +601,33 @@ def _build(spec: ScenarioSpec, source: str) -> Scenario:
         moving_obstacles=moving,
         sensing=sensing,
         comms=comms,
+        origin=(spec.origin.lat, spec.origin.lon, spec.origin.alt) if spec.origin else None,
+        geofence=_geofence(spec.geofence, source),
     )
     _check_endpoints(scenario)
     _check_separation(scenario)
     _check_moving(scenario)
     return scenario
+
+
+def _geofence(
+    spec: GeofenceSpec | None, source: str
+) -> dict[str, float] | tuple[tuple[float, float], ...] | None:
+    """Plain-data geofence: a circle mapping or a polygon of (lat, lon)."""
+    if spec is None:
+        return None
+    if spec.circle is not None:
+        c = spec.circle
+        return {"center_lat": c.center_lat, "center_lon": c.center_lon, "radius": c.radius}
+    assert spec.polygon is not None
+    for k, (lat, lon) in enumerate(spec.polygon):
+        if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+            raise ScenarioError(
+                source,
+                f"geofence.polygon[{k}]",
+                f"({lat:g}, {lon:g}) is not a latitude, longitude",
+            )
+    return tuple((float(a), float(b)) for a, b in spec.polygon)
 
 
 def _uavs(spec: ScenarioSpec, source: str) -> tuple[UAVSpec, ...]:
