@@ -139,3 +139,15 @@ def test_export_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     # no origin anywhere: a clear error, exit 2
     assert main(["export", str(tmp_path / "run"), "--format", "wpl"]) == 2
     assert "origin" in capsys.readouterr().err
+
+
+def test_view_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("plotly")
+    assert main(["plan", "paper", "--out", str(tmp_path / "run")]) == 0
+    assert (tmp_path / "run" / "view.html").exists()  # written next to the PNG
+    assert (tmp_path / "run" / "rrt_path.csv").read_text().startswith("x,y,z\n")
+    assert main(["view", str(tmp_path / "run"), "--out", str(tmp_path / "v.html")]) == 0
+    html = (tmp_path / "v.html").read_text()
+    assert "plotly" in html.lower() and '<script src="http' not in html
+    assert main(["view", str(tmp_path / "nothing-here")]) == 2
+    assert "Traceback" not in capsys.readouterr().err

@@ -107,6 +107,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="S",
         help="simulated time limit, s (default: max_steps * dt)",
     )
+    p_view = sub.add_parser(
+        "view", help="write an interactive 3D viewer (one self-contained HTML file)"
+    )
+    p_view.add_argument("result_dir", type=Path, help="folder written by plan, compare or swarm")
+    p_view.add_argument("--out", type=Path, default=None, help="HTML file (default: view.html)")
+    p_view.add_argument("--scenario", default=None, help="scenario file or name, if not found")
     p_exp = sub.add_parser(
         "export", help="export a plan/swarm result as a PX4/ArduPilot mission file"
     )
@@ -170,6 +176,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "export":
         return _cmd_export(args)
+    if args.command == "view":
+        return _cmd_view(args)
     try:
         scenario = load_scenario(args.scenario)
         overrides = parse_set(args.overrides)
@@ -205,15 +213,23 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _cmd_plan(
     scenario: Scenario, planner: str, seed: int | None, overrides: dict[str, Any], out: Path
 ) -> int:
-    from apfplan.output import result_summary, write_json, write_trajectory_csv
+    from apfplan.output import (
+        result_summary,
+        write_json,
+        write_preplan_csvs,
+        write_trajectory_csv,
+        write_view_if_available,
+    )
     from apfplan.viz import plot_plan
 
     warm_up()
     result = plan(scenario, planner, seed=seed, **overrides)
     out.mkdir(parents=True, exist_ok=True)
     write_trajectory_csv(result, out / "trajectory.csv")
+    write_preplan_csvs(result, out)
     write_json(result_summary(result), out / "result.json")
     plot_plan(result, scenario, out / "plan.png")
+    write_view_if_available(out)
     m = result.metrics
     print(
         f"{scenario.name}: {planner} {result.status.value} "
@@ -221,6 +237,18 @@ def _cmd_plan(
         f"{m.turns} turns, {1e3 * m.planning_time:.1f} ms -> {out}"
     )
     return EXIT_OK if result.reached else EXIT_FAILED
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    try:
+        from apfplan.viewer import ViewerError, write_view
+
+        path = write_view(args.result_dir, args.out, args.scenario)
+    except (ImportError, ViewerError, ScenarioError, OSError) as exc:
+        print(f"apfplan: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(path)
+    return EXIT_OK
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
@@ -268,7 +296,13 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 
 
 def _cmd_compare(scenario: Scenario, seed: int | None, overrides: dict[str, Any], out: Path) -> int:
-    from apfplan.output import result_summary, write_json, write_trajectory_csv
+    from apfplan.output import (
+        result_summary,
+        write_json,
+        write_preplan_csvs,
+        write_trajectory_csv,
+        write_view_if_available,
+    )
     from apfplan.viz import plot_compare, plot_field_slice
 
     warm_up()  # keep numba's one-off compilation out of the first planner's time
@@ -281,6 +315,7 @@ def _cmd_compare(scenario: Scenario, seed: int | None, overrides: dict[str, Any]
         writer.writerows(rows)
     for name, r in results.items():
         write_trajectory_csv(r, out / f"trajectory-{name}.csv")
+        write_preplan_csvs(r, out, f"-{name}")
     write_json({n: result_summary(r) for n, r in results.items()}, out / "result.json")
     plot_compare(results, scenario, out / "compare.png")
     plot_field_slice(
@@ -289,6 +324,7 @@ def _cmd_compare(scenario: Scenario, seed: int | None, overrides: dict[str, Any]
         results["traditional"].params,
         {n: r.positions for n, r in results.items()},
     )
+    write_view_if_available(out)
     print(f"scenario {scenario.name}, seed {next(iter(results.values())).seed}")
     print(format_table(rows))
     print(f"wrote {out / 'compare.png'}, {out / 'field.png'}, {out / 'compare.csv'}")
@@ -302,7 +338,14 @@ def _cmd_swarm(
     overrides: dict[str, Any],
     out: Path,
 ) -> int:
-    from apfplan.output import fleet_summary, write_fleet_csv, write_json, write_obstacles_csv
+    from apfplan.output import (
+        fleet_summary,
+        write_fleet_csv,
+        write_fleet_preplan_csvs,
+        write_json,
+        write_obstacles_csv,
+        write_view_if_available,
+    )
     from apfplan.swarm import simulate
     from apfplan.viz import animate_fleet, plot_fleet
 
@@ -310,10 +353,12 @@ def _cmd_swarm(
     result = simulate(scenario, seed=seed, duration=duration, **overrides)
     out.mkdir(parents=True, exist_ok=True)
     write_fleet_csv(result, out / "trajectory.csv")
+    write_fleet_preplan_csvs(result, out)
     write_obstacles_csv(result, out / "obstacles.csv")
     write_json(fleet_summary(result), out / "result.json")
     plot_fleet(result, scenario, out / "swarm.png")
     animate_fleet(result, scenario, out / "swarm.gif")
+    write_view_if_available(out)
     print(swarm_report(result))
     print(f"wrote {out / 'swarm.png'}, {out / 'swarm.gif'}, {out / 'trajectory.csv'}")
     return EXIT_OK if result.metrics.reached == len(result.statuses) else EXIT_FAILED

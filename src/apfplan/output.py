@@ -171,3 +171,44 @@ def write_json(data: Any, path: str | Path) -> Path:
     out = Path(path)
     out.write_text(json.dumps(_clean(data), indent=2, allow_nan=False) + "\n")
     return out
+
+
+def write_points_csv(points: np.ndarray, path: str | Path, uav: np.ndarray | None = None) -> Path:
+    """Write points (N, 3), m, as ``x,y,z`` rows (``uav,x,y,z`` when ``uav`` (N,) is given)."""
+    out = Path(path)
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    with out.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(("x", "y", "z") if uav is None else ("uav", "x", "y", "z"))
+        for k, row in enumerate(pts):
+            cells = [repr(float(x)) for x in row]
+            writer.writerow(cells if uav is None else [int(uav[k]), *cells])
+    return out
+
+
+def write_preplan_csvs(result: PlanResult, folder: str | Path, suffix: str = "") -> None:
+    """``rrt_path{suffix}.csv`` and ``waypoints{suffix}.csv`` of a run with a pre-plan."""
+    if result.rrt is None:
+        return
+    write_points_csv(result.rrt.path, Path(folder) / f"rrt_path{suffix}.csv")
+    write_points_csv(result.rrt.waypoints, Path(folder) / f"waypoints{suffix}.csv")
+
+
+def write_fleet_preplan_csvs(result: FleetResult, folder: str | Path) -> None:
+    """Every UAV's shortcut RRT path and waypoints as ``uav,x,y,z`` rows."""
+    for name, pick in (("rrt_path", "path"), ("waypoints", "waypoints")):
+        parts = [getattr(r, pick).reshape(-1, 3) for r in result.rrt]
+        ids = np.concatenate([np.full(len(p), i, dtype=int) for i, p in enumerate(parts)])
+        write_points_csv(np.concatenate(parts), Path(folder) / f"{name}.csv", ids)
+
+
+def write_view_if_available(folder: str | Path) -> Path | None:
+    """``view.html`` (interactive 3D viewer) when the ``viewer`` extra is installed."""
+    try:
+        from apfplan.viewer import write_view
+    except ImportError:
+        return None
+    try:
+        return write_view(folder)
+    except ImportError:  # plotly itself missing
+        return None

@@ -7,7 +7,7 @@ is embedded, so the file opens offline in any browser and needs no server.
 What it shows (trace order, which :func:`expected_trace_count` follows):
 
 1. static obstacles as translucent meshes, one trace per kind present (sphere, box,
-   cylinder), from the scenario that ``result.json`` names;
+   cylinder), from the run's scenario (see :func:`build_figure`);
 2. saved RRT paths and waypoints, one trace per file (``rrt_path.csv``,
    ``waypoints.csv``; ``rrt_path-PLANNER.csv``, ``waypoints-PLANNER.csv`` in compare dirs;
    columns ``x,y,z``, fleets ``uav,x,y,z``), when the dir has them -- nothing is
@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import csv
 import importlib
+import itertools
 import json
 import math
 import re
@@ -61,14 +62,18 @@ __all__ = [
 
 IntArray = NDArray[np.int64]
 
-#: at most this many animation frames (the file grows with every frame)
+#: at most this many animation frames (the file grows with every frame) ...
 MAX_FRAMES = 150
+#: ... and about this many coordinates over all frames (4 to 5 bytes each in the file)
+FRAME_NUMBERS = 400_000
 #: at most this many points per trajectory trace ...
 MAX_TRACK_POINTS = 2000
 #: ... and about this many over all trajectory traces of a figure
-MAX_TOTAL_POINTS = 60_000
+MAX_TOTAL_POINTS = 40_000
 #: length of the UAVs' trails in the animation, s
 TRAIL_SECONDS = 3.0
+#: points per trail: at most 20, about this many over all UAVs (at least 4 each)
+TRAIL_POINTS_TOTAL = 800
 #: name of the file :func:`write_view` writes by default
 VIEW_FILE = "view.html"
 #: obstacle kinds, in trace order
@@ -76,6 +81,8 @@ OBSTACLE_KINDS = ("sphere", "box", "cylinder")
 OBSTACLE_COLOR = "#808080"
 MOVING_COLOR = "#303030"
 OBSTACLE_OPACITY = 0.3
+#: up to this many static obstacles spheres are drawn finer (162 instead of 42 vertices)
+SMOOTH_OBSTACLES = 60
 #: legend entries for at most this many UAVs (the others' traces are still drawn)
 LEGEND_UAVS = 8
 #: saved pre-plan files: stem -> (legend name, drawn as markers)
@@ -88,6 +95,15 @@ _LINE_DASH = {":": "dot", "--": "dash", "-.": "dashdot", "-": "solid"}
 _EXTRA_COLORS = ("#8c564b", "#17becf", "#bcbd22", "#e377c2", "#000000")
 _START_COLOR, _GOAL_COLOR = "#2ca02c", "#d62728"
 _PLAN_COLOR = "#1f77b4"
+#: run once the plot exists: no page margin (no scroll bars), a tab title, fit the window
+_POST_SCRIPT = (
+    "document.body.style.margin = '0'; document.title = TITLE; "
+    "Plotly.Plots.resize(document.getElementById('{plot_id}'));"
+)
+#: drawing order and width of line styles: where lines coincide the one drawn last
+#: shows, so solid first, dotted last and widest (as in the PNGs: dotted over solid)
+_DASH_ORDER = {"solid": 0, "dashdot": 1, "dash": 2, "dot": 3}
+_DASH_WIDTH = {"solid": 4, "dashdot": 5, "dash": 6, "dot": 7}
 
 
 class ViewerUnavailable(ImportError):
@@ -109,7 +125,8 @@ def build_figure(result_dir: str | Path, scenario: Scenario | str | Path | None 
     result_dir : a folder written by ``apfplan plan``, ``compare`` or ``swarm``.
     scenario : the run's scenario (a :class:`~apfplan.scenario.Scenario`, file or
         built-in name); None: a ``scenario.yaml``/``.json`` saved in the dir, else the
-        scenario ``result.json`` names.
+        ``scenario_source`` recorded in ``result.json`` (a built-in or a file that
+        still exists), else the scenario ``result.json`` names (built-ins only).
 
     Raises
     ------
@@ -155,12 +172,14 @@ def write_html(fig: Any, path: str | Path) -> Path:
     """
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
+    title = f"apfplan: {fig.layout.title.text or out.stem}"
     fig.write_html(
         str(out),
         include_plotlyjs=True,
         full_html=True,
         auto_play=False,
         config={"displaylogo": False, "responsive": True},
+        post_script=_POST_SCRIPT.replace("TITLE", json.dumps(title).replace("<", "\\u003c")),
     )
     return out
 
@@ -204,6 +223,7 @@ class _Track:
     dash: str = "solid"
     show_legend: bool = True
     moving_clearance: FloatArray | None = None
+    rank: int = 0  # legend position (the traces are drawn in line-style order)
 
 
 @dataclass
@@ -265,11 +285,12 @@ def _load_plan(
 ) -> _Run:
     if not isinstance(summary, dict) or "status" not in summary:
         raise ViewerError(f"{result_dir / 'result.json'}: not the summary of a plan run")
-    scenario = _resolve_scenario(result_dir, summary.get("scenario"), given)
+    scenario = _resolve_scenario(result_dir, summary, given)
     t, p, v = _read_trajectory(path)
     _check_starts(scenario, p[:1], path)
+    idx = _decimate(len(t), MAX_TRACK_POINTS)
     legend = f"trajectory ({_status_text(summary)})"
-    tracks = [_track(scenario, "trajectory", legend, t, p, v, _PLAN_COLOR, "solid", True)]
+    tracks = [_Track("trajectory", legend, t[idx], p[idx], v[idx], _PLAN_COLOR)]
     saved, notes = _saved_paths(result_dir, "", summary.get("rrt") is not None, "")
     return _Run("plan", scenario, summary, tracks, saved, notes=notes)
 
@@ -284,28 +305,33 @@ def _load_compare(
         raise ViewerError(f"{result_dir / 'result.json'}: not the summary of a compare run")
     # result.json keeps the planners in run order; files it does not know come after
     names = [n for n in summary if n in by_name] + [n for n in by_name if n not in summary]
-    first = next((summary[n] for n in names if isinstance(summary.get(n), dict)), {})
-    scenario = _resolve_scenario(result_dir, first.get("scenario"), given)
+    infos: dict[str, dict[str, Any]] = {
+        n: summary[n] if isinstance(summary.get(n), dict) else {} for n in names
+    }
+    first = next((i for i in infos.values() if i), {})
+    scenario = _resolve_scenario(result_dir, first, given)
     limit = _points_per_track(len(names))
-    tracks, saved, notes = [], [], []
-    extra = iter(_cycle(_EXTRA_COLORS))
+    tracks: list[_Track] = []
+    saved: list[_Saved] = []
+    notes: list[str] = []
+    extra = itertools.cycle(_EXTRA_COLORS)
     missing_rrt: list[str] = []
-    for name in names:
+    for rank, name in enumerate(names):
         t, p, v = _read_trajectory(by_name[name])
         _check_starts(scenario, p[:1], by_name[name])
         color = _hex(PLANNER_COLORS[name]) if name in PLANNER_COLORS else next(extra)
         dash = _LINE_DASH.get(PLANNER_STYLES.get(name, "-"), "solid")
-        info = summary.get(name) if isinstance(summary.get(name), dict) else {}
-        legend = f"{name} ({_status_text(info)})"
+        legend = f"{name} ({_status_text(infos[name])})"
         idx = _decimate(len(t), limit)
-        tracks.append(_track(scenario, name, legend, t[idx], p[idx], v[idx], color, dash, True))
-        had_rrt = info.get("rrt") is not None
-        s, n = _saved_paths(result_dir, f"-{name}", had_rrt, f" ({name})", color)
-        saved += s
-        if n:
+        tracks.append(_Track(name, legend, t[idx], p[idx], v[idx], color, dash, rank=rank))
+        had_rrt = infos[name].get("rrt") is not None
+        found, missing = _saved_paths(result_dir, f"-{name}", had_rrt, f" ({name})", color)
+        saved += found
+        if missing:
             missing_rrt.append(name)
     if missing_rrt:
         notes.append(_missing_note(", ".join(missing_rrt)))
+    tracks.sort(key=lambda tr: _DASH_ORDER.get(tr.dash, 0))  # stable
     return _Run("compare", scenario, summary, tracks, saved, notes=notes)
 
 
@@ -314,7 +340,7 @@ def _load_fleet(
 ) -> _Run:
     if not isinstance(summary, dict) or "statuses" not in summary:
         raise ViewerError(f"{result_dir / 'result.json'}: not the summary of a swarm run")
-    scenario = _resolve_scenario(result_dir, summary.get("scenario"), given)
+    scenario = _resolve_scenario(result_dir, summary, given)
     rows = _read_rows(path, len(FLEET_HEADER))
     times, values = _time_major(rows, path)
     positions, velocities = values[..., :3], values[..., 3:6]
@@ -349,17 +375,14 @@ def _load_fleet(
     for j in range(n_uav):
         keep = np.arange(min(len(times), int(stop[j]) + 1))
         idx = keep[_decimate(len(keep), limit)]
-        legend = f"UAV {j} ({statuses[j]})"
-        track = _track(
-            scenario,
+        track = _Track(
             f"UAV {j}",
-            legend,
+            f"UAV {j} ({statuses[j]})",
             times[idx],
             positions[idx, j],
             velocities[idx, j],
             colors[j],
-            "solid",
-            j < LEGEND_UAVS,
+            show_legend=j < LEGEND_UAVS,
         )
         if centres.shape[1]:
             track.moving_clearance = _moving_distance(
@@ -454,9 +477,11 @@ def _read_points(path: Path) -> FloatArray:
 
 
 def _resolve_scenario(
-    result_dir: Path, name: object, given: Scenario | str | Path | None
+    result_dir: Path, info: dict[str, Any], given: Scenario | str | Path | None
 ) -> Scenario:
-    """The run's scenario: given, saved in the dir, a built-in by name, or generated."""
+    """The run's scenario: ``given``; else a ``scenario.yaml`` saved in the dir; else the
+    ``scenario_source`` that ``result.json`` records (``builtin:NAME`` or an absolute
+    file path); else the scenario's name (a built-in, or a generated one by its name)."""
     from apfplan.schema import load_scenario
 
     if isinstance(given, Scenario):
@@ -466,6 +491,11 @@ def _resolve_scenario(
     for saved in ("scenario.yaml", "scenario.yml", "scenario.json"):
         if (result_dir / saved).is_file():
             return load_scenario(result_dir / saved)
+    name, source = info.get("scenario"), info.get("scenario_source")
+    if isinstance(source, str) and source.startswith("builtin:"):
+        return load_scenario(source.removeprefix("builtin:"))
+    if isinstance(source, str) and source and Path(source).is_file():
+        return load_scenario(source)
     if not isinstance(name, str) or not name:
         raise ViewerError(f"{result_dir / 'result.json'}: names no scenario; pass it")
     try:
@@ -475,9 +505,10 @@ def _resolve_scenario(
     generated = _generated(name)
     if generated is not None:
         return generated
+    where = f" (recorded source {source!r} is not a file)" if source else ""
     raise ViewerError(
-        f"{result_dir / 'result.json'} names scenario {name!r}, which is not a built-in, "
-        "and no scenario.yaml is saved in the result dir: pass the scenario file "
+        f"{result_dir / 'result.json'} names scenario {name!r}{where}, which is not a "
+        "built-in, and no scenario.yaml is saved in the result dir: pass the scenario file "
         "(apfplan view RESULT_DIR --scenario FILE)"
     )
 
@@ -511,20 +542,6 @@ def _check_starts(scenario: Scenario, first: FloatArray, path: Path) -> None:
 
 
 # --------------------------------------------------------------------------- data helpers
-
-
-def _track(
-    scenario: Scenario,
-    name: str,
-    legend: str,
-    t: FloatArray,
-    p: FloatArray,
-    v: FloatArray,
-    color: str,
-    dash: str,
-    show_legend: bool,
-) -> _Track:
-    return _Track(name, legend, t, p, v, color, dash, show_legend)
 
 
 def _status_text(info: Any) -> str:
@@ -592,12 +609,6 @@ def _hex(color: str) -> str:
     return str(to_hex(color))
 
 
-def _cycle(colors: Sequence[str]) -> Any:
-    import itertools
-
-    return itertools.cycle(colors)
-
-
 def _uav_colors(n: int) -> list[str]:
     """The fleet figures' colours (tab10, tab20, else turbo) as hex strings."""
     from matplotlib import colormaps
@@ -635,23 +646,26 @@ def _icosphere(subdivisions: int) -> tuple[FloatArray, IntArray]:
     v: list[tuple[float, float, float]] = [(float(a), float(b), float(c)) for a, b, c in verts]
     for _ in range(subdivisions):
         mids: dict[tuple[int, int], int] = {}
-
-        def mid(a: int, b: int) -> int:
-            key = (min(a, b), max(a, b))
-            if key not in mids:
-                pa, pb = v[a], v[b]
-                v.append(((pa[0] + pb[0]) / 2, (pa[1] + pb[1]) / 2, (pa[2] + pb[2]) / 2))
-                mids[key] = len(v) - 1
-            return mids[key]
-
         split = []
         for a, b, c in faces:
-            ab, bc, ca = mid(a, b), mid(b, c), mid(c, a)
+            ab, bc, ca = (_midpoint(v, mids, x, y) for x, y in ((a, b), (b, c), (c, a)))
             split += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
         faces = split
     arr = np.array(v)
     arr /= np.linalg.norm(arr, axis=1, keepdims=True)
     return arr, np.array(faces, dtype=np.int64)
+
+
+def _midpoint(
+    v: list[tuple[float, float, float]], mids: dict[tuple[int, int], int], a: int, b: int
+) -> int:
+    """Index of the midpoint of edge ``a``-``b`` (appended to ``v`` once per edge)."""
+    key = (min(a, b), max(a, b))
+    if key not in mids:
+        pa, pb = v[a], v[b]
+        v.append(((pa[0] + pb[0]) / 2, (pa[1] + pb[1]) / 2, (pa[2] + pb[2]) / 2))
+        mids[key] = len(v) - 1
+    return mids[key]
 
 
 _BOX_QUADS = ((0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5))
@@ -699,10 +713,13 @@ def _sphere_mesh(center: FloatArray, radius: float, subdivisions: int = 2) -> An
     return center + radius * verts, tris
 
 
-def _obstacle_mesh(obs: Obstacle) -> tuple[str, FloatArray, IntArray]:
-    """(kind, vertices, triangles) of a static obstacle; foreign kinds by shape record."""
+def _obstacle_mesh(obs: Obstacle, subdivisions: int = 2) -> tuple[str, FloatArray, IntArray]:
+    """(kind, vertices, triangles) of a static obstacle; foreign kinds by shape record.
+
+    Spheres are icospheres of ``subdivisions`` (2: 162 vertices, 1: 42).
+    """
     if isinstance(obs, Sphere):
-        v, t = _sphere_mesh(np.array(obs.center), obs.radius)
+        v, t = _sphere_mesh(np.array(obs.center), obs.radius, subdivisions)
         return "sphere", v, t
     if isinstance(obs, Box):
         v, t = _box_mesh(np.array(obs.min), np.array(obs.max))
@@ -717,7 +734,7 @@ def _obstacle_mesh(obs: Obstacle) -> tuple[str, FloatArray, IntArray]:
         v, t = _cylinder_mesh(c[0], c[1], h[0] + rounding, z0, z1)
         return "cylinder", v, t
     if not np.any(h > 0.0):
-        v, t = _sphere_mesh(c, rounding)
+        v, t = _sphere_mesh(c, rounding, subdivisions)
         return "sphere", v, t
     v, t = _box_mesh(c - h - rounding, c + h + rounding)
     return "box", v, t
@@ -774,17 +791,17 @@ def _mesh_trace(
 
 def _obstacle_traces(go: ModuleType, obstacles: Sequence[Obstacle]) -> list[Any]:
     meshes: dict[str, list[tuple[FloatArray, IntArray]]] = {k: [] for k in OBSTACLE_KINDS}
+    subdivisions = 2 if len(obstacles) <= SMOOTH_OBSTACLES else 1  # keep big maps small
     for obs in obstacles:
-        kind, v, t = _obstacle_mesh(obs)
+        kind, v, t = _obstacle_mesh(obs, subdivisions)
         meshes[kind].append((v, t))
     out = []
     for kind in OBSTACLE_KINDS:
         if meshes[kind]:
             verts, tris = _merge(meshes[kind])
             n = len(meshes[kind])
-            name = f"{n} {kind}{'s' if n != 1 else ''}" if kind != "box" else f"{n} box"
-            name += "es" if kind == "box" and n != 1 else ""
-            out.append(_mesh_trace(go, name, verts, tris, OBSTACLE_COLOR, legendgroup="static"))
+            name = f"{n} {kind}" if n == 1 else f"{n} {kind}{'es' if kind == 'box' else 's'}"
+            out.append(_mesh_trace(go, name, verts, tris, OBSTACLE_COLOR, legendrank=100))
     return out
 
 
@@ -800,6 +817,7 @@ def _saved_path_trace(go: ModuleType, saved: _Saved) -> Any:
         y=_f32(p[:, 1]),
         z=_f32(p[:, 2]),
         name=saved.name,
+        legendrank=200,
         hovertemplate=f"{saved.name}<br>({_XYZ})<extra></extra>",
         **style,
     )
@@ -836,8 +854,9 @@ def _track_traces(go: ModuleType, run: _Run) -> list[Any]:
                 mode="lines",
                 name=tr.legend,
                 legendgroup=tr.name,
+                legendrank=300 + tr.rank,
                 showlegend=tr.show_legend,
-                line={"color": tr.color, "width": 5, "dash": tr.dash},
+                line={"color": tr.color, "width": _DASH_WIDTH.get(tr.dash, 4), "dash": tr.dash},
                 customdata=_f32(np.column_stack(cols)),
                 hovertemplate="<br>".join(lines) + "<extra></extra>",
             )
@@ -862,6 +881,7 @@ def _endpoint_traces(go: ModuleType, run: _Run) -> list[Any]:
                 z=p[:, 2],
                 mode="markers",
                 name=f"{end}s" if fleet_run and len(p) > 1 else end,
+                legendrank=400,
                 text=text,
                 marker={
                     "size": size,
@@ -878,26 +898,35 @@ def _endpoint_traces(go: ModuleType, run: _Run) -> list[Any]:
 # --------------------------------------------------------------------------- animation
 
 
-def _frame_indices(n_samples: int) -> IntArray:
-    return _decimate(n_samples, MAX_FRAMES)
+def _trail_points(n_uav: int) -> int:
+    return max(4, min(20, TRAIL_POINTS_TOTAL // max(1, n_uav)))
 
 
-def _trail(fleet: _Fleet, k: int, window: int, points: int) -> tuple[FloatArray, FloatArray]:
-    """Trails of every UAV up to sample ``k`` (NaN rows between UAVs) and colour values."""
-    lo = max(0, k - window)
-    seg = fleet.positions[lo : k + 1]  # (W, N, 3)
-    idx = _decimate(len(seg), points)
-    n = seg.shape[1]
-    body = seg[idx].transpose(1, 0, 2)  # (N, P, 3)
-    gap = np.full((n, 1, 3), np.nan)
-    xyz = np.concatenate([body, gap], axis=1).reshape(-1, 3)
-    value = np.repeat(np.arange(n, dtype=np.float64) + 0.5, len(idx) + 1)
-    return xyz, value
+def _frame_samples(fleet: _Fleet) -> IntArray:
+    """The samples the frames show: at most :data:`MAX_FRAMES`, fewer for big fleets
+    (about :data:`FRAME_NUMBERS` numbers over all frames, at least 30 frames)."""
+    n_t, n = fleet.positions.shape[:2]
+    n_m = fleet.obstacles.shape[1]
+    per_frame = 3 * (n + n * (_trail_points(n) + 1) + n_m * (42 if n_m <= 8 else 12))
+    return _decimate(n_t, min(MAX_FRAMES, max(30, FRAME_NUMBERS // max(1, per_frame))))
+
+
+def _trail(fleet: _Fleet, k: int, window: int, points: int) -> FloatArray:
+    """Trails of every UAV up to sample ``k``: ``points`` rows per UAV, then a NaN row.
+
+    Always ``N * (points + 1)`` rows (early trails repeat samples), so the per-vertex
+    colours of the trail trace never change from frame to frame.
+    """
+    idx = np.round(np.linspace(max(0, k - window), k, points)).astype(np.int64)
+    body = fleet.positions[idx].transpose(1, 0, 2)  # (N, P, 3)
+    gap = np.full((body.shape[0], 1, 3), np.nan)
+    return np.concatenate([body, gap], axis=1).reshape(-1, 3)
 
 
 def _moving_mesh(scenario: Scenario, centres: FloatArray, radius: FloatArray) -> Any:
     """Merged low-resolution meshes of the moving obstacles at ``centres`` (M, 3)."""
     specs = scenario.moving_obstacles
+    subdivisions = 1 if len(centres) <= 8 else 0  # 42 or 12 vertices a sphere
     parts = []
     for m, c in enumerate(centres):
         if m < len(specs) and specs[m].kind == "box":
@@ -905,7 +934,7 @@ def _moving_mesh(scenario: Scenario, centres: FloatArray, radius: FloatArray) ->
             parts.append(_box_mesh(c - h, c + h))
         else:
             r = specs[m].radius if m < len(specs) else float(radius[m])
-            parts.append(_sphere_mesh(c, r, subdivisions=1))
+            parts.append(_sphere_mesh(c, r, subdivisions))
     return _merge(parts)
 
 
@@ -926,7 +955,7 @@ def _fleet_animation(
     n_m = fleet.obstacles.shape[1]
     dt = float(np.median(np.diff(fleet.times))) if n_t > 1 else 1.0
     window = max(1, round(TRAIL_SECONDS / dt)) if dt > 0 else 1
-    trail_points = max(4, min(20, 2000 // max(1, n)))
+    trail_points = _trail_points(n)
     traces: list[Any] = []
     if n_m:
         gap = np.full((1, n_m, 3), np.nan)
@@ -939,6 +968,7 @@ def _fleet_animation(
                 z=_f32(tracks[:, 2]),
                 mode="lines",
                 name="moving obstacle tracks",
+                legendrank=500,
                 line={"color": "#707070", "width": 2, "dash": "dot"},
                 hoverinfo="skip",
             )
@@ -948,12 +978,10 @@ def _fleet_animation(
 
     def state(k: int) -> list[Any]:
         p = fleet.positions[k]
-        xyz, value = _trail(fleet, k, window, trail_points)
+        xyz = _trail(fleet, k, window, trail_points)
         data = [
             go.Scatter3d(x=_f32(p[:, 0]), y=_f32(p[:, 1]), z=_f32(p[:, 2])),
-            go.Scatter3d(
-                x=_f32(xyz[:, 0]), y=_f32(xyz[:, 1]), z=_f32(xyz[:, 2]), line={"color": value}
-            ),
+            go.Scatter3d(x=_f32(xyz[:, 0]), y=_f32(xyz[:, 1]), z=_f32(xyz[:, 2])),
         ]
         if n_m:
             v, _ = _moving_mesh(run.scenario, fleet.obstacles[k], fleet.radius)
@@ -964,6 +992,7 @@ def _fleet_animation(
     start[0].update(
         mode="markers",
         name="UAVs (now)",
+        legendrank=510,
         text=text,
         marker={
             "size": 6,
@@ -980,6 +1009,7 @@ def _fleet_animation(
         hoverinfo="skip",
         line={
             "width": 7,
+            "color": _f32(np.repeat(np.arange(n) + 0.5, trail_points + 1)),  # UAV j: j + 0.5
             "colorscale": _discrete_scale(fleet.colors),
             "cmin": 0.0,
             "cmax": float(n),
@@ -988,26 +1018,26 @@ def _fleet_animation(
     if n_m:
         _, tris = _moving_mesh(run.scenario, fleet.obstacles[0], fleet.radius)
         mesh = _mesh_trace(go, f"{n_m} moving obstacles", np.zeros((0, 3)), tris, MOVING_COLOR)
-        mesh.update(x=start[2].x, y=start[2].y, z=start[2].z, opacity=0.45)
+        mesh.update(legendrank=520, x=start[2].x, y=start[2].y, z=start[2].z, opacity=0.45)
         start[2] = mesh
     traces += start
     frames = []
     if n_t > 1:
         which = list(range(animated, animated + len(start)))
-        for k in _frame_indices(n_t).tolist():
-            frames.append(go.Frame(name=_frame_name(fleet.times[k]), data=state(k), traces=which))
+        for k in _frame_samples(fleet).tolist():
+            frames.append(go.Frame(name=f"sample {k}", data=state(k), traces=which))
     return traces, frames
 
 
-def _frame_name(t: float) -> str:
-    return f"{t:.2f}"
-
-
-def _animation_controls(frames: list[Any], times: FloatArray) -> dict[str, Any]:
-    names = [f.name for f in frames]
-    step_s = float(np.median(np.diff([float(n) for n in names]))) if len(names) > 1 else 0.1
+def _animation_controls(names: list[str], times: FloatArray) -> dict[str, Any]:
+    """Play/pause buttons and a time slider over the frames ``names`` at ``times`` (s)."""
+    step_s = float(np.median(np.diff(times))) if len(times) > 1 else 0.1
     frame_ms = int(min(200, max(40, 1000 * step_s)))  # about real time, within limits
-    still = {"mode": "immediate", "frame": {"duration": 0, "redraw": True}, "transition": {"duration": 0}}  # fmt: skip
+    still = {
+        "mode": "immediate",
+        "frame": {"duration": 0, "redraw": True},
+        "transition": {"duration": 0},
+    }
     play = {
         "frame": {"duration": frame_ms, "redraw": True},
         "fromcurrent": True,
@@ -1041,7 +1071,8 @@ def _animation_controls(frames: list[Any], times: FloatArray) -> dict[str, Any]:
                 "pad": {"t": 0, "b": 10},
                 "currentvalue": {"prefix": "t = ", "suffix": " s", "font": {"size": 13}},
                 "steps": [
-                    {"label": n, "method": "animate", "args": [[n], still]} for n in names
+                    {"label": f"{t:.2f}", "method": "animate", "args": [[n], still]}
+                    for n, t in zip(names, times.tolist(), strict=True)
                 ],
             }
         ],
@@ -1053,15 +1084,13 @@ def _title(run: _Run) -> str:
     if run.kind == "plan":
         return f"{s.name}: {run.summary.get('planner', '?')} planner ({_status_text(run.summary)})"
     if run.kind == "compare":
-        return f"{s.name}: planner comparison ({', '.join(t.name for t in run.tracks)})"
+        names = [t.name for t in sorted(run.tracks, key=lambda t: t.rank)]
+        return f"{s.name}: planner comparison ({', '.join(names)})"
     assert run.fleet is not None
     reached = sum(st == "reached" for st in run.fleet.statuses)
     n, n_m = len(run.fleet.statuses), run.fleet.obstacles.shape[1]
     dur = float(run.fleet.times[-1])
-    return (
-        f"{s.name}: {n} UAVs, {reached} reached, {n_m} moving obstacles, "
-        f"{dur:.1f} s simulated"
-    )
+    return f"{s.name}: {n} UAVs, {reached} reached, {n_m} moving obstacles, {dur:.1f} s simulated"
 
 
 def _layout(run: _Run, n_traces: int, frames: list[Any]) -> dict[str, Any]:
@@ -1089,7 +1118,8 @@ def _layout(run: _Run, n_traces: int, frames: list[Any]) -> dict[str, Any]:
             "zaxis": axis(2, "z"),
             "aspectmode": "manual",
             "aspectratio": {"x": ratio[0], "y": ratio[1], "z": ratio[2]},
-            "camera": {"eye": {"x": 1.35, "y": -1.35, "z": 0.9}},
+            "camera": {"eye": {"x": 1.25, "y": -1.25, "z": 0.8}},
+            "domain": {"x": [0.16, 1.0], "y": [0.15 if frames else 0.0, 1.0]},
         },
         "legend": {"x": 0.01, "y": 0.93, "bgcolor": "rgba(255,255,255,0.75)"},
         "margin": {"l": 0, "r": 0, "t": 70 if notes else 50, "b": 0},
@@ -1112,5 +1142,6 @@ def _layout(run: _Run, n_traces: int, frames: list[Any]) -> dict[str, Any]:
             }
         ]
     if frames and run.fleet is not None:
-        layout.update(_animation_controls(frames, run.fleet.times))
+        times = run.fleet.times[_frame_samples(run.fleet)]
+        layout.update(_animation_controls([f.name for f in frames], times))
     return layout
