@@ -108,3 +108,16 @@ def test_every_reached_trajectory_is_collision_free(n: int, seed: int, name: str
     sc = forest(n, seed, size=12.0, radius_range=(0.3, 1.5))
     r = plan(sc, name, seed=seed)
     check_invariants(r, sc)
+
+
+@pytest.mark.parametrize("kind", ["u", "cup"])
+@pytest.mark.parametrize("seed", range(3))
+def test_improved_escapes_concave_traps(kind: str, seed: int) -> None:
+    # the escape aims at the farthest waypoint in plain sight, never through a wall
+    from apfplan.scenario_sets import trap
+
+    sc = trap(seed, kind)
+    assert plan(sc, "traditional", seed=0).status is not Status.REACHED
+    r = plan(sc, "improved", seed=0)
+    assert r.status is Status.REACHED, f"reproduce: trap({seed}, {kind!r})"
+    check_invariants(r, sc)

@@ -592,6 +592,16 @@ def uav_advance(
                             best = j
                     wp = min(best + 1, nwp - 1)
                     following = True
+                # prefer the farthest waypoint in plain sight: one behind a wall pulls the
+                # UAV into that wall (a cup trap), so never aim past what it can see
+                every = np.arange(center.shape[0])
+                for j in range(nwp - 1, -1, -1):
+                    dist = _segment_min_dist_one(
+                        p, wps[w0 + j], center, half, rounding, radial, brad, every, clearance
+                    )
+                    if dist > clearance:
+                        wp = j
+                        break
                 attractor = wps[w0 + wp].copy()
                 last = k1
                 HIST[i, k1 % hs] = _dist(attractor, p)

@@ -376,6 +376,11 @@ def rollout_numpy(
                     nearest = int(np.argmin(np.linalg.norm(waypoints - p, axis=1)))
                     wp = min(nearest + 1, len(waypoints) - 1)
                     following = True
+                # prefer the farthest waypoint in plain sight: one behind a wall pulls the
+                # UAV into that wall (a cup trap), so never aim past what it can see
+                seen = world.segments_free(np.broadcast_to(p, (len(waypoints), 3)), waypoints)
+                if seen.any():
+                    wp = int(np.flatnonzero(seen)[-1])
                 attractor = waypoints[wp]
                 last_switch = k
                 att_dist[k] = float(np.linalg.norm(attractor - p))
