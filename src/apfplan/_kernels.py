@@ -421,7 +421,8 @@ P_GOAL_TOL, P_WINDOW, P_PROGRESS, P_REACH_WP, P_IMPROVED, P_GUIDED, P_HEADING = 
     13,
     14,
 )
-N_PARAMS = 15
+P_ESCAPE = 15
+N_PARAMS = 16
 
 # status codes (-1: still flying)
 FLYING, REACHED, STUCK, COLLIDED, OUT_OF_BOUNDS, TIMEOUT, NO_PREPLAN = -1, 0, 1, 2, 3, 4, 5
@@ -593,9 +594,13 @@ def uav_advance(
                     wp = min(best + 1, nwp - 1)
                     following = True
                 # prefer the farthest waypoint in plain sight: one behind a wall pulls the
-                # UAV into that wall (a cup trap), so never aim past what it can see
+                # UAV into that wall (a cup trap), so never aim past what it can see; the
+                # search spans escape_reach waypoints either side of the candidate
                 every = np.arange(center.shape[0])
-                for j in range(nwp - 1, -1, -1):
+                reach = int(prm[P_ESCAPE])
+                top = min(nwp - 1, wp + reach)
+                bottom = max(0, wp - reach)
+                for j in range(top, bottom - 1, -1):
                     dist = _segment_min_dist_one(
                         p, wps[w0 + j], center, half, rounding, radial, brad, every, clearance
                     )

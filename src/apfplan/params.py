@@ -40,6 +40,9 @@ class PlannerParams:
     stuck_window : path length over which progress is judged, m. None: 4 rho0.
     stuck_progress : a window is "no progress" when the distance to the attractor shrank
         by less than this fraction of the path flown in it.
+    escape_reach : on a shock, the farthest waypoint in plain sight within this many
+        waypoints either side of the next one becomes the attractor. None: all of them
+        (in a cup trap the visible one can be far back along the path).
     force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
     goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
@@ -62,6 +65,7 @@ class PlannerParams:
     max_steps: int | None = None
     stuck_window: float | None = None
     stuck_progress: float = 0.1
+    escape_reach: int | None = None
     force_floor: float = 0.05
     goal_shield: float | None = None
     rrt_step: float | None = None
@@ -169,7 +173,7 @@ def did_you_mean(word: str, choices: tuple[str, ...] | list[str]) -> str:
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
-_INTEGER = {"max_steps", "rrt_max_iter", "rrt_batch"}
+_INTEGER = {"max_steps", "rrt_max_iter", "rrt_batch", "escape_reach"}
 _PROBABILITY = {"rrt_goal_bias", "stuck_progress", "force_floor"}
 # (lower limit, exclusive?) -- everything else must be > 0
 _RANGES: dict[str, tuple[float, bool]] = {

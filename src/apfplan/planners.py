@@ -257,6 +257,8 @@ def kernel_params(params: PlannerParams, strategy: Strategy) -> FloatArray:
     prm[K.P_IMPROVED] = float(strategy.improved_fields)
     prm[K.P_GUIDED] = float(strategy.guided)
     prm[K.P_HEADING] = float(params.vehicle == "heading")
+    # None: search every waypoint (a bound larger than any path)
+    prm[K.P_ESCAPE] = 2.0**31 if params.escape_reach is None else float(params.escape_reach)
     return prm
 
 
@@ -378,9 +380,12 @@ def rollout_numpy(
                     following = True
                 # prefer the farthest waypoint in plain sight: one behind a wall pulls the
                 # UAV into that wall (a cup trap), so never aim past what it can see
-                seen = world.segments_free(np.broadcast_to(p, (len(waypoints), 3)), waypoints)
+                reach = len(waypoints) if params.escape_reach is None else params.escape_reach
+                lo_j, hi_j = max(0, wp - reach), min(len(waypoints) - 1, wp + reach)
+                span = waypoints[lo_j : hi_j + 1]
+                seen = world.segments_free(np.broadcast_to(p, (len(span), 3)), span)
                 if seen.any():
-                    wp = int(np.flatnonzero(seen)[-1])
+                    wp = lo_j + int(np.flatnonzero(seen)[-1])
                 attractor = waypoints[wp]
                 last_switch = k
                 att_dist[k] = float(np.linalg.norm(attractor - p))
