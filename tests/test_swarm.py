@@ -25,7 +25,7 @@ D_MIN, D_MAX, D_COL, K_REP, K_ATT, CAP, FLOOR = 2.0, 6.0, 1.0, 3.0, 5.0, 15.0, 0
 
 
 def sep_vector(swirl: float = 0.0) -> np.ndarray:
-    return np.array([D_MIN, D_MAX, D_COL, K_REP, K_ATT, CAP, FLOOR, math.inf, swirl, 0.0])
+    return np.array([D_MIN, D_MAX, D_COL, K_REP, K_ATT, CAP, FLOOR, math.inf, swirl])
 
 
 @given(st.floats(0.0, 20.0))

@@ -719,8 +719,8 @@ def rollout(
 
 
 # ---------------------------------------------------------------- fleets (paper section 5)
-S_DMIN, S_DMAX, S_DCOL, S_KREP, S_KATT, S_CAP, S_FLOOR, S_SENSE, S_SWIRL, S_LIFT = range(10)
-N_SEP = 10
+S_DMIN, S_DMAX, S_DCOL, S_KREP, S_KATT, S_CAP, S_FLOOR, S_SENSE, S_SWIRL = range(9)
+N_SEP = 9
 
 
 @njit(cache=True)
@@ -794,8 +794,7 @@ def interval_force(i, p, goal, others, valid, fly, edges, sep):
             mag = 2.0 * sep[S_KREP] * (1.0 / g - 1.0 / g_full) / (g * g) / dist
             out[0] += mag * (rx - swirl * ry)
             out[1] += mag * (ry + swirl * rx)
-            # vertical give-way: the lower index climbs, the higher one descends
-            out[2] += mag * (rz + sep[S_LIFT] * dist * (1.0 if i < j else -1.0))
+            out[2] += mag * rz
         elif edges[j] and fly[j] and dist > d_max:
             mag = min(sep[S_KATT] * (dist - d_max), sep[S_CAP]) * r * r / dist
             out[0] -= mag * rx

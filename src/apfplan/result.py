@@ -12,6 +12,17 @@ from apfplan.geometry import FloatArray
 from apfplan.params import PlannerParams
 
 
+def plain_fields(obj: object) -> dict[str, Any]:
+    """An immutable result's fields as plain data: non-finite floats become None (valid
+    JSON), tuples become lists."""
+    out: dict[str, Any] = {}
+    for k, v in vars(obj).items():
+        if isinstance(v, float) and not np.isfinite(v):
+            v = None
+        out[k] = list(v) if isinstance(v, tuple) else v
+    return out
+
+
 class Status(enum.StrEnum):
     """How a planning run ended."""
 
@@ -47,10 +58,7 @@ class Metrics:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form; infinities become None so that JSON stays valid."""
-        out: dict[str, Any] = {}
-        for k, v in self.__dict__.items():
-            out[k] = None if isinstance(v, float) and not np.isfinite(v) else v
-        return out
+        return plain_fields(self)
 
 
 @dataclass(frozen=True)

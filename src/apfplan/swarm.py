@@ -34,7 +34,7 @@ from apfplan.geometry import FloatArray
 from apfplan.moving import MovingState, advance, initial_state, model_of
 from apfplan.params import PlannerParams
 from apfplan.planners import PLANNERS, _f, kernel_params, preplan
-from apfplan.result import RRTResult, Status
+from apfplan.result import RRTResult, Status, plain_fields
 from apfplan.rrt import path_length
 from apfplan.scenario import Scenario
 
@@ -144,12 +144,7 @@ class FleetMetrics:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form (infinities become None)."""
-        out: dict[str, Any] = {}
-        for k, v in self.__dict__.items():
-            out[k] = None if isinstance(v, float) and not math.isfinite(v) else v
-            if isinstance(v, tuple):
-                out[k] = list(v)
-        return out
+        return plain_fields(self)
 
 
 @dataclass(frozen=True)
@@ -192,7 +187,6 @@ def simulate(
     seed: int | None = None,
     duration: float | None = None,
     swirl: float = 1.0,
-    lift: float = 0.0,
     **overrides: Any,
 ) -> FleetResult:
     """Fly the scenario's fleet (a single-UAV scenario flies as a fleet of one).
@@ -253,7 +247,6 @@ def simulate(
             sep.floor,
             sense,
             swirl,
-            lift,
         ]
     )
     network = Network(scenario.comms, n, dt) if scenario.comms is not None else None
