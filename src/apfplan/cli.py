@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from apfplan import __version__
+from apfplan.bench.command import add_bench_parser, cmd_bench
 from apfplan.errors import ScenarioError
 from apfplan.params import ParameterError, PlannerParams, did_you_mean
 from apfplan.planners import PLANNERS, plan, warm_up
@@ -41,7 +42,7 @@ class InputError(Exception):
     """Bad command-line input (reported with exit status 2)."""
 
 
-def parse_set(items: Sequence[str]) -> dict[str, Any]:
+def parse_set(items: Sequence[str], flag: str = "--set") -> dict[str, Any]:
     """``key=value`` strings -> overrides; values are read as YAML scalars.
 
     >>> parse_set(["k_att=2.5", "vehicle=gradient"])
@@ -53,13 +54,13 @@ def parse_set(items: Sequence[str]) -> dict[str, Any]:
         key, sep, raw = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise InputError(f"--set {item!r}: expected key=value")
+            raise InputError(f"{flag} {item!r}: expected key=value")
         if key not in names:
-            raise InputError(f"--set {key}: unknown planner parameter{did_you_mean(key, names)}")
+            raise InputError(f"{flag} {key}: unknown planner parameter{did_you_mean(key, names)}")
         try:
             out[key] = yaml.safe_load(raw) if raw.strip() else None
         except yaml.YAMLError as exc:
-            raise InputError(f"--set {key}: cannot read value {raw!r}") from exc
+            raise InputError(f"{flag} {key}: cannot read value {raw!r}") from exc
     return out
 
 
@@ -134,6 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--origin", default=None, metavar="LAT,LON,ALT",
         help="geodetic origin of the local ENU frame (deg, deg, m AMSL); default: the scenario's",
     )  # fmt: skip
+    add_bench_parser(sub)
     return parser
 
 
@@ -178,6 +180,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _cmd_export(args)
     if args.command == "view":
         return _cmd_view(args)
+    if args.command == "bench":
+        try:
+            params = parse_set(args.params, "--param")
+        except InputError as exc:
+            print(f"apfplan: error: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        return cmd_bench(args, params)
     try:
         scenario = load_scenario(args.scenario)
         overrides = parse_set(args.overrides)

@@ -1,0 +1,128 @@
+"""The ``apfplan bench`` command: argument parsing and the run, kept out of ``cli.py``."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+from apfplan.bench.executors import ExecutorError
+from apfplan.bench.runners import ALL_PLANNERS, RunOptions
+from apfplan.bench.suite import SET_GROUPS, benchmark
+from apfplan.params import ParameterError
+from apfplan.scenario_sets import SETS
+
+EXIT_OK, EXIT_BAD_INPUT = 0, 2
+
+
+def add_executor_arguments(p: argparse.ArgumentParser) -> None:
+    """``--workers``, ``--serial``, ``--dask local``, ``--scheduler`` (bench and tune)."""
+    p.add_argument(
+        "--workers", type=int, default=None, metavar="N",
+        help="worker processes (default: one per CPU)",
+    )  # fmt: skip
+    where = p.add_mutually_exclusive_group()
+    where.add_argument(
+        "--serial", action="store_true", help="run in this process (no pool): the reference"
+    )
+    where.add_argument(
+        "--dask", choices=("local",), default=None,
+        help="run on a local Dask cluster (extra apfplan[dask]) instead of a process pool",
+    )  # fmt: skip
+    where.add_argument(
+        "--scheduler", default=None, metavar="tcp://HOST:PORT",
+        help="run on the Dask cluster of this scheduler (extra apfplan[dask])",
+    )  # fmt: skip
+    p.add_argument(
+        "--progress", action=argparse.BooleanOptionalAction, default=None,
+        help="progress bar on stderr (default: when stderr is a terminal)",
+    )  # fmt: skip
+
+
+def executor_of(args: argparse.Namespace) -> tuple[str, int | None, str | None, bool]:
+    """(executor, workers, scheduler, progress) from the parsed executor arguments."""
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers {args.workers}: must be >= 1")
+    executor = "serial" if args.serial else ("dask" if args.dask or args.scheduler else "process")
+    progress = args.progress if args.progress is not None else sys.stderr.isatty()
+    return executor, args.workers, args.scheduler, progress
+
+
+def add_bench_parser(sub: Any) -> None:
+    """Register ``bench`` on the CLI's subparsers."""
+    p = sub.add_parser(
+        "bench",
+        help="benchmark planners (apfplan's and OMPL's) on scenario sets",
+        description=(
+            "Run planners on generated scenario sets with per-run seeds derived from one "
+            "root seed; write runs.csv (one row per run), summary.md, box plots and the "
+            "scenario files."
+        ),
+    )
+    p.add_argument(
+        "--set", dest="sets", action="append", required=True, metavar="NAME",
+        help=f"scenario set, repeatable or comma-separated: {', '.join([*SET_GROUPS, *SETS])}",
+    )  # fmt: skip
+    p.add_argument(
+        "--planners", default="traditional,guided,improved,rrt", metavar="LIST",
+        help=f"comma-separated planners from {', '.join(ALL_PLANNERS)} (default: %(default)s)",
+    )  # fmt: skip
+    p.add_argument("--seeds", type=int, default=5, metavar="N", help="seeds per scenario")
+    p.add_argument("--root-seed", type=int, default=0, help="root of every seed (default 0)")
+    p.add_argument("--out", type=Path, default=Path("out/bench"), help="output folder")
+    p.add_argument(
+        "--param", dest="params", action="append", default=[], metavar="KEY=VALUE",
+        help="planner parameter for apfplan's planners (repeatable)",
+    )  # fmt: skip
+    p.add_argument(
+        "--ompl-time", type=float, default=1.0, metavar="S",
+        help="OMPL time budget per run, s (default %(default)s)",
+    )  # fmt: skip
+    p.add_argument("--no-simplify", action="store_true", help="do not simplify OMPL's paths")
+    p.add_argument(
+        "--reference", choices=("auto", "best"), default="auto",
+        help="length reference: auto = known optimum, else a long OMPL Informed RRT* run, "
+        "else the best run; best = the best run (default %(default)s)",
+    )  # fmt: skip
+    p.add_argument(
+        "--reference-time", type=float, default=5.0, metavar="S",
+        help="time of the Informed RRT* reference run per scenario, s (default %(default)s)",
+    )  # fmt: skip
+    add_executor_arguments(p)
+
+
+def cmd_bench(args: argparse.Namespace, overrides: dict[str, Any]) -> int:
+    """Run ``apfplan bench``; prints the summary path and the head-to-head table."""
+    try:
+        sets = [s.strip() for item in args.sets for s in item.split(",") if s.strip()]
+        planners = [p.strip() for p in args.planners.split(",") if p.strip()]
+        if not planners:
+            raise ValueError("--planners: give at least one planner")
+        if args.seeds < 1:
+            raise ValueError(f"--seeds {args.seeds}: must be >= 1")
+        if args.root_seed < 0:
+            raise ValueError(f"--root-seed {args.root_seed}: must be >= 0")
+        budgets = {"--ompl-time": args.ompl_time, "--reference-time": args.reference_time}
+        for flag, value in budgets.items():
+            if not value > 0:
+                raise ValueError(f"{flag} {value:g}: must be > 0 s")
+        executor, workers, scheduler, progress = executor_of(args)
+        options = RunOptions(overrides, args.ompl_time, not args.no_simplify)
+        result = benchmark(
+            sets, planners, args.seeds, args.root_seed, args.out, options,
+            executor, workers, scheduler, args.reference, args.reference_time, progress,
+            command="apfplan " + " ".join(shlex.quote(a) for a in sys.argv[1:]),
+        )  # fmt: skip
+    except ParameterError as exc:
+        print(f"apfplan: error: --param {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except (ValueError, ExecutorError) as exc:
+        print(f"apfplan: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    for note in result.notes:
+        print(f"note: {note}")
+    print((args.out / "summary.md").read_text(encoding="utf-8"))
+    print(f"wrote {len(result.rows)} runs to {args.out / 'runs.csv'}")
+    return EXIT_OK
