@@ -568,3 +568,12 @@ def _cube_free(free: NDArray[np.bool_], v: Voxel, m: tuple[int, ...]) -> bool:
     """True when every voxel of the cube spanned by ``v`` and ``v + m`` is free."""
     ranges = [(c,) if d == 0 else (c, c + d) for c, d in zip(v, m, strict=True)]
     return all(bool(free[p]) for p in itertools.product(*ranges))
+
+
+# --------------------------------------------------------------------------- harder sets
+
+# bug trap, floors, window wall, big forests, cities; apfplan.hard_sets does not import
+# this module, so importing it here makes no cycle
+from apfplan.hard_sets import HARD_SETS  # noqa: E402
+
+SETS.update(HARD_SETS)
