@@ -22,6 +22,7 @@ from apfplan.bench.tasks import (
     attach_references,
     certify,
     execute,
+    flown_curvature,
     make_tasks,
     run_seeds,
     score,
@@ -213,3 +214,21 @@ def test_cli_bench_runs_and_rejects_bad_input(
     for extra, message in bad:
         assert main(["bench", "--out", str(out), "--serial", *extra]) == 2, extra
         assert message in capsys.readouterr().err
+
+
+@given(st.floats(0.5, 20.0), st.floats(0.01, 0.2))
+@settings(max_examples=25, deadline=None)
+def test_flown_curvature_of_an_arc_is_one_over_its_radius(radius: float, step: float) -> None:
+    # the polyline's vertices are 20 times denser than the resampling step
+    t = np.linspace(0.0, np.pi, int(np.ceil(20 * np.pi * radius / step)) + 1)
+    arc = np.column_stack([radius * np.cos(t), radius * np.sin(t), np.zeros_like(t)])
+    assert flown_curvature(arc, step) == pytest.approx(1.0 / radius, rel=0.02)
+
+
+@given(st.floats(0.1, 3.0), st.floats(0.01, 0.2))
+@settings(max_examples=25, deadline=None)
+def test_a_corner_needs_about_its_angle_over_the_step(angle: float, step: float) -> None:
+    corner = np.array([[0.0, 0, 0], [5.0, 0, 0], [5 + 5 * np.cos(angle), 5 * np.sin(angle), 0]])
+    kappa = flown_curvature(corner, step)
+    assert angle / (2.01 * step) <= kappa <= angle / step * 1.01
+    assert flown_curvature(corner[:2], step) == 0.0

@@ -114,7 +114,8 @@ def test_simplified_no_longer_than_raw_for_optimisers() -> None:
     for name in ("ompl-rrtstar", "ompl-informedrrtstar"):
         problem = OmplProblem(sc, name, seed=2)
         status, elapsed = problem.solve(0.2)
-        assert status == "reached" and elapsed >= 0.2
+        # uses (nearly) its whole budget; timer granularity can leave it a hair short
+        assert status == "reached" and elapsed >= 0.19
         raw = problem.path()
         problem.simplify()
         simple = problem.path()

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from apfplan.geometry import Box, Cylinder
+from apfplan.hard_sets import HARD_SETS
 from apfplan.planners import plan
 from apfplan.result import Status
 from apfplan.scenario import Scenario
@@ -255,7 +256,8 @@ def test_voxel_scenario_rejects_blocked_start(tmp_path: Path) -> None:
 
 
 def test_sets_names() -> None:
-    assert set(SETS) == {"paper", "forest-20", "forest-60", "forest-150", "urban", "trap", "voxel"}
+    basic = {"paper", "forest-20", "forest-60", "forest-150", "urban", "trap", "voxel"}
+    assert set(SETS) == basic | set(HARD_SETS)
 
 
 @pytest.mark.parametrize("name", sorted(SETS))

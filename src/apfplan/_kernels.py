@@ -422,7 +422,8 @@ P_GOAL_TOL, P_WINDOW, P_PROGRESS, P_REACH_WP, P_IMPROVED, P_GUIDED, P_HEADING = 
     14,
 )
 P_ESCAPE = 15
-N_PARAMS = 16
+P_FOLLOW = 16
+N_PARAMS = 17
 
 # status codes (-1: still flying)
 FLYING, REACHED, STUCK, COLLIDED, OUT_OF_BOUNDS, TIMEOUT, NO_PREPLAN = -1, 0, 1, 2, 3, 4, 5
@@ -555,6 +556,21 @@ def uav_advance(
         while wp < nwp - 1 and _dist(wps[w0 + wp], p) < prm[P_REACH_WP]:
             wp += 1
             last = k1
+        look = int(prm[P_FOLLOW])
+        if k1 % 5 == 0 and look > 0:
+            # string-pull: aim at the farthest of the next `look` waypoints in plain
+            # sight (clearance plus half the influence radius), so the flight cuts the
+            # corners of the waypoint chain where it can
+            every = np.arange(center.shape[0])
+            margin = clearance + 0.5 * influence
+            for j in range(min(nwp - 1, wp + look), wp, -1):
+                dist = _segment_min_dist_one(
+                    p, wps[w0 + j], center, half, rounding, radial, brad, every, margin
+                )
+                if dist > margin:
+                    wp = j
+                    last = k1
+                    break
         attractor = wps[w0 + wp].copy()
         if k1 % 5 == 0:
             all_idx = np.arange(center.shape[0])
@@ -645,6 +661,19 @@ def new_uav_state(starts, goals, n_shapes, window):
 
 
 @njit(cache=True)
+def start_following(P, ATT, FOLLOW, HIST, wps, wp_off, prm):
+    """With ``prm[P_FOLLOW]`` > 0 (the look-ahead, in waypoints): every UAV with
+    waypoints follows them from take-off."""
+    if prm[P_FOLLOW] < 0.5:
+        return
+    for i in range(P.shape[0]):
+        if wp_off[i + 1] > wp_off[i]:
+            FOLLOW[i] = True
+            ATT[i] = wps[wp_off[i]]
+            HIST[i, 0] = _dist(ATT[i], P[i])
+
+
+@njit(cache=True)
 def rollout(
     start, goal, waypoints, center, half, rounding, radial, brad, lo, hi, clearance, prm, max_steps
 ):
@@ -659,6 +688,7 @@ def rollout(
         starts, goals, center.shape[0], window
     )
     wp_off = np.array([0, waypoints.shape[0]])
+    start_following(P, ATT, FOLLOW, HIST, waypoints, wp_off, prm)
     positions = np.empty((max_steps + 2, 3))
     velocities = np.empty((max_steps + 2, 3))
     positions[0] = starts[0]

@@ -43,14 +43,21 @@ class PlannerParams:
     escape_reach : on a shock, the farthest waypoint in plain sight within this many
         waypoints either side of the next one becomes the attractor. None: all of them
         (in a cup trap the visible one can be far back along the path).
+    follow_waypoints : guided planners: True follows the RRT waypoints from take-off and
+        turns to the goal once the line to it is clear of every influence zone; False
+        (the paper) flies to the goal and uses the waypoints only after a shock. None:
+        True for the improved planner, False for the guided one.
     force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
     goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
-    rrt_step : RRT extension step Delta, m. None: max(rho0, E / 20).
+    rrt_step : RRT extension step Delta, m. None: max(rho0, E / 5) (long steps: fewer
+        nodes; OMPL's RRT default range is a fifth of the diagonal).
     rrt_goal_bias : probability of sampling the goal itself.
     rrt_goal_range : RRT stops when a new node is this close to the goal, m. None: rrt_step.
     rrt_max_iter : RRT iteration budget (samples drawn).
     rrt_batch : samples extended per vectorised batch.
+    rrt_refine : densify-and-shortcut rounds after the greedy shortcut (0: the greedy
+        shortcut only), pulling the path taut (:func:`apfplan.rrt.shortcut_path`).
     waypoint_spacing : spacing of the waypoints cut from the RRT path, m. None: 2 rho0.
     """
 
@@ -66,6 +73,7 @@ class PlannerParams:
     stuck_window: float | None = None
     stuck_progress: float = 0.1
     escape_reach: int | None = None
+    follow_waypoints: bool | None = None
     force_floor: float = 0.05
     goal_shield: float | None = None
     rrt_step: float | None = None
@@ -73,12 +81,17 @@ class PlannerParams:
     rrt_goal_range: float | None = None
     rrt_max_iter: int = 5000
     rrt_batch: int = 16
+    rrt_refine: int = 3
     waypoint_spacing: float | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
             if value is None:
+                continue
+            if f.name == "follow_waypoints":
+                if not isinstance(value, bool):
+                    raise ParameterError(f.name, "must be true or false")
                 continue
             if f.name == "vehicle":
                 if value not in VEHICLES:
@@ -125,13 +138,13 @@ class PlannerParams:
 
         >>> p = PlannerParams().resolve(10.0, 0.1, "heading")
         >>> p.k_rep, p.rho0, p.speed, p.dt, p.rrt_step, p.waypoint_spacing
-        (3.0, 0.5, 1.0, 0.05, 0.5, 1.0)
+        (3.0, 0.5, 1.0, 0.05, 2.0, 1.0)
         """
         rho0 = self.rho0 if self.rho0 is not None else max(0.5, extent / 40.0)
         k_rep = self.k_rep if self.k_rep is not None else 3.0 * (rho0 / 0.5) ** 3 * extent / 10.0
         speed = self.speed if self.speed is not None else 2.0 * rho0
         dt = self.dt if self.dt is not None else rho0 / (10.0 * speed)
-        rrt_step = self.rrt_step if self.rrt_step is not None else max(rho0, extent / 20.0)
+        rrt_step = self.rrt_step if self.rrt_step is not None else max(rho0, extent / 5.0)
         step_len = speed * dt
         return replace(
             self,
@@ -173,12 +186,13 @@ def did_you_mean(word: str, choices: tuple[str, ...] | list[str]) -> str:
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
-_INTEGER = {"max_steps", "rrt_max_iter", "rrt_batch", "escape_reach"}
+_INTEGER = {"max_steps", "rrt_max_iter", "rrt_batch", "escape_reach", "rrt_refine"}
 _PROBABILITY = {"rrt_goal_bias", "stuck_progress", "force_floor"}
 # (lower limit, exclusive?) -- everything else must be > 0
 _RANGES: dict[str, tuple[float, bool]] = {
     "k_att": (0.0, False),
     "k_rep": (0.0, False),
     "rrt_goal_bias": (0.0, False),
+    "rrt_refine": (0.0, False),
     "stuck_progress": (0.0, False),
 }

@@ -20,6 +20,8 @@ over the nodes added since) on large ones. Failure is a result, not an exception
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
@@ -71,6 +73,7 @@ def rrt(
     batch: int = 16,
     spacing: float | None = None,
     shortcut: bool = True,
+    refine: int = 0,
 ) -> RRTResult:
     """Grow an RRT from ``start`` to ``goal`` and return its (shortcut) path.
 
@@ -86,6 +89,7 @@ def rrt(
     batch : samples per vectorised batch.
     spacing : waypoint spacing, m (default: ``step``).
     shortcut : shortcut the backtracked path.
+    refine : densify-and-shortcut rounds after the shortcut (:func:`shortcut_path`).
 
     >>> from apfplan.world import Bounds
     >>> w = World(Bounds((0, 0, 0), (10, 10, 10)))
@@ -143,18 +147,38 @@ def rrt(
     raw = np.vstack([nodes[chain[::-1]], pg[None]])
     if np.allclose(raw[-2], pg):
         raw = raw[:-1]
-    path = shortcut_path(world, raw) if shortcut else raw
+    path = shortcut_path(world, raw, refine=refine, spacing=step) if shortcut else raw
     wps = cut_waypoints(path, spacing if spacing is not None else step)
     return RRTResult(True, tree_nodes, tree_parents, raw, path, wps, drawn)
 
 
-def shortcut_path(world: World, path: ArrayLike) -> FloatArray:
+def shortcut_path(
+    world: World, path: ArrayLike, refine: int = 0, spacing: float | None = None
+) -> FloatArray:
     """Greedy shortcut: from each kept vertex jump to the farthest vertex it sees.
 
-    Every new edge passes the exact free test, so the result is collision-free, and by
-    the triangle inequality it is never longer than ``path``.
+    ``refine`` > 0 then repeats, up to that many rounds, a densify-and-shortcut pass:
+    points are inserted every ``spacing`` (m) along the path and the greedy shortcut
+    runs again, so corners can be cut between vertices; this pulls the path towards the
+    shortest one of its homotopy class. Rounds stop early once the length stops falling
+    (by less than 0.1 %). Every new edge passes the exact free test, so the result is
+    collision-free, and by the triangle inequality it is never longer than ``path``.
     """
-    p = np.asarray(path, dtype=np.float64)
+    p = _greedy_shortcut(world, np.asarray(path, dtype=np.float64))
+    for _ in range(refine):
+        if len(p) <= 2 or spacing is None or not spacing > 0:
+            break
+        dense = _densify(p, spacing)
+        q = _greedy_shortcut(world, dense)
+        if path_length(q) > (1.0 - 1e-3) * path_length(p):
+            if path_length(q) < path_length(p):
+                p = q
+            break
+        p = q
+    return p
+
+
+def _greedy_shortcut(world: World, p: FloatArray) -> FloatArray:
     if len(p) <= 2:
         return p.copy()
     keep = [0]
@@ -166,6 +190,16 @@ def shortcut_path(world: World, path: ArrayLike) -> FloatArray:
         i = int(later[np.flatnonzero(free)[-1]])
         keep.append(i)
     return p[keep]
+
+
+def _densify(p: FloatArray, spacing: float) -> FloatArray:
+    """The polyline with points inserted so that no edge is longer than ``spacing``."""
+    out = [p[:1]]
+    for a, b in itertools.pairwise(p):
+        n = max(1, int(np.ceil(float(np.linalg.norm(b - a)) / spacing)))
+        t = np.arange(1, n + 1)[:, None] / n
+        out.append(a + t * (b - a))
+    return np.vstack(out)
 
 
 def path_length(path: ArrayLike) -> float:

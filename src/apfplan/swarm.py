@@ -229,6 +229,7 @@ def simulate(
     P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND = K.new_uav_state(
         starts, goals, len(shapes), window
     )
+    K.start_following(P, ATT, FOLLOW, HIST, wps, wp_off, prm)
     status: list[Status | None] = [None if r.success else Status.NO_PREPLAN for r in pre]
     flying = np.array([s is None for s in status])
     present = flying.copy()  # in the air (flying or hovering at the goal)

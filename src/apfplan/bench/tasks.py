@@ -38,6 +38,7 @@ from apfplan.bench.runners import (
 )
 from apfplan.metrics import TURN_THRESHOLD_DEG, max_curvature, min_clearance, turn_angles
 from apfplan.planners import PLANNERS, warm_up
+from apfplan.rrt import cut_waypoints
 from apfplan.scenario import Scenario
 
 #: the pseudo-planner computing a scenario's reference path (OMPL Informed RRT*, long run)
@@ -198,7 +199,7 @@ def score(task: Task, outcome: Outcome) -> dict[str, Any]:
     angles = turn_angles(path)
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if len(path) > 1 else 0
     turn_limit = float(limits.max_turn_rate or 0.0) / float(limits.speed or 1.0)
-    curvature = max_curvature(path) if len(path) > 2 else 0.0
+    curvature = flown_curvature(path, float(limits.speed or 0.0) * float(limits.dt or 0.0))
     row: dict[str, Any] = {
         "set": task.set_name,
         "scenario": scenario.name,
@@ -224,6 +225,20 @@ def score(task: Task, outcome: Outcome) -> dict[str, Any]:
         **machine_info(),
     }
     return row
+
+
+def flown_curvature(path: np.ndarray[Any, Any], step: float) -> float:
+    """Largest curvature (1/m) of ``path`` resampled every ``step`` m of arc length.
+
+    A vertex of a polyline is a corner -- infinite curvature -- that no constant-speed
+    vehicle flies; resampled at the vehicle's own step ``v dt`` a corner of angle theta
+    shows as about theta / step, the turn rate it would need, so geometric paths and
+    flown trajectories are measured alike.
+    """
+    if len(path) < 3 or not step > 0:
+        return 0.0
+    samples = np.vstack([path[:1], cut_waypoints(path, step)])
+    return max_curvature(samples)
 
 
 def certify(scenario: Scenario, path: np.ndarray[Any, Any], goal_tolerance: float) -> bool:
