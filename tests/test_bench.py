@@ -232,3 +232,21 @@ def test_a_corner_needs_about_its_angle_over_the_step(angle: float, step: float)
     kappa = flown_curvature(corner, step)
     assert angle / (2.01 * step) <= kappa <= angle / step * 1.01
     assert flown_curvature(corner[:2], step) == 0.0
+
+
+def test_cli_tune_writes_a_planner_block_and_rejects_bad_input(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "t"
+    code = main(["tune", "--set", "paper", "--method", "random", "--budget", "3", "--seeds", "1",
+                 "--out", str(out), "--no-progress"])  # fmt: skip
+    assert code == 0 and "best:" in capsys.readouterr().out
+    assert (out / "best.yaml").exists() and (out / "history.csv").exists()
+    assert load_scenario(str(out / "scenarios" / "paper.yaml")).planner
+    for extra, message in [
+        (["--set", "nope"], "unknown scenario set 'nope'"),
+        (["--set", "paper", "--budget", "0"], "--budget 0"),
+        (["--set", "paper", "--workers", "0"], "--workers 0"),
+    ]:
+        assert main(["tune", "--out", str(out), *extra]) == 2, extra
+        assert message in capsys.readouterr().err

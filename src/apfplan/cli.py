@@ -1,7 +1,8 @@
 """Command line: parse -> load -> run -> write. No planning logic lives here.
 
 Commands: ``plan`` (one UAV, one planner), ``compare`` (the three planners on one
-scenario) and ``swarm`` (a fleet, :func:`apfplan.swarm.simulate`).
+scenario), ``swarm`` (a fleet, :func:`apfplan.swarm.simulate`), ``export``, ``view``,
+``bench`` (planners side by side, :mod:`apfplan.bench`) and ``tune`` (parameter search).
 
 Exit status: 0 when the goal was reached (``plan``), the comparison ran (``compare``)
 or every UAV reached its goal (``swarm``), 1 when planning failed, 2 on bad input
@@ -22,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from apfplan import __version__
-from apfplan.bench.command import add_bench_parser, cmd_bench
+from apfplan.bench.command import add_bench_parser, add_tune_parser, cmd_bench, cmd_tune
 from apfplan.errors import ScenarioError
 from apfplan.params import ParameterError, PlannerParams, did_you_mean
 from apfplan.planners import PLANNERS, plan, warm_up
@@ -136,6 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="geodetic origin of the local ENU frame (deg, deg, m AMSL); default: the scenario's",
     )  # fmt: skip
     add_bench_parser(sub)
+    add_tune_parser(sub)
     return parser
 
 
@@ -187,6 +189,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"apfplan: error: {exc}", file=sys.stderr)
             return EXIT_BAD_INPUT
         return cmd_bench(args, params)
+    if args.command == "tune":
+        return cmd_tune(args)
     try:
         scenario = load_scenario(args.scenario)
         overrides = parse_set(args.overrides)

@@ -41,11 +41,22 @@ def add_executor_arguments(p: argparse.ArgumentParser) -> None:
     )  # fmt: skip
 
 
-def executor_of(args: argparse.Namespace) -> tuple[str, int | None, str | None, bool]:
-    """(executor, workers, scheduler, progress) from the parsed executor arguments."""
+def executor_of(
+    args: argparse.Namespace, default: str = "process"
+) -> tuple[str, int | None, str | None, bool]:
+    """(executor, workers, scheduler, progress) from the parsed executor arguments;
+    ``default`` applies when none of ``--serial``, ``--dask``, ``--scheduler`` (and, for
+    a serial default, ``--workers``) is given."""
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers {args.workers}: must be >= 1")
-    executor = "serial" if args.serial else ("dask" if args.dask or args.scheduler else "process")
+    if args.serial:
+        executor = "serial"
+    elif args.dask or args.scheduler:
+        executor = "dask"
+    elif default == "serial" and args.workers is None:
+        executor = "serial"
+    else:
+        executor = "process"
     progress = args.progress if args.progress is not None else sys.stderr.isatty()
     return executor, args.workers, args.scheduler, progress
 
@@ -125,4 +136,61 @@ def cmd_bench(args: argparse.Namespace, overrides: dict[str, Any]) -> int:
         print(f"note: {note}")
     print((args.out / "summary.md").read_text(encoding="utf-8"))
     print(f"wrote {len(result.rows)} runs to {args.out / 'runs.csv'}")
+    return EXIT_OK
+
+
+def add_tune_parser(sub: Any) -> None:
+    """Register ``tune`` on the CLI's subparsers."""
+    p = sub.add_parser(
+        "tune",
+        help="tune the improved planner's parameters on scenario sets (random search or GA)",
+        description=(
+            "Search k_att, k_rep, rho0, speed, max_turn_rate and waypoint_spacing, as factors "
+            "of each scenario's derived defaults, to maximise success then minimise length. "
+            "Writes history.csv, best.yaml (a planner: block), factors.yaml and the tuned "
+            "scenario files. Runs in this process unless --workers, --dask or --scheduler "
+            "is given (a pool pays a start-up per batch)."
+        ),
+    )
+    p.add_argument(
+        "--set", dest="sets", action="append", required=True, metavar="NAME",
+        help="scenario set, repeatable or comma-separated (as for bench)",
+    )  # fmt: skip
+    p.add_argument("--method", choices=("random", "ga"), default="ga", help="search method")
+    p.add_argument(
+        "--budget", type=int, default=40, metavar="N", help="candidate evaluations (default 40)"
+    )
+    p.add_argument("--seeds", type=int, default=2, metavar="N", help="runs per scenario")
+    p.add_argument("--root-seed", type=int, default=0, help="seed of sets, runs and search")
+    p.add_argument("--out", type=Path, default=Path("out/tune"), help="output folder")
+    add_executor_arguments(p)
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    """Run ``apfplan tune``; prints the best factors against the defaults."""
+    from apfplan.bench.suite import expand_sets
+    from apfplan.bench.tune import tune
+
+    try:
+        sets = expand_sets([s.strip() for item in args.sets for s in item.split(",") if s.strip()])
+        for flag, value in (("--budget", args.budget), ("--seeds", args.seeds)):
+            if value < 1:
+                raise ValueError(f"{flag} {value}: must be >= 1")
+        if args.root_seed < 0:
+            raise ValueError(f"--root-seed {args.root_seed}: must be >= 0")
+        executor, workers, scheduler, progress = executor_of(args, default="serial")
+        result = tune(
+            sets, args.method, args.budget, args.seeds, args.root_seed, args.out,
+            executor, workers, scheduler, progress,
+        )  # fmt: skip
+    except (ValueError, ExecutorError) as exc:
+        print(f"apfplan: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    best, base = result.score, result.default_score
+    factors = ", ".join(f"{k} x{v:.3g}" for k, v in result.factors.items())
+    print(f"{result.method}: {len(result.history)} candidates in {result.wall_time:.1f} s")
+    print(f"defaults: success {100 * base.success:.0f} %, length {base.mean_length:.3f}")
+    print(f"best:     success {100 * best.success:.0f} %, length {best.mean_length:.3f}")
+    print(f"factors:  {factors}")
+    print(f"wrote {args.out / 'best.yaml'}, {args.out / 'history.csv'}")
     return EXIT_OK
