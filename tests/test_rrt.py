@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from conftest import obstacles
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apfplan.geometry import Obstacle
-from apfplan.rrt import cut_waypoints, path_length, rrt, shortcut_path
+from apfplan import backend
+from apfplan.geometry import Box, Obstacle
+from apfplan.rrt import cut_waypoints, path_length, rrt, rrt_connect, shortcut_path
+from apfplan.scenario_sets import SETS
 from apfplan.schema import load_scenario
 from apfplan.world import Bounds, World
 
@@ -69,3 +72,63 @@ def test_same_seed_same_bits_and_failure_is_a_status() -> None:
         max_iter=400,
     )
     assert not r.success and r.iterations == 400
+
+
+# --------------------------------------------------------------------------- RRT-Connect
+
+
+@given(st.lists(obstacles(), max_size=6), st.integers(0, 1000))
+@settings(deadline=None)
+def test_rrt_connect_edges_free_and_path_certified(obs: list[Obstacle], seed: int) -> None:
+    w = _world(obs)
+    if w is None:
+        return
+    r = rrt_connect(w, START, GOAL, np.random.default_rng(seed), step=2.0, max_iter=2000, refine=3)
+    child = np.flatnonzero(r.parents >= 0)
+    assert w.segments_free(r.nodes[r.parents[child]], r.nodes[child]).all()
+    if not r.success:
+        assert len(r.path) == 0 and r.iterations == 2000
+        return
+    assert np.array_equal(r.raw_path[0], START) and np.array_equal(r.raw_path[-1], GOAL)
+    assert w.path_free(r.raw_path) and w.path_free(r.path)
+    assert path_length(r.path) <= path_length(r.raw_path) + 1e-9
+    assert np.array_equal(r.path[0], START) and np.array_equal(r.path[-1], GOAL)
+
+
+@pytest.mark.parametrize("name", ["paper", "trap", "urban", "bug-trap", "floors"])
+def test_rrt_connect_compiled_and_python_grow_the_same_trees(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    sc = SETS[name](0)[0]
+    w, args = sc.world, (sc.start_array, sc.goal_array)
+    step = sc.world.bounds.extent / 5
+    compiled = rrt_connect(w, *args, np.random.default_rng(3), step=step, max_iter=3000, refine=3)
+    monkeypatch.setattr(backend, "NAME", "numpy")
+    python = rrt_connect(w, *args, np.random.default_rng(3), step=step, max_iter=3000, refine=3)
+    assert compiled.iterations == python.iterations
+    assert np.array_equal(compiled.nodes, python.nodes)
+    assert np.array_equal(compiled.parents, python.parents)
+    assert np.allclose(compiled.path, python.path, atol=1e-12)
+
+
+def test_rrt_connect_takes_the_straight_line_when_it_is_free_and_fails_as_a_status() -> None:
+    w = World(B)
+    r = rrt_connect(w, START, GOAL, np.random.default_rng(0), step=1.0)
+    assert r.success and r.iterations == 0 and r.path.tolist() == [START.tolist(), GOAL.tolist()]
+    # the goal's corner of the bounds walled off by three slabs
+    sealed_goal = np.array([4.9, 4.9, 4.9])
+    boxed = World(
+        B,
+        tuple(
+            Box(lo, hi)
+            for lo, hi in [
+                ((3.0, 3.0, 3.0), (5.0, 5.0, 3.5)),
+                ((3.0, 3.0, 3.0), (5.0, 3.5, 5.0)),
+                ((3.0, 3.0, 3.0), (3.5, 5.0, 5.0)),
+            ]
+        ),
+        clearance=0.05,
+    )
+    assert boxed.points_free(sealed_goal[None])[0]
+    r = rrt_connect(boxed, START, sealed_goal, np.random.default_rng(0), step=1.0, max_iter=500)
+    assert not r.success and r.iterations == 500 and len(r.waypoints) == 0

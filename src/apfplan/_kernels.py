@@ -291,7 +291,9 @@ def obstacles_near_point(p, center, brad, radius):
 
 @njit(cache=True)
 def _segment_min_dist_one(a, b, center, half, rounding, radial, brad, idx, margin):
-    """Exact distance from one segment to the nearest of shapes ``idx`` within ``margin``."""
+    """Exact distance from one segment to the nearest of shapes ``idx`` when it exceeds
+    ``margin``; otherwise some value <= ``margin`` (the scan stops at the first shape that
+    close: callers only ask whether the segment clears ``margin``)."""
     ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
     best = np.inf
@@ -307,6 +309,8 @@ def _segment_min_dist_one(a, b, center, half, rounding, radial, brad, idx, margi
         else:
             sq = _box_sqdist(a, b, center[j], half[j])
         best = min(best, max(math.sqrt(max(sq, 0.0)) - rounding[j], 0.0))
+        if best <= margin:
+            return best
     return best
 
 
@@ -559,15 +563,19 @@ def uav_advance(
         look = int(prm[P_FOLLOW])
         if k1 % 5 == 0 and look > 0:
             # string-pull: aim at the farthest of the next `look` waypoints in plain
-            # sight (clearance plus half the influence radius), so the flight cuts the
-            # corners of the waypoint chain where it can
-            every = np.arange(center.shape[0])
-            margin = clearance + 0.5 * influence
-            for j in range(min(nwp - 1, wp + look), wp, -1):
+            # sight (exact test with the clearance), so the flight cuts the corners of
+            # the waypoint chain where it can. Only shapes within reach of the farthest
+            # candidate can touch a segment from p to any of them.
+            top = min(nwp - 1, wp + look)
+            far = 0.0
+            for j in range(wp + 1, top + 1):
+                far = max(far, _dist(p, wps[w0 + j]))
+            local = obstacles_near_point(p, center, brad, far + clearance)
+            for j in range(top, wp, -1):
                 dist = _segment_min_dist_one(
-                    p, wps[w0 + j], center, half, rounding, radial, brad, every, margin
+                    p, wps[w0 + j], center, half, rounding, radial, brad, local, clearance
                 )
-                if dist > margin:
+                if dist > clearance:
                     wp = j
                     last = k1
                     break

@@ -14,6 +14,8 @@ from typing import Any, Literal
 
 Vehicle = Literal["gradient", "heading"]
 VEHICLES: tuple[str, ...] = ("gradient", "heading")
+RRTMethod = Literal["connect", "rrt"]
+RRT_METHODS: tuple[str, ...] = ("connect", "rrt")
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,8 @@ class PlannerParams:
     force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
     goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
+    rrt_method : pre-planner: "connect" (bidirectional RRT-Connect: two trees, from the
+        start and from the goal) or "rrt" (the paper's Steps 1-8, one tree).
     rrt_step : RRT extension step Delta, m. None: max(rho0, E / 5) (long steps: fewer
         nodes; OMPL's RRT default range is a fifth of the diagonal).
     rrt_goal_bias : probability of sampling the goal itself.
@@ -76,6 +80,7 @@ class PlannerParams:
     follow_waypoints: bool | None = None
     force_floor: float = 0.05
     goal_shield: float | None = None
+    rrt_method: RRTMethod = "connect"
     rrt_step: float | None = None
     rrt_goal_bias: float = 0.05
     rrt_goal_range: float | None = None
@@ -96,6 +101,10 @@ class PlannerParams:
             if f.name == "vehicle":
                 if value not in VEHICLES:
                     raise ParameterError(f.name, f"must be one of {', '.join(VEHICLES)}")
+                continue
+            if f.name == "rrt_method":
+                if value not in RRT_METHODS:
+                    raise ParameterError(f.name, f"must be one of {', '.join(RRT_METHODS)}")
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ParameterError(f.name, f"must be a number, got {type(value).__name__}")

@@ -31,7 +31,7 @@ from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
 from apfplan.result import PlanResult, RRTResult, Status
-from apfplan.rrt import rrt
+from apfplan.rrt import rrt, rrt_connect
 from apfplan.scenario import Scenario
 from apfplan.vehicle import gradient_step, heading_step
 from apfplan.world import World
@@ -136,6 +136,17 @@ def preplan(
     rng: np.random.Generator,
 ) -> RRTResult:
     """The RRT pre-plan (shortcut, cut into waypoints) with the resolved ``params``."""
+    if params.rrt_method == "connect":
+        return rrt_connect(
+            world,
+            start,
+            goal,
+            rng,
+            step=_f(params.rrt_step),
+            max_iter=params.rrt_max_iter,
+            spacing=params.waypoint_spacing,
+            refine=params.rrt_refine,
+        )
     return rrt(
         world,
         start,
@@ -378,11 +389,10 @@ def rollout_numpy(
                 last_switch = k
             if k % 5 == 0 and pulls:
                 # string-pull: the farthest of the next few waypoints in plain sight
+                # (exact test with the clearance)
                 ahead = waypoints[wp + 1 : min(len(waypoints), wp + 1 + LOOKAHEAD)]
                 if len(ahead):
-                    seen = world.segments_free(
-                        np.broadcast_to(p, (len(ahead), 3)), ahead, extra=0.5 * influence
-                    )
+                    seen = world.segments_free(np.broadcast_to(p, (len(ahead), 3)), ahead)
                     if seen.any():
                         wp = wp + 1 + int(np.flatnonzero(seen)[-1])
                         last_switch = k

@@ -152,6 +152,159 @@ def rrt(
     return RRTResult(True, tree_nodes, tree_parents, raw, path, wps, drawn)
 
 
+#: samples drawn from the generator per call of the RRT-Connect growth step
+_CHUNK = 64
+
+
+def rrt_connect(
+    world: World,
+    start: ArrayLike,
+    goal: ArrayLike,
+    rng: np.random.Generator,
+    *,
+    step: float,
+    max_iter: int = 5000,
+    spacing: float | None = None,
+    shortcut: bool = True,
+    refine: int = 0,
+) -> RRTResult:
+    """Bidirectional RRT (RRT-Connect, Kuffner and LaValle 2000) from ``start`` to ``goal``.
+
+    Two trees, rooted at the start and at the goal. Each uniform sample EXTENDs one
+    tree by one ``step`` (m) towards it; when that edge is free, the other tree CONNECTs
+    towards the new node in steps until it is blocked or the trees meet; then the
+    trees swap roles. Every edge passes the exact segment test with the clearance.
+    When the straight segment start-goal is free it is the path, without sampling.
+    Samples come from ``rng`` in chunks of 64 (uniform in the bounds), whatever the
+    backend, so the compiled and the Python growth see the same samples. ``max_iter``
+    bounds the samples drawn; ``shortcut``, ``refine`` and ``spacing`` as in
+    :func:`rrt`.
+
+    >>> from apfplan.world import Bounds
+    >>> w = World(Bounds((0, 0, 0), (10, 10, 10)))
+    >>> r = rrt_connect(w, [1, 1, 1], [9, 9, 9], np.random.default_rng(0), step=2.0)
+    >>> r.success, r.path.tolist(), r.iterations
+    (True, [[1.0, 1.0, 1.0], [9.0, 9.0, 9.0]], 0)
+    """
+    p0 = np.asarray(start, dtype=np.float64).reshape(3)
+    pg = np.asarray(goal, dtype=np.float64).reshape(3)
+    spacing = spacing if spacing is not None else step
+    if world.segments_free(p0, pg)[0]:
+        straight = np.vstack([p0, pg])
+        nodes = straight.copy()
+        return RRTResult(
+            True, nodes, np.array([-1, 0], dtype=np.intp), straight, straight.copy(),
+            cut_waypoints(straight, spacing), 0,
+        )  # fmt: skip
+    lo, hi = world.bounds.lo, world.bounds.hi
+    cap = 2 * max_iter + 2
+    nodes = np.empty((2, cap, 3))
+    parents = np.empty((2, cap), dtype=np.intp)
+    nodes[0, 0], nodes[1, 0] = p0, pg
+    parents[:, 0] = -1
+    counts = np.array([1, 1, 0], dtype=np.intp)
+    link = np.full(2, -1, dtype=np.intp)
+    grow = _grow_compiled if backend.NAME == "numba" else _grow_python
+    drawn, code = 0, 0
+    while drawn < max_iter:
+        samples = rng.uniform(lo, hi, size=(min(_CHUNK, max_iter - drawn), 3))
+        code, used = grow(world, samples, nodes, parents, counts, link, step)
+        drawn += used
+        if code != 0:
+            break
+    n0, n1 = int(counts[0]), int(counts[1])
+    tree_nodes = np.vstack([nodes[0, :n0], nodes[1, :n1]])
+    tree_parents = np.concatenate(
+        [parents[0, :n0], np.where(parents[1, :n1] >= 0, parents[1, :n1] + n0, -1)]
+    )
+    if code != 1:
+        empty = np.zeros((0, 3))
+        return RRTResult(False, tree_nodes, tree_parents, empty, empty, empty, drawn)
+    halves = []
+    for t in (0, 1):
+        chain, i = [], int(link[t])
+        while i >= 0:
+            chain.append(nodes[t, i])
+            i = int(parents[t, i])
+        halves.append(np.array(chain))
+    # tree 0 runs start -> meeting node, tree 1 meeting node -> goal; the node is in both
+    raw = np.vstack([halves[0][::-1], halves[1][1:]])
+    path = shortcut_path(world, raw, refine=refine, spacing=step) if shortcut else raw
+    wps = cut_waypoints(path, spacing)
+    return RRTResult(True, tree_nodes, tree_parents, raw, path, wps, drawn)
+
+
+def _grow_compiled(
+    world: World,
+    samples: FloatArray,
+    nodes: FloatArray,
+    parents: NDArray[np.intp],
+    counts: NDArray[np.intp],
+    link: NDArray[np.intp],
+    step: float,
+) -> tuple[int, int]:
+    from apfplan import _rrt_kernels as RK
+
+    s = world.shapes
+    code, used = RK.grow(
+        samples, nodes, parents, counts, link, float(step), s.center, s.half, s.rounding,
+        s.radial, np.ascontiguousarray(s.bounding_radius), float(world.clearance),
+        world.bounds.lo, world.bounds.hi,
+    )  # fmt: skip
+    return int(code), int(used)
+
+
+def _grow_python(
+    world: World,
+    samples: FloatArray,
+    nodes: FloatArray,
+    parents: NDArray[np.intp],
+    counts: NDArray[np.intp],
+    link: NDArray[np.intp],
+    step: float,
+) -> tuple[int, int]:
+    """The reference of ``_rrt_kernels.grow``: the same steps, one edge test per call."""
+    cap = nodes.shape[1]
+
+    def nearest(t: int, q: FloatArray) -> int:
+        d = nodes[t, : counts[t]] - q
+        return int(np.argmin(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]))
+
+    def steer(a: FloatArray, q: FloatArray) -> tuple[FloatArray, bool]:
+        d = q - a
+        dist = float(np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
+        return (q.copy(), True) if dist <= step else (a + d * (step / dist), False)
+
+    def free(a: FloatArray, b: FloatArray) -> bool:
+        return bool(world.segments_free(a, b)[0])
+
+    for s in range(len(samples)):
+        a = int(counts[2])
+        b = 1 - a
+        near = nearest(a, samples[s])
+        new, _ = steer(nodes[a, near], samples[s])
+        if free(nodes[a, near], new):
+            na = int(counts[a])
+            if na >= cap:
+                return 2, s + 1
+            nodes[a, na], parents[a, na], counts[a] = new, near, na + 1
+            cur = nearest(b, new)
+            while True:
+                nxt, arrived = steer(nodes[b, cur], new)
+                if not free(nodes[b, cur], nxt):
+                    break
+                nb = int(counts[b])
+                if nb >= cap:
+                    return 2, s + 1
+                nodes[b, nb], parents[b, nb], counts[b] = nxt, cur, nb + 1
+                cur = nb
+                if arrived:
+                    link[a], link[b], counts[2] = na, nb, b
+                    return 1, s + 1
+        counts[2] = b
+    return 0, len(samples)
+
+
 def shortcut_path(
     world: World, path: ArrayLike, refine: int = 0, spacing: float | None = None
 ) -> FloatArray:
@@ -164,7 +317,27 @@ def shortcut_path(
     (by less than 0.1 %). Every new edge passes the exact free test, so the result is
     collision-free, and by the triangle inequality it is never longer than ``path``.
     """
-    p = _greedy_shortcut(world, np.asarray(path, dtype=np.float64))
+    p = np.asarray(path, dtype=np.float64)
+    if backend.NAME == "numba" and len(p) > 2:
+        from apfplan import _rrt_kernels as RK
+
+        s = world.shapes
+        return np.asarray(
+            RK.shortcut(
+                np.ascontiguousarray(p),
+                int(refine),
+                float(spacing or 0.0),
+                s.center,
+                s.half,
+                s.rounding,
+                s.radial,
+                np.ascontiguousarray(s.bounding_radius),
+                float(world.clearance),
+                world.bounds.lo,
+                world.bounds.hi,
+            )
+        )
+    p = _greedy_shortcut(world, p)
     for _ in range(refine):
         if len(p) <= 2 or spacing is None or not spacing > 0:
             break
