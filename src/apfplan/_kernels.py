@@ -434,6 +434,32 @@ FLYING, REACHED, STUCK, COLLIDED, OUT_OF_BOUNDS, TIMEOUT, NO_PREPLAN = -1, 0, 1,
 
 
 @njit(cache=True)
+def goal_in_turn_circle(p, heading, goal, attractor, dmin, influence, speed, max_turn, lo, hi):
+    """True when a constant-speed UAV aiming at its goal should fly straight this step.
+
+    The goal lies inside the turning circle on its own side (radius ``v / max_turn``):
+    turning towards it at full rate only orbits it. Flying straight takes it out of the
+    circle, after which the turn towards it meets it. Applies only with the goal as the
+    attractor, no obstacle within the influence radius, and two turning radii of
+    straight flight left inside the bounds (each at least ``influence`` from a face).
+    """
+    if _dist(attractor, goal) > 0.0 or not dmin > influence:
+        return False
+    radius = speed / max_turn
+    g = goal - p
+    along = g[0] * heading[0] + g[1] * heading[1] + g[2] * heading[2]
+    gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2]
+    perp = math.sqrt(max(gg - along * along, 0.0))
+    if not gg < 2.0 * radius * perp:
+        return False
+    for a in range(3):
+        x = p[a] + 2.0 * radius * heading[a]
+        if x < lo[a] + influence or x > hi[a] - influence:
+            return False
+    return True
+
+
+@njit(cache=True)
 def uav_advance(
     i,
     k,
@@ -531,7 +557,10 @@ def uav_advance(
     force = force + extra
     heading = H[i]
     if prm[P_HEADING] > 0.5:
-        heading = _heading_turn(heading, force, speed, dt, max_turn)
+        if not goal_in_turn_circle(
+            p, heading, goal, attractor, dmin, influence, speed, max_turn, lo, hi
+        ):
+            heading = _heading_turn(heading, force, speed, dt, max_turn)
     else:
         fn = _norm3(force)
         if fn > 1e-12:

@@ -33,7 +33,7 @@ from apfplan.params import PlannerParams, Vehicle
 from apfplan.result import PlanResult, RRTResult, Status
 from apfplan.rrt import rrt, rrt_connect
 from apfplan.scenario import Scenario
-from apfplan.vehicle import gradient_step, heading_step
+from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step
 from apfplan.world import World
 
 
@@ -358,7 +358,13 @@ def rollout_numpy(
                 p, attractor, d, normals, params.k_att, _f(params.k_rep), rho0, floor, walls
             )
         if use_heading:
-            p_new, heading = heading_step(p, heading, force, v, dt, max_turn)
+            dmin = float(np.min(d)) if len(d) else math.inf
+            if goal_in_turn_circle(
+                p, heading, goal, attractor, dmin, influence, v, max_turn, lo, hi
+            ):
+                p_new = p + (v * dt) * heading
+            else:
+                p_new, heading = heading_step(p, heading, force, v, dt, max_turn)
         else:
             p_new, heading = gradient_step(p, heading, force, v, dt)
         if first_velocity is None:

@@ -88,3 +88,48 @@ def heading_step(
     theta = min(rate * dt, target)
     u = _unit(math.cos(theta) * heading + math.sin(theta) * e_perp)
     return p + (speed * dt) * u, u
+
+
+def goal_in_turn_circle(
+    p: FloatArray,
+    heading: FloatArray,
+    goal: FloatArray,
+    attractor: FloatArray,
+    dmin: float,
+    influence: float,
+    speed: float,
+    max_turn_rate: float,
+    lo: FloatArray,
+    hi: FloatArray,
+) -> bool:
+    """True when a constant-speed UAV aiming at its goal should fly straight this step.
+
+    The goal lies inside the turning circle on its own side (radius ``speed /
+    max_turn_rate``, m): turning towards it at full rate only orbits it (a
+    constant-speed vehicle cannot reach a point inside its turning circle). Flying
+    straight takes it out of the circle, after which the turn towards it meets it.
+    Applies only with the goal as the attractor, no obstacle within ``influence`` (m)
+    and two turning radii of straight flight left inside the bounds ``lo``/``hi``, each
+    at least ``influence`` from a face. The numpy twin of ``_kernels.goal_in_turn_circle``.
+
+    >>> z = np.zeros(3)
+    >>> lo, hi = np.full(3, -10.0), np.full(3, 10.0)
+    >>> args = (np.inf, 1.0, 1.0, 1.0, lo, hi)  # turning radius 1 m
+    >>> goal_in_turn_circle(z, np.array([1.0, 0, 0]), np.array([0, 0.5, 0]),
+    ...                     np.array([0, 0.5, 0]), *args)
+    True
+    >>> goal_in_turn_circle(z, np.array([1.0, 0, 0]), np.array([0, 3.0, 0]),
+    ...                     np.array([0, 3.0, 0]), *args)
+    False
+    """
+    if float(np.linalg.norm(attractor - goal)) > 0.0 or not dmin > influence:
+        return False
+    radius = speed / max_turn_rate
+    g = goal - p
+    along = float(g @ heading)
+    gg = float(g @ g)
+    perp = math.sqrt(max(gg - along * along, 0.0))
+    if not gg < 2.0 * radius * perp:
+        return False
+    ahead = p + 2.0 * radius * heading
+    return bool(np.all(ahead >= lo + influence) and np.all(ahead <= hi - influence))
