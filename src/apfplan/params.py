@@ -60,6 +60,8 @@ class PlannerParams:
     rrt_goal_range : RRT stops when a new node is this close to the goal, m. None: rrt_step.
     rrt_max_iter : RRT iteration budget (samples drawn).
     rrt_batch : samples extended per vectorised batch.
+    rrt_tries : RRT-Connect pre-plans grown one after the other from the run's generator;
+        the shortest (refined) path is kept.
     rrt_refine : densify-and-shortcut rounds after the greedy shortcut (0: the greedy
         shortcut only), pulling the path taut (:func:`apfplan.rrt.shortcut_path`).
     waypoint_spacing : spacing of the waypoints cut from the RRT path, m. None: 2 rho0.
@@ -87,6 +89,7 @@ class PlannerParams:
     rrt_max_iter: int = 5000
     rrt_batch: int = 16
     rrt_refine: int = 3
+    rrt_tries: int = 1
     waypoint_spacing: float | None = None
 
     def __post_init__(self) -> None:
@@ -195,7 +198,14 @@ def did_you_mean(word: str, choices: tuple[str, ...] | list[str]) -> str:
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
-_INTEGER = {"max_steps", "rrt_max_iter", "rrt_batch", "escape_reach", "rrt_refine"}
+_INTEGER = {
+    "max_steps",
+    "rrt_max_iter",
+    "rrt_batch",
+    "escape_reach",
+    "rrt_refine",
+    "rrt_tries",
+}
 _PROBABILITY = {"rrt_goal_bias", "stuck_progress", "force_floor"}
 # (lower limit, exclusive?) -- everything else must be > 0
 _RANGES: dict[str, tuple[float, bool]] = {

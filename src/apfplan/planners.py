@@ -31,7 +31,7 @@ from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
 from apfplan.result import PlanResult, RRTResult, Status
-from apfplan.rrt import rrt, rrt_connect
+from apfplan.rrt import path_length, rrt, rrt_connect
 from apfplan.scenario import Scenario
 from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step
 from apfplan.world import World
@@ -137,16 +137,28 @@ def preplan(
 ) -> RRTResult:
     """The RRT pre-plan (shortcut, cut into waypoints) with the resolved ``params``."""
     if params.rrt_method == "connect":
-        return rrt_connect(
-            world,
-            start,
-            goal,
-            rng,
-            step=_f(params.rrt_step),
-            max_iter=params.rrt_max_iter,
-            spacing=params.waypoint_spacing,
-            refine=params.rrt_refine,
-        )
+        # rrt_tries independent trees from the same generator: keep the shortest path
+        best: RRTResult | None = None
+        for _ in range(params.rrt_tries):
+            found = rrt_connect(
+                world,
+                start,
+                goal,
+                rng,
+                step=_f(params.rrt_step),
+                max_iter=params.rrt_max_iter,
+                spacing=params.waypoint_spacing,
+                refine=params.rrt_refine,
+            )
+            if found.success and found.iterations == 0:
+                return found  # the straight segment: nothing shorter
+            if best is None or (
+                found.success
+                and (not best.success or path_length(found.path) < path_length(best.path))
+            ):
+                best = found
+        assert best is not None
+        return best
     return rrt(
         world,
         start,

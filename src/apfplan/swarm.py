@@ -20,6 +20,7 @@ interleave; the same seed gives the same run bit for bit.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -204,6 +205,11 @@ def simulate(
     params = scenario.planner_params(**overrides).resolve(
         world.bounds.extent, world.clearance, strategy.default_vehicle
     )
+    if params.follow_waypoints is None:
+        # fleets fly the paper's way by default (waypoints after a shock): measured over
+        # 10 seeds, following them from take-off cost swarm-large 8 arrivals (median 71
+        # vs 79 of 100 in 60 s) and halved swarm-demo's minimum separation
+        params = dataclasses.replace(params, follow_waypoints=False)
     sep = resolve_separation(scenario.separation, params, world.bounds.extent, world.clearance)
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     fleet = scenario.fleet
