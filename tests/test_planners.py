@@ -121,3 +121,48 @@ def test_improved_escapes_concave_traps(kind: str, seed: int) -> None:
     r = plan(sc, "improved", seed=0)
     assert r.status is Status.REACHED, f"reproduce: trap({seed}, {kind!r})"
     check_invariants(r, sc)
+
+
+# --------------------------------------------------------------------------- issue 4 readings
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_following_the_waypoints_from_take_off_shortens_the_trap_detour(seed: int) -> None:
+    from apfplan.scenario_sets import trap
+
+    sc = trap(seed, "u")
+    paper_way = plan(sc, "improved", seed=seed, follow_waypoints=False)
+    followed = plan(sc, "improved", seed=seed)
+    assert followed.reached and paper_way.reached
+    assert followed.metrics.length < 0.9 * paper_way.metrics.length
+    check_invariants(followed, sc)
+
+
+def test_guided_keeps_the_papers_waypoint_use() -> None:
+    sc = load_scenario("paper")
+    default = plan(sc, "guided", seed=0)
+    explicit = plan(sc, "guided", seed=0, follow_waypoints=False)
+    assert np.array_equal(default.positions, explicit.positions)
+    assert not np.array_equal(
+        default.positions, plan(sc, "guided", seed=0, follow_waypoints=True).positions
+    )
+
+
+def test_rrt_tries_keeps_the_shortest_pre_plan() -> None:
+    from apfplan.scenario_sets import urban
+
+    sc = urban(1)
+    one = plan(sc, "improved", seed=0, rrt_tries=1)
+    four = plan(sc, "improved", seed=0, rrt_tries=4)
+    from apfplan.rrt import path_length
+
+    assert path_length(four.rrt_path) <= path_length(one.rrt_path) + 1e-9
+    assert four.rrt is not None and four.rrt.iterations > 0
+
+
+def test_the_papers_single_tree_rrt_is_still_available() -> None:
+    sc = load_scenario("paper")
+    r = plan(sc, "improved", seed=0, rrt_method="rrt")
+    assert r.reached and r.rrt is not None and r.rrt.iterations > 0
+    with pytest.raises(ValueError, match="rrt_method"):
+        plan(sc, "improved", seed=0, rrt_method="prm")

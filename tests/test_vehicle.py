@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from apfplan.vehicle import gradient_step, heading_step
@@ -51,3 +51,37 @@ def test_gradient_follows_force_and_keeps_heading_on_zero_force() -> None:
     assert p.tolist() == [0.0, 0.0, 1.0] and u.tolist() == [0.0, 0.0, 1.0]
     p, u = gradient_step(np.zeros(3), np.array([1.0, 0, 0]), np.zeros(3), 2.0, 0.5)
     assert p.tolist() == [1.0, 0.0, 0.0]
+
+
+unit3 = st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(
+    lambda v: float(np.linalg.norm(v)) > 0.1
+)
+point3 = st.lists(st.floats(-5, 5), min_size=3, max_size=3)
+
+
+@given(unit3, point3, st.floats(0.2, 5.0), st.floats(0.5, 8.0), st.floats(0.0, 50.0))
+@settings(max_examples=200, deadline=None)
+def test_goal_in_turn_circle_means_inside_the_full_rate_circle(
+    heading: list[float], goal: list[float], speed: float, turn: float, dmin: float
+) -> None:
+    from apfplan import _kernels as K
+    from apfplan.vehicle import goal_in_turn_circle
+
+    h = np.asarray(heading) / np.linalg.norm(heading)
+    p, g = np.zeros(3), np.asarray(goal, dtype=np.float64)
+    lo, hi = np.full(3, -100.0), np.full(3, 100.0)
+    args = (p, h, g, g, dmin, 1.0, speed, turn, lo, hi)
+    inside = goal_in_turn_circle(*args)
+    assert inside == K.goal_in_turn_circle(*args)  # numpy and compiled twins agree
+    if not dmin > 1.0:
+        assert not inside  # never with an obstacle inside the influence radius
+    radius = speed / turn
+    rel = g - p
+    perp = rel - (rel @ h) * h
+    if float(np.linalg.norm(perp)) > 1e-9:
+        centre = p + radius * perp / np.linalg.norm(perp)
+        expect = float(np.linalg.norm(g - centre)) < radius and dmin > 1.0
+        if abs(float(np.linalg.norm(g - centre)) - radius) > 1e-9:
+            assert inside == expect
+    # aiming elsewhere (following a waypoint) never triggers it
+    assert not goal_in_turn_circle(p, h, g, g + 1.0, dmin, 1.0, speed, turn, lo, hi)
