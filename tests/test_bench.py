@@ -250,3 +250,29 @@ def test_cli_tune_writes_a_planner_block_and_rejects_bad_input(
     ]:
         assert main(["tune", "--out", str(out), *extra]) == 2, extra
         assert message in capsys.readouterr().err
+
+
+def test_without_ompl_the_suite_runs_and_says_so(monkeypatch: pytest.MonkeyPatch) -> None:
+    import apfplan.bench.ompl_planners as adapter
+
+    monkeypatch.setattr(adapter, "ompl_missing", lambda: "OMPL is not installed")
+    result = benchmark(
+        ["paper"], ["improved", "ompl-rrtconnect"], 1, executor="serial", reference="best"
+    )
+    assert [r["planner"] for r in result.rows] == ["improved"]
+    assert any("skipped ompl-rrtconnect: OMPL is not installed" in n for n in result.notes)
+    with pytest.raises(ValueError, match="only OMPL planners"):
+        benchmark(["paper"], ["ompl-rrt"], 1, executor="serial")
+
+
+def test_a_running_dask_scheduler_gives_the_same_rows() -> None:
+    distributed = pytest.importorskip("distributed")
+    tasks = make_tasks({"paper": [PAPER]}, ["improved", "rrt"], 2, 5, RunOptions())
+    serial = run_tasks(tasks, "serial")
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        remote = run_tasks(tasks, "dask", scheduler=cluster.scheduler_address)
+    assert _untimed(serial) == _untimed(remote)
+    with pytest.raises(ExecutorError, match="cannot reach Dask scheduler"):
+        run_tasks(tasks[:1], "dask", scheduler="tcp://127.0.0.1:9")

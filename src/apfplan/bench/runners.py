@@ -60,16 +60,10 @@ class RunOptions:
 
 
 def check_planners(names: list[str]) -> None:
-    """Raise ValueError naming an unknown planner, or an OMPL planner without OMPL."""
+    """Raise ValueError naming an unknown planner."""
     for name in names:
         if name not in ALL_PLANNERS:
             raise ValueError(f"unknown planner '{name}' (choose from {', '.join(ALL_PLANNERS)})")
-    if any(n in OMPL_NAMES for n in names):
-        from apfplan.bench.ompl_planners import ompl_missing
-
-        reason = ompl_missing()
-        if reason is not None:
-            raise ValueError(reason)
 
 
 def resolved_params(scenario: Scenario, overrides: dict[str, Any]) -> PlannerParams:

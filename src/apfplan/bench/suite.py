@@ -77,8 +77,15 @@ def benchmark(
     options = options or RunOptions()
     notes: list[str] = []
     missing = ompl_missing()
-    if missing is not None:
-        notes.append(f"OMPL planners skipped: {missing}")
+    skipped = [p for p in planners if p in OMPL_NAMES]
+    if missing is not None and skipped:
+        # the suite runs without OMPL, and says so
+        planners = [p for p in planners if p not in OMPL_NAMES]
+        if not planners:
+            raise ValueError(f"only OMPL planners were asked for: {missing}")
+        notes.append(f"skipped {', '.join(skipped)}: {missing}")
+    elif missing is not None:
+        notes.append(f"OMPL not available ({missing}); references come from the runs")
     scenario_sets: dict[str, list[Scenario]] = {s: SETS[s](root_seed) for s in expand_sets(sets)}
     use_ompl_reference = reference == "auto" and missing is None
     tasks = make_tasks(
