@@ -149,7 +149,7 @@ def add_tune_parser(sub: Any) -> None:
             "of each scenario's derived defaults, to maximise success then minimise length. "
             "Writes history.csv, best.yaml (a planner: block), factors.yaml and the tuned "
             "scenario files. Runs in this process unless --workers, --dask or --scheduler "
-            "is given (a pool pays a start-up per batch)."
+            "is given (a pool's start-up is paid once per search)."
         ),
     )
     p.add_argument(

@@ -59,75 +59,111 @@ def map_ordered(
     """``[func(item) for item in items]`` on the chosen executor, results in order.
 
     ``func`` and the items must be picklable for ``process`` and ``dask`` (a module-level
-    function and frozen dataclasses are).
+    function and frozen dataclasses are). Starts and stops the executor; to run several
+    batches on one, use :class:`Pool`.
     """
-    if executor not in EXECUTORS:
-        raise ExecutorError(f"unknown executor '{executor}' (choose from {', '.join(EXECUTORS)})")
-    if scheduler is not None and executor != "dask":
-        raise ExecutorError("a scheduler address needs the dask executor")
-    if workers is not None and workers < 1:
-        raise ExecutorError("workers must be >= 1")
-    results: dict[int, R] = {}
-    with _progress(len(items), progress, unit) as bar:
-        if executor == "serial" or not items:
-            for i, item in enumerate(items):
-                results[i] = func(item)
-                bar(1)
-        elif executor == "process":
-            for i, value in _process_pool(func, items, workers):
-                results[i] = value
-                bar(1)
-        else:
-            for i, value in _dask(func, items, workers, scheduler):
-                results[i] = value
-                bar(1)
-    return [results[i] for i in range(len(items))]
+    with Pool(executor, workers, scheduler) as pool:
+        return pool.map(func, items, progress, unit)
 
 
-def _process_pool(
-    func: Callable[[T], R], items: list[T], workers: int | None
-) -> Iterator[tuple[int, R]]:
-    context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = {pool.submit(func, item): i for i, item in enumerate(items)}
+class Pool:
+    """An executor started once and reused for several batches (a GA's generations).
+
+    >>> with Pool("serial") as pool:
+    ...     pool.map(abs, [-1, 2, -3])
+    [1, 2, 3]
+    """
+
+    def __init__(
+        self, executor: str = "process", workers: int | None = None, scheduler: str | None = None
+    ) -> None:
+        if executor not in EXECUTORS:
+            raise ExecutorError(
+                f"unknown executor '{executor}' (choose from {', '.join(EXECUTORS)})"
+            )
+        if scheduler is not None and executor != "dask":
+            raise ExecutorError("a scheduler address needs the dask executor")
+        if workers is not None and workers < 1:
+            raise ExecutorError("workers must be >= 1")
+        self.executor, self.workers, self.scheduler = executor, workers, scheduler
+        self._pool: ProcessPoolExecutor | None = None
+        self._client: Any = None
+        self._cluster: Any = None
+
+    def __enter__(self) -> Pool:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+        if self._client is not None:
+            self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+        self._pool = self._client = self._cluster = None
+
+    def map(
+        self,
+        func: Callable[[T], R],
+        items: list[T],
+        progress: bool = False,
+        unit: str = "runs",
+    ) -> list[R]:
+        """``[func(item) for item in items]``, results in order; the executor is started
+        on first use and kept until the ``with`` block ends."""
+        results: dict[int, R] = {}
+        with _progress(len(items), progress, unit) as bar:
+            if self.executor == "serial" or not items:
+                for i, item in enumerate(items):
+                    results[i] = func(item)
+                    bar(1)
+            elif self.executor == "process":
+                for i, value in self._process(func, items):
+                    results[i] = value
+                    bar(1)
+            else:
+                for i, value in self._dask(func, items):
+                    results[i] = value
+                    bar(1)
+        return [results[i] for i in range(len(items))]
+
+    def _process(self, func: Callable[[T], R], items: list[T]) -> Iterator[tuple[int, R]]:
+        if self._pool is None:
+            context = multiprocessing.get_context("spawn")
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=context)
+        futures = {self._pool.submit(func, item): i for i, item in enumerate(items)}
         for future in as_completed(futures):
             yield futures[future], future.result()
 
-
-def _dask(
-    func: Callable[[T], R], items: list[T], workers: int | None, scheduler: str | None
-) -> Iterator[tuple[int, R]]:
-    try:
-        from distributed import Client, LocalCluster
-        from distributed import as_completed as dask_completed
-    except ImportError:
-        raise ExecutorError(
-            "the dask executor needs Dask distributed: pip install 'apfplan[dask]'"
-        ) from None
-    cluster = None
-    try:
-        if scheduler is None:
-            cluster = LocalCluster(
-                n_workers=workers or multiprocessing.cpu_count(),
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=None,
-                silence_logs=logging.ERROR,
-            )
-            client = Client(cluster)
-        else:
-            try:
-                client = Client(scheduler, timeout=10)
-            except (OSError, TimeoutError) as err:
-                raise ExecutorError(f"cannot reach Dask scheduler {scheduler}: {err}") from None
-        with client:
-            futures = client.map(func, items, pure=False)
-            index = {f.key: i for i, f in enumerate(futures)}
-            for future in dask_completed(futures):
-                yield index[future.key], future.result()
-    finally:
-        if cluster is not None:
-            cluster.close()
+    def _dask(self, func: Callable[[T], R], items: list[T]) -> Iterator[tuple[int, R]]:
+        try:
+            from distributed import Client, LocalCluster
+            from distributed import as_completed as dask_completed
+        except ImportError:
+            raise ExecutorError(
+                "the dask executor needs Dask distributed: pip install 'apfplan[dask]'"
+            ) from None
+        if self._client is None:
+            if self.scheduler is None:
+                self._cluster = LocalCluster(
+                    n_workers=self.workers or multiprocessing.cpu_count(),
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
+                self._client = Client(self._cluster)
+            else:
+                try:
+                    self._client = Client(self.scheduler, timeout=10)
+                except (OSError, TimeoutError) as err:
+                    raise ExecutorError(
+                        f"cannot reach Dask scheduler {self.scheduler}: {err}"
+                    ) from None
+        futures = self._client.map(func, items, pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        for future in dask_completed(futures):
+            yield index[future.key], future.result()
 
 
 class _progress:

@@ -62,7 +62,7 @@ from typing import Any, Literal
 import numpy as np
 import yaml
 
-from apfplan.bench.executors import map_ordered
+from apfplan.bench.executors import Pool, map_ordered
 from apfplan.bench.runners import RunOptions, resolved_params, run
 from apfplan.bench.tasks import _warmed_up, certify, run_seeds
 from apfplan.geometry import FloatArray
@@ -350,6 +350,7 @@ class _Runs:
     workers: int | None
     scheduler: str | None
     progress: bool
+    pool: Pool | None = None
 
     def evaluate(self, candidates: Sequence[Mapping[str, float]]) -> list[Score]:
         """Scores of ``candidates``, all their runs in one :func:`map_ordered` batch."""
@@ -361,9 +362,12 @@ class _Runs:
                 for seed in self.seeds[scenario.name]:
                     jobs.append(RunJob(scenario, overrides, seed))
                     names.append(scenario.name)
-        records = map_ordered(
-            run_job, jobs, self.executor, self.workers, self.scheduler, self.progress, "runs"
-        )
+        if self.pool is not None:  # one executor for every batch (GA generations)
+            records = self.pool.map(run_job, jobs, self.progress, "runs")
+        else:
+            records = map_ordered(
+                run_job, jobs, self.executor, self.workers, self.scheduler, self.progress, "runs"
+            )
         per = len(jobs) // len(candidates) if candidates else 0
         return [
             score_runs(records[i * per : (i + 1) * per], names[i * per : (i + 1) * per])
@@ -680,7 +684,30 @@ def genetic(
     started = time.perf_counter()
     space = space or SearchSpace()
     rate = 1.0 / len(PARAMETERS) if mutation_rate is None else float(mutation_rate)
-    runs = _runs(scenarios, seeds, root_seed, executor, workers, scheduler, progress)
+    with Pool(executor, workers, scheduler) as pool:
+        runs = dataclasses.replace(
+            _runs(scenarios, seeds, root_seed, executor, workers, scheduler, progress), pool=pool
+        )
+        return _genetic_loop(
+            runs, space, population, generations, rng_seed, elite, tournament_size,
+            crossover_rate, blend_alpha, rate, mutation_scale, started,
+        )  # fmt: skip
+
+
+def _genetic_loop(
+    runs: _Runs,
+    space: SearchSpace,
+    population: int,
+    generations: int,
+    rng_seed: int,
+    elite: int,
+    tournament_size: int,
+    crossover_rate: float,
+    blend_alpha: float,
+    rate: float,
+    mutation_scale: float,
+    started: float,
+) -> TuneResult:
     rng = np.random.default_rng(rng_seed)
     log = _Log("ga", space)
 
