@@ -82,7 +82,7 @@ def test_goal_next_to_obstacle_is_reachable_with_shield() -> None:
     r = plan(sc, "improved", seed=0)
     assert r.status is Status.REACHED
     check_invariants(r, sc)
-    g = plan(sc, "guided", seed=0)
+    g = plan(sc, "guided", seed=0, stuck_retries=0)  # the same rho0, without the shield
     assert g.status is not Status.REACHED
 
 
@@ -166,3 +166,18 @@ def test_the_papers_single_tree_rrt_is_still_available() -> None:
     assert r.reached and r.rrt is not None and r.rrt.iterations > 0
     with pytest.raises(ValueError, match="rrt_method"):
         plan(sc, "improved", seed=0, rrt_method="prm")
+
+
+def test_a_stuck_run_is_flown_again_with_half_the_influence_radius() -> None:
+    from apfplan.scenario_sets import SETS
+
+    sc = SETS["voxel"](0)[3]  # 1 m corridors against rho1 = 1 m: stuck at full radius
+    once = plan(sc, "improved", seed=0, stuck_retries=0)
+    again = plan(sc, "improved", seed=0)
+    assert once.status is Status.STUCK
+    assert again.reached and again.params.rho0 == once.params.rho0 / 2
+    assert again.notes and "flown again" in again.notes[0]
+    assert again.rrt is not None and once.rrt is not None
+    assert np.array_equal(again.rrt_path, once.rrt_path)  # the same pre-plan, re-cut
+    assert len(again.waypoints) > len(once.waypoints)
+    check_invariants(again, sc)

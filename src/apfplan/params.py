@@ -42,6 +42,9 @@ class PlannerParams:
     stuck_window : path length over which progress is judged, m. None: 4 rho0.
     stuck_progress : a window is "no progress" when the distance to the attractor shrank
         by less than this fraction of the path flown in it.
+    stuck_retries : guided planners: a run that ends ``stuck`` flies the same pre-plan
+        again with half the influence radius (speed, step, gains and waypoints derived
+        from it again), up to this many times (0: never).
     escape_reach : on a shock, the farthest waypoint in plain sight within this many
         waypoints either side of the next one becomes the attractor. None: all of them
         (in a cup trap the visible one can be far back along the path).
@@ -78,6 +81,7 @@ class PlannerParams:
     max_steps: int | None = None
     stuck_window: float | None = None
     stuck_progress: float = 0.1
+    stuck_retries: int = 1
     escape_reach: int | None = None
     follow_waypoints: bool | None = None
     force_floor: float = 0.05
@@ -205,6 +209,7 @@ _INTEGER = {
     "escape_reach",
     "rrt_refine",
     "rrt_tries",
+    "stuck_retries",
 }
 _PROBABILITY = {"rrt_goal_bias", "stuck_progress", "force_floor"}
 # (lower limit, exclusive?) -- everything else must be > 0
@@ -213,5 +218,6 @@ _RANGES: dict[str, tuple[float, bool]] = {
     "k_rep": (0.0, False),
     "rrt_goal_bias": (0.0, False),
     "rrt_refine": (0.0, False),
+    "stuck_retries": (0.0, False),
     "stuck_progress": (0.0, False),
 }

@@ -18,6 +18,7 @@ the exact segment check with the clearance on every step.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -31,7 +32,7 @@ from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
 from apfplan.result import PlanResult, RRTResult, Status
-from apfplan.rrt import path_length, rrt, rrt_connect
+from apfplan.rrt import cut_waypoints, path_length, rrt, rrt_connect
 from apfplan.scenario import Scenario
 from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step
 from apfplan.world import World
@@ -98,8 +99,20 @@ def plan(
         status, pos, vel = Status.NO_PREPLAN, start[None].copy(), _f(params.speed) * heading[None]
     else:
         status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
-    elapsed = time.perf_counter() - t0
     notes: list[str] = []
+    retries = 0
+    while status is Status.STUCK and pre is not None and retries < params.stuck_retries:
+        # a passage narrower than the influence zone: fly the same pre-plan again with
+        # half the influence radius (and what derives from it)
+        retries += 1
+        smaller = scenario.planner_params(**{**overrides, "rho0": _f(params.rho0) / 2.0})
+        notes.append(f"stuck with rho0 = {_f(params.rho0):g} m; flown again with half of it")
+        params = smaller.resolve(world.bounds.extent, world.clearance, strategy.default_vehicle)
+        pre = dataclasses.replace(
+            pre, waypoints=cut_waypoints(pre.path, _f(params.waypoint_spacing))
+        )
+        status, pos, vel = rollout(world, start, goal, pre.waypoints, params, strategy)
+    elapsed = time.perf_counter() - t0
     # the roll-out checks every step exactly; this re-check (not timed, like the
     # benchmark's certification of other planners) guards the guarantee itself
     if status is Status.REACHED and not world.path_free(pos):
