@@ -276,3 +276,16 @@ def test_a_running_dask_scheduler_gives_the_same_rows() -> None:
     assert _untimed(serial) == _untimed(remote)
     with pytest.raises(ExecutorError, match="cannot reach Dask scheduler"):
         run_tasks(tasks[:1], "dask", scheduler="tcp://127.0.0.1:9")
+
+
+def test_the_turn_limit_is_the_flown_vehicles() -> None:
+    task = Task(0, "paper", PAPER, "improved", 0, 0)
+    path = np.array([PAPER.start, [5.0, 1.0, 1.0]])
+    scenario_vehicle = score(task, Outcome(False, "stuck", path, 0.0))
+    slower = score(
+        task,
+        Outcome(False, "stuck", path, 0.0, params={"speed": 0.5, "max_turn_rate": 4.0, "dt": 0.05}),
+    )
+    assert scenario_vehicle["turn_limit_per_m"] == 4.0  # 4 rad/s at 1 m/s in the paper room
+    assert slower["turn_limit_per_m"] == 8.0
+    assert '"speed": 0.5' in slower["params"]

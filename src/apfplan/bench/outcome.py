@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from apfplan.geometry import FloatArray
 
@@ -21,6 +22,8 @@ class Outcome:
     planning_time : wall time of planning, s (what the benchmark compares).
     post_time : wall time of post-processing not counted in ``planning_time``
         (e.g. OMPL's path simplification), s.
+    params : the resolved planner parameters the run flew with (apfplan's APF planners:
+        they can differ from the scenario's, e.g. after a stuck retry), else None.
     """
 
     success: bool
@@ -28,3 +31,4 @@ class Outcome:
     path: FloatArray
     planning_time: float
     post_time: float = 0.0
+    params: dict[str, Any] | None = None

@@ -84,6 +84,7 @@ def run(scenario: Scenario, planner: str, seed: int, options: RunOptions) -> Out
             status=str(result.status),
             path=result.positions,
             planning_time=result.metrics.planning_time,
+            params=result.params.to_dict(),
         )
     if planner == RRT_PLANNER:
         params = resolved_params(scenario, options.overrides)

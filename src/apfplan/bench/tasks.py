@@ -198,8 +198,12 @@ def score(task: Task, outcome: Outcome) -> dict[str, Any]:
     certified = outcome.success and certify(scenario, path, float(limits.goal_tolerance))
     angles = turn_angles(path)
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if len(path) > 1 else 0
-    turn_limit = float(limits.max_turn_rate or 0.0) / float(limits.speed or 1.0)
-    curvature = flown_curvature(path, float(limits.speed or 0.0) * float(limits.dt or 0.0))
+    # the vehicle as flown: an APF run reports its own parameters (a stuck retry flies
+    # slower, turning tighter at the same rate); other planners get the scenario's
+    flown = outcome.params or {}
+    speed = float(flown.get("speed") or limits.speed or 1.0)
+    turn_limit = float(flown.get("max_turn_rate") or limits.max_turn_rate or 0.0) / speed
+    curvature = flown_curvature(path, speed * float(flown.get("dt") or limits.dt or 0.0))
     row: dict[str, Any] = {
         "set": task.set_name,
         "scenario": scenario.name,
@@ -221,7 +225,10 @@ def score(task: Task, outcome: Outcome) -> dict[str, Any]:
         "turn_limit_per_m": turn_limit,
         "flyable": bool(outcome.success and curvature <= turn_limit * (1 + 1e-9)),
         "n_obstacles": len(scenario.obstacles),
-        "params": json.dumps(run_parameters(scenario, task), sort_keys=True),
+        "params": json.dumps(
+            outcome.params if outcome.params is not None else run_parameters(scenario, task),
+            sort_keys=True,
+        ),
         **machine_info(),
     }
     return row
