@@ -362,23 +362,32 @@ def _perpendicular(u):
 
 @njit(cache=True)
 def _heading_turn(heading, force, speed, dt, max_turn):
-    along = force[0] * heading[0] + force[1] * heading[1] + force[2] * heading[2]
-    fp = force - along * heading
-    n_perp = _norm3(fp)
-    fmag = _norm3(force)
+    # scalar arithmetic (one output array): the same operations, element by element, as
+    # vehicle.heading_step
+    h0, h1, h2 = heading[0], heading[1], heading[2]
+    f0, f1, f2 = force[0], force[1], force[2]
+    along = f0 * h0 + f1 * h1 + f2 * h2
+    p0, p1, p2 = f0 - along * h0, f1 - along * h1, f2 - along * h2
+    n_perp = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+    fmag = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
     if n_perp <= 1e-9 * max(fmag, 1e-12):
         if along >= 0.0 or fmag <= 1e-12:
             return heading.copy()
-        e_perp = _perpendicular(heading)
+        e = _perpendicular(heading)
+        e0, e1, e2 = e[0], e[1], e[2]
         target = math.pi
         rate = max_turn
     else:
-        e_perp = fp / n_perp
+        e0, e1, e2 = p0 / n_perp, p1 / n_perp, p2 / n_perp
         target = math.atan2(n_perp, along)
         rate = max_turn if along < 0.0 else min(n_perp / speed, max_turn)
     theta = min(rate * dt, target)
-    u = math.cos(theta) * heading + math.sin(theta) * e_perp
-    return u / _norm3(u)
+    c, s = math.cos(theta), math.sin(theta)
+    u0, u1, u2 = c * h0 + s * e0, c * h1 + s * e1, c * h2 + s * e2
+    n = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    out = np.empty(3)
+    out[0], out[1], out[2] = u0 / n, u1 / n, u2 / n
+    return out
 
 
 @njit(cache=True)
@@ -528,33 +537,43 @@ def uav_advance(
             d[j] -= clearance
             dmin = min(dmin, d[j])
             if improved:
-                rep += (_lam(d[j], rho0) * _rep_mag(d[j], k_rep, 2.0 * rho0, floor)) * g[j]
+                w = _lam(d[j], rho0) * _rep_mag(d[j], k_rep, 2.0 * rho0, floor)
             else:
-                rep += _rep_mag(d[j], k_rep, rho0, floor) * g[j]
+                w = _rep_mag(d[j], k_rep, rho0, floor)
+            # component by component: no temporary array per obstacle
+            for a in range(3):
+                rep[a] += w * g[j, a]
     for j in range(ne):
         dmin = min(dmin, ed[j])
         if improved:
-            rep += (_lam(ed[j], rho0) * _rep_mag(ed[j], k_rep, 2.0 * rho0, floor)) * en[j]
+            w = _lam(ed[j], rho0) * _rep_mag(ed[j], k_rep, 2.0 * rho0, floor)
         else:
-            rep += _rep_mag(ed[j], k_rep, rho0, floor) * en[j]
+            w = _rep_mag(ed[j], k_rep, rho0, floor)
+        for a in range(3):
+            rep[a] += w * en[j, a]
     # the bounds' faces repel like obstacle surfaces (not part of eta)
     walls = np.zeros(3)
     for a in range(3):
         for side, dw in ((1.0, p[a] - lo[a]), (-1.0, hi[a] - p[a])):
             walls[a] += side * _rep_mag(dw, k_rep, rho0, floor)
+    # component by component, in the numpy twin's order of operations
+    force = np.empty(3)
+    sensed = nc + ne > 0
     if improved:
-        e = _eta(dmin, rho0) if nc + ne > 0 else 1.0
+        e = _eta(dmin, rho0) if sensed else 1.0
         r = min(_dist(p, goal) / prm[P_SHIELD], 1.0)
-        if nc + ne > 0:
-            force = (e * k_att) * (attractor - p) + (r * r) * (rep + walls)
-        else:
-            force = (e * k_att) * (attractor - p) + (r * r) * walls
+        for a in range(3):
+            pull = (e * k_att) * (attractor[a] - p[a])
+            if sensed:
+                force[a] = pull + (r * r) * (rep[a] + walls[a])
+            else:
+                force[a] = pull + (r * r) * walls[a]
     else:
-        if nc + ne > 0:
-            force = 2.0 * k_att * (attractor - p) + rep + walls
-        else:
-            force = 2.0 * k_att * (attractor - p) + walls
-    force = force + extra
+        for a in range(3):
+            pull = 2.0 * k_att * (attractor[a] - p[a])
+            force[a] = pull + rep[a] + walls[a] if sensed else pull + walls[a]
+    for a in range(3):
+        force[a] = force[a] + extra[a]
     heading = H[i]
     if prm[P_HEADING] > 0.5:
         if not goal_in_turn_circle(
@@ -565,7 +584,9 @@ def uav_advance(
         fn = _norm3(force)
         if fn > 1e-12:
             heading = force / fn
-    p_new = p + (speed * dt) * heading
+    p_new = np.empty(3)
+    for a in range(3):
+        p_new[a] = p[a] + step_len * heading[a]
     for j in range(3):
         if p_new[j] < lo[j] or p_new[j] > hi[j]:
             return OUT_OF_BOUNDS, p_new, heading
@@ -576,10 +597,14 @@ def uav_advance(
         if not dist > clearance:
             return COLLIDED, p_new, heading
     k1 = k + 1
-    seg = p_new - p
-    t = min(max(((goal - p) @ seg) / (seg @ seg), 0.0), 1.0)
-    closest = p + t * seg
-    if _dist(goal, closest) <= prm[P_GOAL_TOL]:
+    s0, s1, s2 = p_new[0] - p[0], p_new[1] - p[1], p_new[2] - p[2]
+    gs = (goal[0] - p[0]) * s0 + (goal[1] - p[1]) * s1 + (goal[2] - p[2]) * s2
+    t = min(max(gs / (s0 * s0 + s1 * s1 + s2 * s2), 0.0), 1.0)
+    c0, c1, c2 = p[0] + t * s0, p[1] + t * s1, p[2] + t * s2
+    e0, e1, e2 = goal[0] - c0, goal[1] - c1, goal[2] - c2
+    if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) <= prm[P_GOAL_TOL]:
+        closest = np.empty(3)
+        closest[0], closest[1], closest[2] = c0, c1, c2
         return REACHED, closest, heading
     p = p_new
     following = FOLLOW[i]

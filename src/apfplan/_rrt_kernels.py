@@ -201,3 +201,21 @@ def shortcut(p, refine, spacing, center, half, rounding, radial, brad, clearance
             break
         q = r
     return q
+
+
+@njit(cache=True)
+def cut_waypoints(p, spacing):
+    """Points every ``spacing`` of arc length along ``p``, ending at its last point (the
+    compiled twin of ``rrt.cut_waypoints``)."""
+    n = p.shape[0]
+    cum = np.zeros(n)
+    for i in range(n - 1):
+        d = p[i + 1] - p[i]
+        cum[i + 1] = cum[i] + np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    total = cum[n - 1]
+    s = np.arange(spacing, total - 1e-9 * max(total, 1.0), spacing)
+    out = np.empty((s.shape[0] + 1, 3))
+    for k in range(3):
+        out[: s.shape[0], k] = np.interp(s, cum, p[:, k])
+    out[s.shape[0]] = p[n - 1]
+    return out

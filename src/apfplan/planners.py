@@ -266,7 +266,7 @@ def rollout(
         s.half,
         s.rounding,
         s.radial,
-        np.ascontiguousarray(s.bounding_radius),
+        world.bounding_radius,
         world.bounds.lo,
         world.bounds.hi,
         float(world.clearance),

@@ -189,7 +189,7 @@ def rrt_connect(
     p0 = np.asarray(start, dtype=np.float64).reshape(3)
     pg = np.asarray(goal, dtype=np.float64).reshape(3)
     spacing = spacing if spacing is not None else step
-    if world.segments_free(p0, pg)[0]:
+    if _straight_free(world, p0, pg):
         straight = np.vstack([p0, pg])
         nodes = straight.copy()
         return RRTResult(
@@ -234,6 +234,33 @@ def rrt_connect(
     return RRTResult(True, tree_nodes, tree_parents, raw, path, wps, drawn)
 
 
+def _straight_free(world: World, a: FloatArray, b: FloatArray) -> bool:
+    """The exact free test of one segment, without numpy's per-call overhead."""
+    if backend.NAME != "numba":
+        return bool(world.segments_free(a, b)[0])
+    from apfplan import _rrt_kernels as RK
+
+    lo, hi = world.bounds.lo, world.bounds.hi
+    if np.any(a < lo) or np.any(a > hi):
+        return False
+    s = world.shapes
+    return bool(
+        RK.edge_free(
+            a,
+            b,
+            s.center,
+            s.half,
+            s.rounding,
+            s.radial,
+            world.bounding_radius,
+            np.arange(len(s)),
+            float(world.clearance),
+            lo,
+            hi,
+        )
+    )
+
+
 def _grow_compiled(
     world: World,
     samples: FloatArray,
@@ -248,7 +275,7 @@ def _grow_compiled(
     s = world.shapes
     code, used = RK.grow(
         samples, nodes, parents, counts, link, float(step), s.center, s.half, s.rounding,
-        s.radial, np.ascontiguousarray(s.bounding_radius), float(world.clearance),
+        s.radial, world.bounding_radius, float(world.clearance),
         world.bounds.lo, world.bounds.hi,
     )  # fmt: skip
     return int(code), int(used)
@@ -331,7 +358,7 @@ def shortcut_path(
                 s.half,
                 s.rounding,
                 s.radial,
-                np.ascontiguousarray(s.bounding_radius),
+                world.bounding_radius,
                 float(world.clearance),
                 world.bounds.lo,
                 world.bounds.hi,
@@ -397,6 +424,10 @@ def cut_waypoints(path: ArrayLike, spacing: float) -> FloatArray:
     p = np.asarray(path, dtype=np.float64)
     if len(p) < 2:
         return p.copy()
+    if backend.NAME == "numba":
+        from apfplan import _rrt_kernels as RK
+
+        return np.asarray(RK.cut_waypoints(np.ascontiguousarray(p), float(spacing)))
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
     cum = np.concatenate([[0.0], np.cumsum(seg)])
     total = cum[-1]

@@ -230,7 +230,7 @@ def simulate(
     prm = kernel_params(params, strategy)
     window = int(prm[K.P_WINDOW])
     shapes = world.shapes
-    brad = np.ascontiguousarray(shapes.bounding_radius)
+    brad = world.bounding_radius
     lo, hi = world.bounds.lo, world.bounds.hi
     P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND = K.new_uav_state(
         starts, goals, len(shapes), window

@@ -99,9 +99,14 @@ class World:
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         shapes = pack(self.obstacles)
         object.__setattr__(self, "shapes", shapes)
-        object.__setattr__(self, "_radius", shapes.bounding_radius)
+        object.__setattr__(self, "_radius", np.ascontiguousarray(shapes.bounding_radius))
         tree = cKDTree(shapes.center) if len(shapes) > _BRUTE_FORCE_MAX else None
         object.__setattr__(self, "_tree", tree)
+
+    @property
+    def bounding_radius(self) -> FloatArray:
+        """(M,) radius of each obstacle's bounding sphere about its centre, m (cached)."""
+        return self._radius
 
     @property
     def max_bounding_radius(self) -> float:
