@@ -17,6 +17,19 @@ from apfplan.scenario_sets import SETS
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 
 
+def add_set_argument(p: argparse.ArgumentParser) -> None:
+    """``--set NAME`` (repeatable, comma-separated): the scenario sets (bench and tune)."""
+    p.add_argument(
+        "--set", dest="sets", action="append", required=True, metavar="NAME",
+        help=f"scenario set, repeatable or comma-separated: {', '.join([*SET_GROUPS, *SETS])}",
+    )  # fmt: skip
+
+
+def set_names(args: argparse.Namespace) -> list[str]:
+    """The ``--set`` values split at commas."""
+    return [s.strip() for item in args.sets for s in item.split(",") if s.strip()]
+
+
 def add_executor_arguments(p: argparse.ArgumentParser) -> None:
     """``--workers``, ``--serial``, ``--dask local``, ``--scheduler`` (bench and tune)."""
     p.add_argument(
@@ -72,10 +85,7 @@ def add_bench_parser(sub: Any) -> None:
             "scenario files."
         ),
     )
-    p.add_argument(
-        "--set", dest="sets", action="append", required=True, metavar="NAME",
-        help=f"scenario set, repeatable or comma-separated: {', '.join([*SET_GROUPS, *SETS])}",
-    )  # fmt: skip
+    add_set_argument(p)
     p.add_argument(
         "--planners", default="traditional,guided,improved,rrt", metavar="LIST",
         help=f"comma-separated planners from {', '.join(ALL_PLANNERS)} (default: %(default)s)",
@@ -107,7 +117,7 @@ def add_bench_parser(sub: Any) -> None:
 def cmd_bench(args: argparse.Namespace, overrides: dict[str, Any]) -> int:
     """Run ``apfplan bench``; prints the summary path and the head-to-head table."""
     try:
-        sets = [s.strip() for item in args.sets for s in item.split(",") if s.strip()]
+        sets = set_names(args)
         planners = [p.strip() for p in args.planners.split(",") if p.strip()]
         if not planners:
             raise ValueError("--planners: give at least one planner")
@@ -152,10 +162,7 @@ def add_tune_parser(sub: Any) -> None:
             "is given (a pool's start-up is paid once per search)."
         ),
     )
-    p.add_argument(
-        "--set", dest="sets", action="append", required=True, metavar="NAME",
-        help="scenario set, repeatable or comma-separated (as for bench)",
-    )  # fmt: skip
+    add_set_argument(p)
     p.add_argument("--method", choices=("random", "ga"), default="ga", help="search method")
     p.add_argument(
         "--budget", type=int, default=40, metavar="N", help="candidate evaluations (default 40)"
@@ -172,7 +179,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     from apfplan.bench.tune import tune
 
     try:
-        sets = expand_sets([s.strip() for item in args.sets for s in item.split(",") if s.strip()])
+        sets = expand_sets(set_names(args))
         for flag, value in (("--budget", args.budget), ("--seeds", args.seeds)):
             if value < 1:
                 raise ValueError(f"{flag} {value}: must be >= 1")

@@ -44,6 +44,17 @@ from apfplan.scenario import Scenario
 #: the pseudo-planner computing a scenario's reference path (OMPL Informed RRT*, long run)
 REFERENCE = "reference"
 
+#: where a run ran (:func:`machine_info`), the last CSV columns
+MACHINE_COLUMNS: tuple[str, ...] = (
+    "host",
+    "cpu",
+    "cores",
+    "python",
+    "numpy",
+    "apfplan",
+    "ompl",
+    "backend",
+)
 #: CSV columns, in order. Timing columns are the ones allowed to differ between reruns.
 COLUMNS: tuple[str, ...] = (
     "set",
@@ -67,26 +78,9 @@ COLUMNS: tuple[str, ...] = (
     "flyable",
     "n_obstacles",
     "params",
-    "host",
-    "cpu",
-    "cores",
-    "python",
-    "numpy",
-    "apfplan",
-    "ompl",
-    "backend",
+    *MACHINE_COLUMNS,
 )
 TIMING_COLUMNS: tuple[str, ...] = ("planning_time_s", "post_time_s")
-MACHINE_COLUMNS: tuple[str, ...] = (
-    "host",
-    "cpu",
-    "cores",
-    "python",
-    "numpy",
-    "apfplan",
-    "ompl",
-    "backend",
-)
 
 
 @dataclass(frozen=True)
