@@ -192,10 +192,14 @@ def box_plots(rows: Sequence[Row], out_dir: Path) -> list[Path]:
         ("planning_time_s", "planning time (ms)", "time.png", True),
         ("length_ratio", "length / reference", "length_ratio.png", False),
     ):
+        ncols = min(4, len(sets))
+        nrows = math.ceil(len(sets) / ncols)
         fig, axes = plt.subplots(
-            1, len(sets), figsize=(max(4.0, 3.2 * len(sets)), 4.0), squeeze=False
+            nrows, ncols, figsize=(max(4.0, 3.4 * ncols), 3.6 * nrows), squeeze=False
         )
-        for ax, (set_name,) in zip(axes[0], sets, strict=True):
+        for ax in axes.flat[len(sets) :]:
+            ax.set_visible(False)
+        for ax, (set_name,) in zip(axes.flat, sets, strict=False):
             runs = [r for r in rows if r["set"] == set_name]
             planners = list(group(runs, "planner"))
             data = []
@@ -212,7 +216,8 @@ def box_plots(rows: Sequence[Row], out_dir: Path) -> list[Path]:
             if log:
                 ax.set_yscale("log")
             ax.grid(alpha=0.3)
-        axes[0][0].set_ylabel(label)
+        for row in axes:
+            row[0].set_ylabel(label)
         fig.tight_layout()
         path = out_dir / name
         fig.savefig(path, dpi=100)
