@@ -106,8 +106,8 @@ def benchmark(
     rows = attach_references(raw, optimal, reference)
     if any(p in OMPL_NAMES for p in planners):
         notes.append(
-            "OMPL runs are not bit-reproducible: OMPL seeds its generators once per process "
-            "and its planners are time-bounded."
+            "OMPL's RRT and RRTConnect repeat for a seed when they finish within the "
+            "budget; the time-bounded RRT*, Informed RRT* and the references do not."
         )
     files: list[Path] = []
     if out_dir is not None:
