@@ -181,3 +181,19 @@ def test_a_stuck_run_is_flown_again_with_half_the_influence_radius() -> None:
     assert np.array_equal(again.rrt_path, once.rrt_path)  # the same pre-plan, re-cut
     assert len(again.waypoints) > len(once.waypoints)
     check_invariants(again, sc)
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_fly_both_keeps_the_shorter_of_the_two_flights(seed: int) -> None:
+    from apfplan.generators import forest as make_forest
+
+    sc = make_forest(150, seed)
+    follow = plan(sc, "improved", seed=seed, follow_waypoints=True)
+    direct = plan(sc, "improved", seed=seed, follow_waypoints=False)
+    both = plan(sc, "improved", seed=seed, fly_both=True)
+    assert both.reached
+    lengths = [r.metrics.length for r in (follow, direct) if r.reached]
+    assert both.metrics.length == pytest.approx(min(lengths), abs=1e-12)
+    chosen = follow if follow.reached and follow.metrics.length == min(lengths) else direct
+    assert np.array_equal(both.positions, chosen.positions)
+    check_invariants(both, sc)

@@ -52,6 +52,9 @@ class PlannerParams:
         turns to the goal once the line to it is clear of every influence zone; False
         (the paper) flies to the goal and uses the waypoints only after a shock. None:
         True for the improved planner, False for the guided one.
+    fly_both : guided planners: fly the pre-plan both ways (following the waypoints from
+        take-off, and goal first) and keep the shorter reached flight; about twice the
+        roll-out time.
     force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
     goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
@@ -84,6 +87,7 @@ class PlannerParams:
     stuck_retries: int = 1
     escape_reach: int | None = None
     follow_waypoints: bool | None = None
+    fly_both: bool = False
     force_floor: float = 0.05
     goal_shield: float | None = None
     rrt_method: RRTMethod = "connect"
@@ -101,7 +105,7 @@ class PlannerParams:
             value = getattr(self, f.name)
             if value is None:
                 continue
-            if f.name == "follow_waypoints":
+            if f.name in ("follow_waypoints", "fly_both"):
                 if not isinstance(value, bool):
                     raise ParameterError(f.name, "must be true or false")
                 continue

@@ -107,12 +107,25 @@ def plan(
     else:
         status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
     notes: list[str] = []
+    if params.fly_both and strategy.guided and pre is not None and pre.success:
+        # the other way too: following the waypoints from take-off, or goal first
+        other = dataclasses.replace(
+            params, follow_waypoints=not follows_from_start(params, strategy)
+        )
+        status2, pos2, vel2 = rollout(world, start, goal, waypoints, other, strategy)
+        if status2 is Status.REACHED and (
+            status is not Status.REACHED or path_length(pos2) < path_length(pos)
+        ):
+            status, pos, vel, params = status2, pos2, vel2, other
+            mode = "following the waypoints" if other.follow_waypoints else "goal first"
+            notes.append(f"fly_both: {mode} was shorter")
     retries = 0
     while status is Status.STUCK and pre is not None and retries < params.stuck_retries:
         # a passage narrower than the influence zone: fly the same pre-plan again with
         # half the influence radius (and what derives from it)
         retries += 1
-        smaller = scenario.planner_params(**{**overrides, "rho0": _f(params.rho0) / 2.0})
+        halved = {"rho0": _f(params.rho0) / 2.0, "follow_waypoints": params.follow_waypoints}
+        smaller = scenario.planner_params(**{**overrides, **halved})
         notes.append(f"stuck with rho0 = {_f(params.rho0):g} m; flown again with half of it")
         params = smaller.resolve(world.bounds.extent, world.clearance, strategy.default_vehicle)
         pre = dataclasses.replace(
