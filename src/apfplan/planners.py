@@ -171,9 +171,8 @@ def preplan(
     """The RRT pre-plan (shortcut, cut into waypoints) with the resolved ``params``."""
     if params.rrt_method == "connect":
         # rrt_tries independent trees from the same generator: keep the shortest path
-        best: RRTResult | None = None
-        for _ in range(params.rrt_tries):
-            found = rrt_connect(
+        found = [
+            rrt_connect(
                 world,
                 start,
                 goal,
@@ -183,15 +182,10 @@ def preplan(
                 spacing=params.waypoint_spacing,
                 refine=params.rrt_refine,
             )
-            if found.success and found.iterations == 0:
-                return found  # the straight segment: nothing shorter
-            if best is None or (
-                found.success
-                and (not best.success or path_length(found.path) < path_length(best.path))
-            ):
-                best = found
-        assert best is not None
-        return best
+            for _ in range(params.rrt_tries)
+        ]
+        reached = [r for r in found if r.success]
+        return min(reached, key=lambda r: path_length(r.path)) if reached else found[0]
     return rrt(
         world,
         start,

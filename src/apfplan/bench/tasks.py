@@ -29,7 +29,6 @@ import numpy as np
 from apfplan import __version__, backend
 from apfplan.bench.outcome import Outcome
 from apfplan.bench.runners import (
-    APF_PLANNERS,
     OMPL_NAMES,
     RRT_PLANNER,
     RunOptions,
@@ -37,7 +36,7 @@ from apfplan.bench.runners import (
     run,
 )
 from apfplan.metrics import TURN_THRESHOLD_DEG, max_curvature, min_clearance, turn_angles
-from apfplan.planners import PLANNERS, warm_up
+from apfplan.planners import warm_up
 from apfplan.rrt import cut_waypoints
 from apfplan.scenario import Scenario
 
@@ -255,14 +254,9 @@ def certify(scenario: Scenario, path: np.ndarray[Any, Any], goal_tolerance: floa
 
 
 def run_parameters(scenario: Scenario, task: Task) -> dict[str, Any]:
-    """The parameters a run used: resolved planner parameters or OMPL's budget."""
+    """The parameters of a run whose outcome does not report its own (apfplan's APF
+    planners do): the RRT's resolved parameters, or OMPL's budget."""
     options = task.options
-    if task.planner in APF_PLANNERS:
-        world = scenario.world
-        params = scenario.planner_params(**options.overrides).resolve(
-            world.bounds.extent, world.clearance, PLANNERS[task.planner].default_vehicle
-        )
-        return params.to_dict()
     if task.planner == RRT_PLANNER:
         params = resolved_params(scenario, options.overrides)
         return {k: v for k, v in params.to_dict().items() if k.startswith("rrt_")} | {
