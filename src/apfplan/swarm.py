@@ -206,9 +206,8 @@ def simulate(
         world.bounds.extent, world.clearance, strategy.default_vehicle
     )
     if params.follow_waypoints is None:
-        # fleets fly the paper's way by default (waypoints after a shock): measured over
-        # 10 seeds, following them from take-off cost swarm-large 8 arrivals (median 71
-        # vs 79 of 100 in 60 s) and halved swarm-demo's minimum separation
+        # fleets fly the paper's way by default (waypoints after a shock): following them
+        # from take-off lowered swarm-large's median arrivals (benchmarks/readings.py)
         params = dataclasses.replace(params, follow_waypoints=False)
     sep = resolve_separation(scenario.separation, params, world.bounds.extent, world.clearance)
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
