@@ -25,6 +25,52 @@ def sd_grad_point(p, center, half, rounding, radial):
 
 
 @njit(cache=True)
+def _sd_grad_one(p0, p1, p2, c0, c1, c2, h0, h1, h2, rnd, radial):
+    """Signed distance (m) and outward unit gradient of the point (p0, p1, p2) to the
+    shape with centre ``c``, half extents ``h``, rounding ``rnd`` (radial: a vertical
+    cylinder), as scalars: no arrays, so a call costs no reference counting."""
+    ux = p0 - c0
+    uy = p1 - c1
+    uz = p2 - c2
+    dirx, diry = 1.0, 0.0
+    if radial:
+        rho = math.sqrt(ux * ux + uy * uy)
+        if rho > _EPS:
+            dirx, diry = ux / rho, uy / rho
+        f0, f1 = rho, 0.0
+    else:
+        f0, f1 = ux, uy
+    f2 = uz
+    s0 = 1.0 if f0 >= 0.0 else -1.0
+    s1 = 1.0 if f1 >= 0.0 else -1.0
+    s2 = 1.0 if f2 >= 0.0 else -1.0
+    q0 = abs(f0) - h0
+    q1 = abs(f1) - h1
+    q2 = abs(f2) - h2
+    a0, a1, a2 = max(q0, 0.0), max(q1, 0.0), max(q2, 0.0)
+    outside = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    qmax = max(q0, max(q1, q2))
+    d = outside + min(qmax, 0.0) - rnd
+    if outside > _EPS:
+        g0, g1, g2 = a0 / outside, a1 / outside, a2 / outside
+    else:
+        # argmax with the first index winning ties, as numpy's argmax
+        g0, g1, g2 = 0.0, 0.0, 0.0
+        if q0 >= q1 and q0 >= q2:
+            g0 = 1.0
+        elif q1 >= q2:
+            g1 = 1.0
+        else:
+            g2 = 1.0
+    g0 *= s0
+    g1 *= s1
+    g2 *= s2
+    if radial:
+        return d, g0 * dirx, g0 * diry, g2
+    return d, g0, g1, g2
+
+
+@njit(cache=True)
 def sd_grad_idx(p, center, half, rounding, radial, idx):
     """Signed distance and gradient of one point to the shapes ``idx`` (K,), m."""
     k = idx.shape[0]
@@ -32,49 +78,10 @@ def sd_grad_idx(p, center, half, rounding, radial, idx):
     g = np.empty((k, 3))
     for ii in range(k):
         i = idx[ii]
-        ux = p[0] - center[i, 0]
-        uy = p[1] - center[i, 1]
-        uz = p[2] - center[i, 2]
-        dirx, diry = 1.0, 0.0
-        if radial[i]:
-            rho = math.sqrt(ux * ux + uy * uy)
-            if rho > _EPS:
-                dirx, diry = ux / rho, uy / rho
-            f0, f1 = rho, 0.0
-        else:
-            f0, f1 = ux, uy
-        f2 = uz
-        s0 = 1.0 if f0 >= 0.0 else -1.0
-        s1 = 1.0 if f1 >= 0.0 else -1.0
-        s2 = 1.0 if f2 >= 0.0 else -1.0
-        q0 = abs(f0) - half[i, 0]
-        q1 = abs(f1) - half[i, 1]
-        q2 = abs(f2) - half[i, 2]
-        p0, p1, p2 = max(q0, 0.0), max(q1, 0.0), max(q2, 0.0)
-        outside = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
-        qmax = max(q0, max(q1, q2))
-        d[ii] = outside + min(qmax, 0.0) - rounding[i]
-        if outside > _EPS:
-            g0, g1, g2 = p0 / outside, p1 / outside, p2 / outside
-        else:
-            # argmax with the first index winning ties, as numpy's argmax
-            g0, g1, g2 = 0.0, 0.0, 0.0
-            if q0 >= q1 and q0 >= q2:
-                g0 = 1.0
-            elif q1 >= q2:
-                g1 = 1.0
-            else:
-                g2 = 1.0
-        g0 *= s0
-        g1 *= s1
-        g2 *= s2
-        if radial[i]:
-            g[ii, 0] = g0 * dirx
-            g[ii, 1] = g0 * diry
-        else:
-            g[ii, 0] = g0
-            g[ii, 1] = g1
-        g[ii, 2] = g2
+        d[ii], g[ii, 0], g[ii, 1], g[ii, 2] = _sd_grad_one(
+            p[0], p[1], p[2], center[i, 0], center[i, 1], center[i, 2],
+            half[i, 0], half[i, 1], half[i, 2], rounding[i], radial[i],
+        )  # fmt: skip
     return d, g
 
 
@@ -299,19 +306,77 @@ def _segment_min_dist_one(a, b, center, half, rounding, radial, brad, idx, margi
     best = np.inf
     for jj in range(idx.shape[0]):
         j = idx[jj]
+        # the bounding-sphere test inline: a call per shape, with its array arguments'
+        # reference counting, costs more than the test
         ac0, ac1, ac2 = center[j, 0] - a[0], center[j, 1] - a[1], center[j, 2] - a[2]
         t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
         e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
         if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] > margin:
             continue
-        if radial[j]:
-            sq = _cylinder_sqdist(a, b, center[j], half[j, 0], half[j, 2])
-        else:
-            sq = _box_sqdist(a, b, center[j], half[j])
-        best = min(best, max(math.sqrt(max(sq, 0.0)) - rounding[j], 0.0))
+        best = min(best, _segment_shape_exact(a, b, center, half, rounding, radial, j))
         if best <= margin:
             return best
     return best
+
+
+@njit(cache=True)
+def _segment_min_dist_all(a, b, center, half, rounding, radial, brad, margin):
+    """:func:`_segment_min_dist_one` over every shape."""
+    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    best = np.inf
+    for j in range(center.shape[0]):
+        ac0, ac1, ac2 = center[j, 0] - a[0], center[j, 1] - a[1], center[j, 2] - a[2]
+        t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
+        e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
+        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] > margin:
+            continue
+        best = min(best, _segment_shape_exact(a, b, center, half, rounding, radial, j))
+        if best <= margin:
+            return best
+    return best
+
+
+@njit(cache=True)
+def _segment_shape_exact(a, b, center, half, rounding, radial, j):
+    """Exact distance from segment a -> b to shape ``j``, m (0 when they meet)."""
+    if radial[j]:
+        sq = _cylinder_sqdist(a, b, center[j], half[j, 0], half[j, 2])
+    else:
+        sq = _box_sqdist(a, b, center[j], half[j])
+    return max(math.sqrt(max(sq, 0.0)) - rounding[j], 0.0)
+
+
+@njit(cache=True)
+def _near_into(out, p, center, brad, radius):
+    """Write into ``out`` the indices of the shapes whose bounding sphere comes within
+    ``radius`` of ``p`` (as :func:`obstacles_near_point`); returns their count."""
+    n = 0
+    for j in range(center.shape[0]):
+        e0 = p[0] - center[j, 0]
+        e1 = p[1] - center[j, 1]
+        e2 = p[2] - center[j, 2]
+        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] <= radius:
+            out[n] = j
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def _near_segment_into(out, a, b, center, brad, margin):
+    """Write into ``out`` the indices of the shapes whose bounding sphere comes within
+    ``margin`` of segment a -> b (the prefilter of :func:`_segment_shape_dist`)."""
+    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    n = 0
+    for j in range(center.shape[0]):
+        ac0, ac1, ac2 = center[j, 0] - a[0], center[j, 1] - a[1], center[j, 2] - a[2]
+        t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
+        e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
+        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] <= margin:
+            out[n] = j
+            n += 1
+    return n
 
 
 @njit(cache=True)
@@ -353,28 +418,26 @@ def _norm3(x):
 
 
 @njit(cache=True)
-def _perpendicular(u):
-    c = np.array([u[1], -u[0], 0.0])  # u x e_z
-    if c[0] * c[0] + c[1] * c[1] + c[2] * c[2] < 1e-6:
-        c = np.array([0.0, u[2], -u[1]])  # u x e_x
-    return c / _norm3(c)
+def _perpendicular(u0, u1, u2):
+    c0, c1, c2 = u1, -u0, 0.0  # u x e_z
+    if c0 * c0 + c1 * c1 + c2 * c2 < 1e-6:
+        c0, c1, c2 = 0.0, u2, -u1  # u x e_x
+    n = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+    return c0 / n, c1 / n, c2 / n
 
 
 @njit(cache=True)
-def _heading_turn(heading, force, speed, dt, max_turn):
-    # scalar arithmetic (one output array): the same operations, element by element, as
-    # vehicle.heading_step
-    h0, h1, h2 = heading[0], heading[1], heading[2]
-    f0, f1, f2 = force[0], force[1], force[2]
+def _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn):
+    # scalar arithmetic, no arrays: the same operations, element by element, as
+    # vehicle.heading_step; returns the new unit heading
     along = f0 * h0 + f1 * h1 + f2 * h2
     p0, p1, p2 = f0 - along * h0, f1 - along * h1, f2 - along * h2
     n_perp = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
     fmag = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
     if n_perp <= 1e-9 * max(fmag, 1e-12):
         if along >= 0.0 or fmag <= 1e-12:
-            return heading.copy()
-        e = _perpendicular(heading)
-        e0, e1, e2 = e[0], e[1], e[2]
+            return h0, h1, h2
+        e0, e1, e2 = _perpendicular(h0, h1, h2)
         target = math.pi
         rate = max_turn
     else:
@@ -385,9 +448,7 @@ def _heading_turn(heading, force, speed, dt, max_turn):
     c, s = math.cos(theta), math.sin(theta)
     u0, u1, u2 = c * h0 + s * e0, c * h1 + s * e1, c * h2 + s * e2
     n = math.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
-    out = np.empty(3)
-    out[0], out[1], out[2] = u0 / n, u1 / n, u2 / n
-    return out
+    return u0 / n, u1 / n, u2 / n
 
 
 @njit(cache=True)
@@ -455,9 +516,9 @@ def goal_in_turn_circle(p, heading, goal, attractor, dmin, influence, speed, max
     if _dist(attractor, goal) > 0.0 or not dmin > influence:
         return False
     radius = speed / max_turn
-    g = goal - p
-    along = g[0] * heading[0] + g[1] * heading[1] + g[2] * heading[2]
-    gg = g[0] * g[0] + g[1] * g[1] + g[2] * g[2]
+    g0, g1, g2 = goal[0] - p[0], goal[1] - p[1], goal[2] - p[2]
+    along = g0 * heading[0] + g1 * heading[1] + g2 * heading[2]
+    gg = g0 * g0 + g1 * g1 + g2 * g2
     perp = math.sqrt(max(gg - along * along, 0.0))
     if not gg < 2.0 * radius * perp:
         return False
@@ -497,15 +558,24 @@ def uav_advance(
     ed,
     en,
     extra,
+    PN,
+    HN,
     prm,
 ):
     """Advance UAV ``i`` by one step from step ``k``; the planner logic of every roll-out.
 
     ``ed`` (E,) / ``en`` (E, 3): distances to the inflated surfaces and normals of extra
     obstacles the UAV perceives (moving ones); ``extra`` (3,): an extra force (other
-    UAVs). Updates the planner state of ``i`` in place (not ``P``) and returns
-    ``(code, p_new, heading)`` where code is FLYING or a final status; on REACHED
-    ``p_new`` is the closest point of the step to the goal.
+    UAVs). Writes the step's end point to ``PN[i]`` and the new heading to ``HN[i]``
+    (``P`` and ``H`` are read only), updates the planner state of ``i`` in place and
+    returns the code: FLYING or a final status; on REACHED ``PN[i]`` is the closest
+    point of the step to the goal.
+
+    Allocation-free: scalars, views and three per-UAV shape lists kept in ``CAND[i]``
+    (``NCAND[i]`` long, built around ``CACHE[i]``): [0] the shapes within the influence
+    radius plus a skin (the force), [1] those within reach of the string-pulling
+    segments, [2] those near the straight line to the goal. Each list is a superset of
+    what its query would find by brute force, so the result is the same.
     """
     k_att, k_rep, rho0, floor = prm[P_K_ATT], prm[P_K_REP], prm[P_RHO0], prm[P_FLOOR]
     speed, dt, max_turn = prm[P_SPEED], prm[P_DT], prm[P_TURN]
@@ -515,103 +585,114 @@ def uav_advance(
     step_len = speed * dt
     influence = 2.0 * rho0 if improved else rho0
     skin = max(influence, 10.0 * step_len)
-    p = P[i].copy()
+    p = P[i]
+    p0, p1, p2 = p[0], p[1], p[2]
     goal = goals[i]
-    attractor = ATT[i].copy()
+    att = ATT[i]
     w0, w1 = wp_off[i], wp_off[i + 1]
     nwp = w1 - w0
-    if _dist(p, CACHE[i]) > skin:
-        CACHE[i] = p
-        near = obstacles_near_point(p, center, brad, influence + clearance + skin)
-        NCAND[i] = near.shape[0]
-        CAND[i, : near.shape[0]] = near
-    nc = NCAND[i]
-    cand = CAND[i, :nc]
+    if _dist(p, CACHE[i, 0]) > skin:
+        for a in range(3):
+            CACHE[i, 0, a] = p[a]
+        NCAND[i, 0] = _near_into(CAND[i, 0], p, center, brad, influence + clearance + skin)
+    nc = NCAND[i, 0]
+    cand = CAND[i, 0, :nc]
     ne = ed.shape[0]
     dmin = np.inf
-    rep = np.zeros(3)
-    d = np.empty(0)
-    if nc > 0:
-        d, g = sd_grad_idx(p, center, half, rounding, radial, cand)
-        for j in range(nc):
-            d[j] -= clearance
-            dmin = min(dmin, d[j])
-            if improved:
-                w = _lam(d[j], rho0) * _rep_mag(d[j], k_rep, 2.0 * rho0, floor)
-            else:
-                w = _rep_mag(d[j], k_rep, rho0, floor)
-            # component by component: no temporary array per obstacle
-            for a in range(3):
-                rep[a] += w * g[j, a]
+    dmin_static = np.inf
+    r0 = r1 = r2 = 0.0
+    for j in range(nc):
+        c = cand[j]
+        sd, g0, g1, g2 = _sd_grad_one(
+            p0, p1, p2, center[c, 0], center[c, 1], center[c, 2],
+            half[c, 0], half[c, 1], half[c, 2], rounding[c], radial[c],
+        )  # fmt: skip
+        dj = sd - clearance
+        dmin = min(dmin, dj)
+        dmin_static = min(dmin_static, dj)
+        if improved:
+            w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
+        else:
+            w = _rep_mag(dj, k_rep, rho0, floor)
+        r0 += w * g0
+        r1 += w * g1
+        r2 += w * g2
     for j in range(ne):
         dmin = min(dmin, ed[j])
         if improved:
             w = _lam(ed[j], rho0) * _rep_mag(ed[j], k_rep, 2.0 * rho0, floor)
         else:
             w = _rep_mag(ed[j], k_rep, rho0, floor)
-        for a in range(3):
-            rep[a] += w * en[j, a]
+        r0 += w * en[j, 0]
+        r1 += w * en[j, 1]
+        r2 += w * en[j, 2]
     # the bounds' faces repel like obstacle surfaces (not part of eta)
-    walls = np.zeros(3)
-    for a in range(3):
-        for side, dw in ((1.0, p[a] - lo[a]), (-1.0, hi[a] - p[a])):
-            walls[a] += side * _rep_mag(dw, k_rep, rho0, floor)
+    wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, rho0, floor)
+    wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, rho0, floor)
+    wall1 = 0.0 + _rep_mag(p1 - lo[1], k_rep, rho0, floor)
+    wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, rho0, floor)
+    wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, rho0, floor)
+    wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, rho0, floor)
     # component by component, in the numpy twin's order of operations
-    force = np.empty(3)
     sensed = nc + ne > 0
     if improved:
         e = _eta(dmin, rho0) if sensed else 1.0
         r = min(_dist(p, goal) / prm[P_SHIELD], 1.0)
-        for a in range(3):
-            pull = (e * k_att) * (attractor[a] - p[a])
-            if sensed:
-                force[a] = pull + (r * r) * (rep[a] + walls[a])
-            else:
-                force[a] = pull + (r * r) * walls[a]
+        ek = e * k_att
+        rr = r * r
+        if sensed:
+            f0 = ek * (att[0] - p0) + rr * (r0 + wall0)
+            f1 = ek * (att[1] - p1) + rr * (r1 + wall1)
+            f2 = ek * (att[2] - p2) + rr * (r2 + wall2)
+        else:
+            f0 = ek * (att[0] - p0) + rr * wall0
+            f1 = ek * (att[1] - p1) + rr * wall1
+            f2 = ek * (att[2] - p2) + rr * wall2
     else:
-        for a in range(3):
-            pull = 2.0 * k_att * (attractor[a] - p[a])
-            force[a] = pull + rep[a] + walls[a] if sensed else pull + walls[a]
-    for a in range(3):
-        force[a] = force[a] + extra[a]
-    heading = H[i]
+        if sensed:
+            f0 = 2.0 * k_att * (att[0] - p0) + r0 + wall0
+            f1 = 2.0 * k_att * (att[1] - p1) + r1 + wall1
+            f2 = 2.0 * k_att * (att[2] - p2) + r2 + wall2
+        else:
+            f0 = 2.0 * k_att * (att[0] - p0) + wall0
+            f1 = 2.0 * k_att * (att[1] - p1) + wall1
+            f2 = 2.0 * k_att * (att[2] - p2) + wall2
+    f0 = f0 + extra[0]
+    f1 = f1 + extra[1]
+    f2 = f2 + extra[2]
+    h0, h1, h2 = H[i, 0], H[i, 1], H[i, 2]
     if prm[P_HEADING] > 0.5:
-        if not goal_in_turn_circle(
-            p, heading, goal, attractor, dmin, influence, speed, max_turn, lo, hi
-        ):
-            heading = _heading_turn(heading, force, speed, dt, max_turn)
+        if not goal_in_turn_circle(p, H[i], goal, att, dmin, influence, speed, max_turn, lo, hi):
+            h0, h1, h2 = _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn)
     else:
-        fn = _norm3(force)
+        fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
         if fn > 1e-12:
-            heading = force / fn
-    p_new = np.empty(3)
-    for a in range(3):
-        p_new[a] = p[a] + step_len * heading[a]
+            h0, h1, h2 = f0 / fn, f1 / fn, f2 / fn
+    HN[i, 0], HN[i, 1], HN[i, 2] = h0, h1, h2
+    pn = PN[i]
+    pn[0], pn[1], pn[2] = p0 + step_len * h0, p1 + step_len * h1, p2 + step_len * h2
     for j in range(3):
-        if p_new[j] < lo[j] or p_new[j] > hi[j]:
-            return OUT_OF_BOUNDS, p_new, heading
-    if nc > 0 and np.min(d) <= step_len:
-        dist = _segment_min_dist_one(
-            p, p_new, center, half, rounding, radial, brad, cand, clearance
-        )
+        if pn[j] < lo[j] or pn[j] > hi[j]:
+            return OUT_OF_BOUNDS
+    if nc > 0 and dmin_static <= step_len:
+        dist = _segment_min_dist_one(p, pn, center, half, rounding, radial, brad, cand, clearance)
         if not dist > clearance:
-            return COLLIDED, p_new, heading
+            return COLLIDED
     k1 = k + 1
-    s0, s1, s2 = p_new[0] - p[0], p_new[1] - p[1], p_new[2] - p[2]
-    gs = (goal[0] - p[0]) * s0 + (goal[1] - p[1]) * s1 + (goal[2] - p[2]) * s2
+    s0, s1, s2 = pn[0] - p0, pn[1] - p1, pn[2] - p2
+    gs = (goal[0] - p0) * s0 + (goal[1] - p1) * s1 + (goal[2] - p2) * s2
     t = min(max(gs / (s0 * s0 + s1 * s1 + s2 * s2), 0.0), 1.0)
-    c0, c1, c2 = p[0] + t * s0, p[1] + t * s1, p[2] + t * s2
+    c0, c1, c2 = p0 + t * s0, p1 + t * s1, p2 + t * s2
     e0, e1, e2 = goal[0] - c0, goal[1] - c1, goal[2] - c2
     if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) <= prm[P_GOAL_TOL]:
-        closest = np.empty(3)
-        closest[0], closest[1], closest[2] = c0, c1, c2
-        return REACHED, closest, heading
-    p = p_new
+        pn[0], pn[1], pn[2] = c0, c1, c2
+        return REACHED
+    # from here on the UAV is at the step's end
     following = FOLLOW[i]
     wp = WP[i]
     last = LAST[i]
     if guided and following:
-        while wp < nwp - 1 and _dist(wps[w0 + wp], p) < prm[P_REACH_WP]:
+        while wp < nwp - 1 and _dist(wps[w0 + wp], pn) < prm[P_REACH_WP]:
             wp += 1
             last = k1
         look = int(prm[P_FOLLOW])
@@ -619,38 +700,56 @@ def uav_advance(
             # string-pull: aim at the farthest of the next `look` waypoints in plain
             # sight (exact test with the clearance), so the flight cuts the corners of
             # the waypoint chain where it can. Only shapes within reach of the farthest
-            # candidate can touch a segment from p to any of them.
+            # candidate can touch a segment from p to any of them: list [1] holds every
+            # shape within `reach` of CACHE[i, 1], rebuilt when it no longer covers them.
             top = min(nwp - 1, wp + look)
             far = 0.0
             for j in range(wp + 1, top + 1):
-                far = max(far, _dist(p, wps[w0 + j]))
-            local = obstacles_near_point(p, center, brad, far + clearance)
+                far = max(far, _dist(pn, wps[w0 + j]))
+            if not _dist(pn, CACHE[i, 1]) + far + clearance <= CACHE[i, 1, 3]:
+                for a in range(3):
+                    CACHE[i, 1, a] = pn[a]
+                CACHE[i, 1, 3] = far + clearance + skin
+                NCAND[i, 1] = _near_into(CAND[i, 1], pn, center, brad, CACHE[i, 1, 3])
+            local = CAND[i, 1, : NCAND[i, 1]]
             for j in range(top, wp, -1):
                 dist = _segment_min_dist_one(
-                    p, wps[w0 + j], center, half, rounding, radial, brad, local, clearance
+                    pn, wps[w0 + j], center, half, rounding, radial, brad, local, clearance
                 )
                 if dist > clearance:
                     wp = j
                     last = k1
                     break
-        attractor = wps[w0 + wp].copy()
+        for a in range(3):
+            att[a] = wps[w0 + wp, a]
         if k1 % 5 == 0:
-            all_idx = np.arange(center.shape[0])
+            # list [2]: shapes whose bounding sphere comes within margin + skin of the
+            # segment from CACHE[i, 2] to the goal; from any point within `skin` of
+            # there, the segment to the goal is within `skin` of that one
+            margin = clearance + influence
+            if _dist(pn, CACHE[i, 2]) > skin:
+                for a in range(3):
+                    CACHE[i, 2, a] = pn[a]
+                NCAND[i, 2] = _near_segment_into(CAND[i, 2], pn, goal, center, brad, margin + skin)
+            line = CAND[i, 2, : NCAND[i, 2]]
             dist = _segment_min_dist_one(
-                p, goal, center, half, rounding, radial, brad, all_idx, clearance + influence
+                pn, goal, center, half, rounding, radial, brad, line, margin
             )
-            if dist > clearance + influence:
+            if dist > margin:
                 following = False
-                attractor = goal.copy()
+                for a in range(3):
+                    att[a] = goal[a]
                 last = k1
             elif wp == nwp - 1:
                 following = False
-                attractor = goal.copy()
+                for a in range(3):
+                    att[a] = goal[a]
         elif wp == nwp - 1:
             following = False
-            attractor = goal.copy()
+            for a in range(3):
+                att[a] = goal[a]
     hs = HIST.shape[1]
-    HIST[i, k1 % hs] = _dist(attractor, p)
+    HIST[i, k1 % hs] = _dist(att, pn)
     code = FLYING
     if k1 - last >= window:
         progress = HIST[i, (k1 - window) % hs] - HIST[i, k1 % hs]
@@ -665,7 +764,7 @@ def uav_advance(
                     best = 0
                     bestd = np.inf
                     for j in range(nwp):
-                        dd = _dist(wps[w0 + j], p)
+                        dd = _dist(wps[w0 + j], pn)
                         if dd < bestd:
                             bestd = dd
                             best = j
@@ -674,25 +773,24 @@ def uav_advance(
                 # prefer the farthest waypoint in plain sight: one behind a wall pulls the
                 # UAV into that wall (a cup trap), so never aim past what it can see; the
                 # search spans escape_reach waypoints either side of the candidate
-                every = np.arange(center.shape[0])
                 reach = int(prm[P_ESCAPE])
                 top = min(nwp - 1, wp + reach)
                 bottom = max(0, wp - reach)
                 for j in range(top, bottom - 1, -1):
-                    dist = _segment_min_dist_one(
-                        p, wps[w0 + j], center, half, rounding, radial, brad, every, clearance
+                    dist = _segment_min_dist_all(
+                        pn, wps[w0 + j], center, half, rounding, radial, brad, clearance
                     )
                     if dist > clearance:
                         wp = j
                         break
-                attractor = wps[w0 + wp].copy()
+                for a in range(3):
+                    att[a] = wps[w0 + wp, a]
                 last = k1
-                HIST[i, k1 % hs] = _dist(attractor, p)
+                HIST[i, k1 % hs] = _dist(att, pn)
     FOLLOW[i] = following
     WP[i] = wp
     LAST[i] = last
-    ATT[i] = attractor
-    return code, p_new, heading
+    return code
 
 
 @njit(cache=True)
@@ -716,9 +814,11 @@ def new_uav_state(starts, goals, n_shapes, window):
     HIST = np.empty((n, window + 1))
     for i in range(n):
         HIST[i, 0] = _dist(goals[i], starts[i])
-    CACHE = np.full((n, 3), np.inf)
-    CAND = np.zeros((n, max(n_shapes, 1)), dtype=np.intp)
-    NCAND = np.zeros(n, dtype=np.intp)
+    # three shape lists per UAV (see uav_advance): reference point and radius, indices
+    CACHE = np.full((n, 3, 4), np.inf)
+    CACHE[:, :, 3] = -1.0  # no radius yet: the first query builds each list
+    CAND = np.zeros((n, 3, max(n_shapes, 1)), dtype=np.intp)
+    NCAND = np.zeros((n, 3), dtype=np.intp)
     return P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND
 
 
@@ -757,12 +857,14 @@ def rollout(
     ed = np.empty(0)
     en = np.empty((0, 3))
     extra = np.zeros(3)
+    PN = np.empty((1, 3))
+    HN = np.empty((1, 3))
     speed = prm[P_SPEED]
     status = TIMEOUT
     k = 0
     first = True
     while k < max_steps:
-        code, p_new, heading = uav_advance(
+        code = uav_advance(
             0,
             k,
             P,
@@ -790,19 +892,23 @@ def rollout(
             ed,
             en,
             extra,
+            PN,
+            HN,
             prm,
         )
         if first:
-            velocities[0] = speed * heading
+            for a in range(3):
+                velocities[0, a] = speed * HN[0, a]
             first = False
         if code in (OUT_OF_BOUNDS, COLLIDED):
             status = code
             break
         k += 1
-        velocities[k] = speed * heading
-        positions[k] = p_new
-        H[0] = heading
-        P[0] = p_new
+        for a in range(3):
+            velocities[k, a] = speed * HN[0, a]
+            positions[k, a] = PN[0, a]
+            H[0, a] = HN[0, a]
+            P[0, a] = PN[0, a]
         if code != FLYING:
             status = code
             break
@@ -999,7 +1105,7 @@ def fleet_step(
         if refresh:
             EDGES[i] = rng_edges_row(i, p, others, valid, fly, sep[S_DMAX])
         extra = interval_force(i, p, goals[i], others, valid, fly, EDGES[i], sep)
-        code, p_new, heading = uav_advance(
+        code = uav_advance(
             i,
             k,
             P,
@@ -1027,8 +1133,11 @@ def fleet_step(
             ed[:ne],
             en[:ne],
             extra,
+            p_out,
+            h_out,
             prm,
         )
+        p_new = p_out[i]
         if code in (FLYING, REACHED, STUCK):
             for m in range(nm):
                 if _dist(p, mc0[m]) - m_brad[m] > clearance + step_len + m_moved[m]:
@@ -1042,8 +1151,6 @@ def fleet_step(
                     hit_moving[i] = True
                     break
         codes[i] = code
-        p_out[i] = p_new
-        h_out[i] = heading
     return codes, p_out, h_out, hit_moving
 
 
