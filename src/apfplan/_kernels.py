@@ -24,7 +24,7 @@ def sd_grad_point(p, center, half, rounding, radial):
     return sd_grad_idx(p, center, half, rounding, radial, np.arange(center.shape[0]))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sd_grad_one(p0, p1, p2, c0, c1, c2, h0, h1, h2, rnd, radial):
     """Signed distance (m) and outward unit gradient of the point (p0, p1, p2) to the
     shape with centre ``c``, half extents ``h``, rounding ``rnd`` (radial: a vertical
@@ -379,7 +379,7 @@ def _near_segment_into(out, a, b, center, brad, margin):
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _eta(d, rho0):
     if d < 0.0:
         return 0.0
@@ -388,7 +388,7 @@ def _eta(d, rho0):
     return 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lam(d, rho0):
     if d < rho0:
         return 1.0
@@ -397,7 +397,7 @@ def _lam(d, rho0):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rep_mag(d, k_rep, radius, floor):
     de = max(d, floor)
     if de < radius:
@@ -405,19 +405,19 @@ def _rep_mag(d, k_rep, radius, floor):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dist(a, b):
     """|a - b| for 3-vectors, without allocating a temporary."""
     e0, e1, e2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
     return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _norm3(x):
     return math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _perpendicular(u0, u1, u2):
     c0, c1, c2 = u1, -u0, 0.0  # u x e_z
     if c0 * c0 + c1 * c1 + c2 * c2 < 1e-6:
@@ -426,7 +426,7 @@ def _perpendicular(u0, u1, u2):
     return c0 / n, c1 / n, c2 / n
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn):
     # scalar arithmetic, no arrays: the same operations, element by element, as
     # vehicle.heading_step; returns the new unit heading
@@ -484,6 +484,9 @@ def nearest_nodes(samples, nodes, n):
 
 
 # ---------------------------------------------------------------- one UAV, one step
+# The step and its small helpers are inlined (numba IR) into the roll-out and fleet loops:
+# a compiled call with array arguments pays reference counting on each, which at a few
+# hundred steps per plan costs more than the step's arithmetic.
 # Parameter vector layout shared by the single roll-out and the fleet step.
 P_K_ATT, P_K_REP, P_RHO0, P_FLOOR, P_SHIELD, P_SPEED, P_DT, P_TURN = 0, 1, 2, 3, 4, 5, 6, 7
 P_GOAL_TOL, P_WINDOW, P_PROGRESS, P_REACH_WP, P_IMPROVED, P_GUIDED, P_HEADING = (
@@ -503,7 +506,7 @@ N_PARAMS = 17
 FLYING, REACHED, STUCK, COLLIDED, OUT_OF_BOUNDS, TIMEOUT, NO_PREPLAN = -1, 0, 1, 2, 3, 4, 5
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def goal_in_turn_circle(p, heading, goal, attractor, dmin, influence, speed, max_turn, lo, hi):
     """True when a constant-speed UAV aiming at its goal should fly straight this step.
 
@@ -529,7 +532,7 @@ def goal_in_turn_circle(p, heading, goal, attractor, dmin, influence, speed, max
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def uav_advance(
     i,
     k,
