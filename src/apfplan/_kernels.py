@@ -298,9 +298,13 @@ def obstacles_near_point(p, center, brad, radius):
 
 @njit(cache=True)
 def _segment_min_dist_one(a, b, center, half, rounding, radial, brad, idx, margin):
-    """Exact distance from one segment to the nearest of shapes ``idx`` when it exceeds
-    ``margin``; otherwise some value <= ``margin`` (the scan stops at the first shape that
-    close: callers only ask whether the segment clears ``margin``)."""
+    """A value > ``margin`` exactly when the segment a -> b stays farther than
+    ``margin`` from every shape of ``idx`` (exact test), m.
+
+    Callers only ask whether the segment clears ``margin``: the scan stops at the first
+    shape that close, and shapes that provably stay farther (bounding sphere, bounding
+    box) are not measured, so the value is the exact distance to the nearest measured
+    shape, or ``inf``."""
     ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
     best = np.inf
@@ -312,6 +316,8 @@ def _segment_min_dist_one(a, b, center, half, rounding, radial, brad, idx, margi
         t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
         e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
         if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] > margin:
+            continue
+        if _boxes_apart(a, b, center, half, rounding, radial, j, margin):
             continue
         best = min(best, _segment_shape_exact(a, b, center, half, rounding, radial, j))
         if best <= margin:
@@ -331,10 +337,26 @@ def _segment_min_dist_all(a, b, center, half, rounding, radial, brad, margin):
         e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
         if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] > margin:
             continue
+        if _boxes_apart(a, b, center, half, rounding, radial, j, margin):
+            continue
         best = min(best, _segment_shape_exact(a, b, center, half, rounding, radial, j))
         if best <= margin:
             return best
     return best
+
+
+@njit(cache=True, inline="always")
+def _boxes_apart(a, b, center, half, rounding, radial, j, margin):
+    """True when the bounding boxes of segment a -> b and of shape ``j`` grown by its
+    rounding and ``margin`` are disjoint: then the segment is farther than ``margin``."""
+    grow = rounding[j] + margin
+    for ax in range(3):
+        h = half[j, 0] if radial[j] and ax == 1 else half[j, ax]
+        lo_s = min(a[ax], b[ax])
+        hi_s = max(a[ax], b[ax])
+        if hi_s < center[j, ax] - h - grow or lo_s > center[j, ax] + h + grow:
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -377,6 +399,34 @@ def _near_segment_into(out, a, b, center, brad, margin):
             out[n] = j
             n += 1
     return n
+
+
+@njit(cache=True)
+def _near_segment_of(out, idx, a, b, center, brad, margin):
+    """:func:`_near_segment_into` over the shapes ``idx`` only."""
+    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    n = 0
+    for jj in range(idx.shape[0]):
+        j = idx[jj]
+        ac0, ac1, ac2 = center[j, 0] - a[0], center[j, 1] - a[1], center[j, 2] - a[2]
+        t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
+        e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
+        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] <= margin:
+            out[n] = j
+            n += 1
+    return n
+
+
+@njit(cache=True, inline="always")
+def _point_segment_dist(x, a, b):
+    """Distance from point ``x`` to segment a -> b, m."""
+    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    ax0, ax1, ax2 = x[0] - a[0], x[1] - a[1], x[2] - a[2]
+    t = min(max((ax0 * ab0 + ax1 * ab1 + ax2 * ab2) / den, 0.0), 1.0)
+    e0, e1, e2 = ax0 - t * ab0, ax1 - t * ab1, ax2 - t * ab2
+    return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
 
 
 @njit(cache=True, inline="always")
@@ -574,11 +624,12 @@ def uav_advance(
     returns the code: FLYING or a final status; on REACHED ``PN[i]`` is the closest
     point of the step to the goal.
 
-    Allocation-free: scalars, views and three per-UAV shape lists kept in ``CAND[i]``
+    Allocation-free: scalars, views and per-UAV shape lists kept in ``CAND[i]``
     (``NCAND[i]`` long, built around ``CACHE[i]``): [0] the shapes within the influence
     radius plus a skin (the force), [1] those within reach of the string-pulling
-    segments, [2] those near the straight line to the goal. Each list is a superset of
-    what its query would find by brute force, so the result is the same.
+    segments and [3] the part of [1] near them, [2] those near the straight line to the
+    goal. Each list is a superset of what its query would find by brute force, so the
+    result is the same.
     """
     k_att, k_rep, rho0, floor = prm[P_K_ATT], prm[P_K_REP], prm[P_RHO0], prm[P_FLOOR]
     speed, dt, max_turn = prm[P_SPEED], prm[P_DT], prm[P_TURN]
@@ -714,7 +765,17 @@ def uav_advance(
                     CACHE[i, 1, a] = pn[a]
                 CACHE[i, 1, 3] = far + clearance + skin
                 NCAND[i, 1] = _near_into(CAND[i, 1], pn, center, brad, CACHE[i, 1, 3])
-            local = CAND[i, 1, : NCAND[i, 1]]
+            # every segment p -> wps[j] lies within `bend` of the segment p -> wps[top]
+            # (distance to a segment is convex along a segment), so list [3] keeps only
+            # the shapes of [1] near that one: the candidates the checks can meet
+            bend = 0.0
+            for j in range(wp + 1, top):
+                bend = max(bend, _point_segment_dist(wps[w0 + j], pn, wps[w0 + top]))
+            NCAND[i, 3] = _near_segment_of(
+                CAND[i, 3], CAND[i, 1, : NCAND[i, 1]], pn, wps[w0 + top], center, brad,
+                clearance + bend,
+            )  # fmt: skip
+            local = CAND[i, 3, : NCAND[i, 3]]
             for j in range(top, wp, -1):
                 dist = _segment_min_dist_one(
                     pn, wps[w0 + j], center, half, rounding, radial, brad, local, clearance
@@ -817,11 +878,11 @@ def new_uav_state(starts, goals, n_shapes, window):
     HIST = np.empty((n, window + 1))
     for i in range(n):
         HIST[i, 0] = _dist(goals[i], starts[i])
-    # three shape lists per UAV (see uav_advance): reference point and radius, indices
+    # shape lists per UAV (see uav_advance): reference point and radius, indices
     CACHE = np.full((n, 3, 4), np.inf)
     CACHE[:, :, 3] = -1.0  # no radius yet: the first query builds each list
-    CAND = np.zeros((n, 3, max(n_shapes, 1)), dtype=np.intp)
-    NCAND = np.zeros((n, 3), dtype=np.intp)
+    CAND = np.zeros((n, 4, max(n_shapes, 1)), dtype=np.intp)
+    NCAND = np.zeros((n, 4), dtype=np.intp)
     return P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND
 
 
