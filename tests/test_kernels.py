@@ -50,3 +50,58 @@ def test_compiled_rollout_matches_numpy(name: str, planner: str) -> None:
     assert s1 == s2
     assert p1.shape == p2.shape
     assert np.allclose(p1, p2, atol=1e-9) and np.allclose(v1, v2, atol=1e-9)
+
+
+@given(
+    st.lists(obstacles(), min_size=1, max_size=6),
+    st.integers(0, 2**31),
+    st.floats(0.0, 1.0),
+)
+def test_step_segment_test_gives_the_exact_verdict(
+    obs: list[Obstacle], seed: int, margin: float
+) -> None:
+    """The roll-out's segment test (bounding-sphere and bounding-box skips, early exit)
+    clears ``margin`` exactly when the exact distance to every shape exceeds it."""
+    from apfplan import _kernels as K
+
+    shapes = pack(obs)
+    brad = shapes.bounding_radius
+    rng = np.random.default_rng(seed)
+    every = np.arange(len(shapes))
+    for _ in range(10):
+        a, b = rng.uniform(-3, 3, 3), rng.uniform(-3, 3, 3)
+        exact = NP.segment_distance_pairs(
+            np.broadcast_to(a, (len(shapes), 3)), np.broadcast_to(b, (len(shapes), 3)), shapes
+        ).min()
+        if abs(exact - margin) < 1e-9:
+            continue  # a tie within rounding: either verdict is right
+        args = (a, b, shapes.center, shapes.half, shapes.rounding, shapes.radial, brad)
+        assert (K._segment_min_dist_one(*args, every, margin) > margin) == (exact > margin)
+        assert (K._segment_min_dist_all(*args, margin) > margin) == (exact > margin)
+
+
+@given(st.lists(obstacles(), min_size=1, max_size=8), st.integers(0, 2**31))
+def test_segment_shape_lists_are_supersets(obs: list[Obstacle], seed: int) -> None:
+    """The lists the roll-out keeps for its goal-line and string-pull tests hold every
+    shape the brute-force prefilter would keep for any segment they are used for."""
+    from apfplan import _kernels as K
+
+    shapes = pack(obs)
+    c, brad = shapes.center, shapes.bounding_radius
+    rng = np.random.default_rng(seed)
+    q, goal = rng.uniform(-3, 3, 3), rng.uniform(-3, 3, 3)
+    margin, skin = 0.2, 0.5
+    out = np.zeros(len(shapes), dtype=np.intp)
+    kept = set(out[: K._near_segment_into(out, q, goal, c, brad, margin + skin)])
+    step = rng.normal(size=3)
+    p = q + rng.uniform(0, skin) * step / np.linalg.norm(step)  # within skin of q
+    needed = set(out[: K._near_segment_into(out, p, goal, c, brad, margin)])
+    assert needed <= kept
+    # the string-pull's bend bound: segments p -> w_j lie within `bend` of p -> w_top
+    wps = rng.uniform(-3, 3, (4, 3))
+    bend = max(K._point_segment_dist(w, p, wps[-1]) for w in wps[:-1])
+    sub = set(
+        out[: K._near_segment_of(out, np.arange(len(shapes)), p, wps[-1], c, brad, margin + bend)]
+    )
+    for w in wps:
+        assert set(out[: K._near_segment_into(out, p, w, c, brad, margin)]) <= sub

@@ -348,13 +348,14 @@ def _segment_min_dist_all(a, b, center, half, rounding, radial, brad, margin):
 @njit(cache=True, inline="always")
 def _boxes_apart(a, b, center, half, rounding, radial, j, margin):
     """True when the bounding boxes of segment a -> b and of shape ``j`` grown by its
-    rounding and ``margin`` are disjoint: then the segment is farther than ``margin``."""
-    grow = rounding[j] + margin
+    rounding and ``margin`` are disjoint: then the segment is farther than ``margin``.
+    The box is padded by 1e-9 of its coordinates' size, so rounding in this test never
+    skips a shape the exact test would find within ``margin``."""
     for ax in range(3):
         h = half[j, 0] if radial[j] and ax == 1 else half[j, ax]
-        lo_s = min(a[ax], b[ax])
-        hi_s = max(a[ax], b[ax])
-        if hi_s < center[j, ax] - h - grow or lo_s > center[j, ax] + h + grow:
+        c = center[j, ax]
+        grow = rounding[j] + margin + 1e-9 * (1.0 + abs(c) + h + margin)
+        if max(a[ax], b[ax]) < c - h - grow or min(a[ax], b[ax]) > c + h + grow:
             return True
     return False
 
