@@ -95,7 +95,9 @@ def test_rrt_connect_edges_free_and_path_certified(obs: list[Obstacle], seed: in
     assert np.array_equal(r.path[0], START) and np.array_equal(r.path[-1], GOAL)
 
 
-@pytest.mark.parametrize("name", ["paper", "trap", "urban", "bug-trap", "floors"])
+@pytest.mark.parametrize(
+    "name", ["paper", "trap", "urban", "bug-trap", "floors", "forest-150", "voxel", "city"]
+)
 def test_rrt_connect_compiled_and_python_grow_the_same_trees(
     name: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -108,7 +110,46 @@ def test_rrt_connect_compiled_and_python_grow_the_same_trees(
     assert compiled.iterations == python.iterations
     assert np.array_equal(compiled.nodes, python.nodes)
     assert np.array_equal(compiled.parents, python.parents)
+    assert np.array_equal(compiled.raw_path, python.raw_path)
     assert np.allclose(compiled.path, python.path, atol=1e-12)
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
+def test_compiled_segment_distances_are_the_kernels_bits() -> None:
+    # _rrt_kernels keeps allocation-free copies of the exact segment distances
+    from apfplan import _kernels as K
+    from apfplan import _rrt_kernels as RK
+
+    rng = np.random.default_rng(0)
+    work = np.empty(16)
+    for _ in range(3000):
+        a, b, c = rng.uniform(-3, 3, (3, 3))
+        if rng.random() < 0.3:  # axis-parallel or degenerate segments, flat boxes
+            b[rng.integers(3)] = a[rng.integers(3)]
+        h = rng.uniform(0, 2, 3) * (rng.random(3) < 0.9)
+        assert RK._box_sq(a, b, c, h, work) == K._box_sqdist(a, b, c, h)
+        assert RK._cylinder_sq(a, b, c, h[0], h[2], work) == K._cylinder_sqdist(a, b, c, h[0], h[2])
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
+@pytest.mark.parametrize("name", ["paper", "forest-150", "urban", "voxel", "city"])
+def test_compiled_edge_test_on_the_grid_agrees_with_the_world(name: str) -> None:
+    from apfplan import _rrt_kernels as RK
+    from apfplan.rrt import _packed
+
+    w = SETS[name](0)[0].world
+    packed = _packed(w)
+    rng = np.random.default_rng(1)
+    lo, hi = w.bounds.lo, w.bounds.hi
+    pad = 0.05 * (hi - lo)
+    a = rng.uniform(lo - pad, hi + pad, (600, 3))  # some start outside the bounds
+    scale = rng.choice([0.02, 0.2, 1.0], size=(600, 1))
+    b = np.clip(a + scale * rng.uniform(lo - hi, hi - lo, (600, 3)), lo, hi)
+    mark, work = RK.scratch(len(w.shapes))
+    got = [RK._edge_free(a[k], b[k], *packed, mark, work) for k in range(len(a))]
+    # the end is in the bounds; the kernel leaves the start to its callers
+    assert got == (w.segment_distances(a, b) > w.clearance).tolist()
+    assert 0 < sum(got) < len(got)
 
 
 def test_rrt_connect_takes_the_straight_line_when_it_is_free_and_fails_as_a_status() -> None:

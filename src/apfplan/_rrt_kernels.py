@@ -4,29 +4,315 @@ Private: called by :mod:`apfplan.rrt`, which holds the pure-Python reference of 
 same steps (``APFPLAN_BACKEND=numpy``); ``tests/test_rrt.py`` checks the two agree.
 Edges are tested exactly: every shape whose bounding sphere comes within the clearance
 of the segment is measured with the exact segment distance (``_kernels``).
+
+A world is packed once (``rrt._packed``, with :func:`build_grid`) into
+
+* ``geo`` (M, 9): per shape its centre (0-2), half extents (3-5), rounding (6),
+  bounding radius (7) and radial flag (8, 1.0 for vertical cylinders), m;
+* ``fpar``: bounds ``lo`` (0-2) and ``hi`` (3-5), clearance (6), grid cell size per
+  axis (7-9) and the grid's safety pad (10), m;
+* ``ipar``: grid cells per axis (0-2);
+* ``cstart`` / ``citems``: the shapes registered in each grid cell (CSR layout).
+
+The grid only narrows which shapes an edge test looks at: each shape is registered in
+every cell its bounding sphere, inflated by the clearance (plus a pad far above
+rounding error), overlaps, and an edge visits every cell along it, so each shape the
+bounding-sphere test would pass is examined, with the same arithmetic as a scan over
+all shapes. An edge is free when every examined shape is farther than the clearance, a
+verdict that does not depend on the order of examination: results are the same bits.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
-from apfplan._kernels import _segment_min_dist_one
+from apfplan._kernels import _EPS, _quad_min, _rim_min, _sort_small
 
-# grow() outcome codes
+# _grow() outcome codes
 CONTINUE, CONNECTED, FULL = 0, 1, 2
+# connect() outcome codes
+NEED, FOUND, FAILED = 0, 1, 2
+# connect() state slots
+S_STAGE, S_N0, S_N1, S_TURN, S_LINK0, S_LINK1, S_DRAWN, S_MAX, S_SHORTCUT, S_REFINE = range(10)
+STATE_SIZE = 10
 
 
 @njit(cache=True)
-def edge_free(a, b, center, half, rounding, radial, brad, every, clearance, lo, hi):
-    """True when segment a -> b stays in the bounds (``a`` is inside) and farther than
-    ``clearance`` from every shape (exact)."""
+def _cell(x, lo, h, n):
+    """Grid cell (0 .. n-1, clamped) of coordinate ``x``; monotone in ``x``."""
+    v = (x - lo) / h
+    if v >= n:
+        return n - 1
+    if v > 0.0:
+        return int(v)
+    return 0
+
+
+@njit(cache=True)
+def build_grid(geo, lo, hi, cell, dims, clearance, pad):
+    """Register each shape in the cells (``cell`` (3,) m wide, ``dims`` (3,) per axis,
+    from ``lo``) that its bounding sphere, inflated by ``clearance`` + ``pad`` (m),
+    overlaps.
+
+    Returns ``(cstart, citems)``: the shapes of cell ``(ix * ny + iy) * nz + iz`` are
+    ``citems[cstart[c] : cstart[c + 1]]``, in increasing order. Shapes that cannot come
+    within the clearance of a point in the bounds ``lo``, ``hi`` are left out.
+    """
+    m = geo.shape[0]
+    nx, ny, nz = dims[0], dims[1], dims[2]
+    box = np.empty((m, 6), dtype=np.int64)
+    use = np.zeros(m, dtype=np.bool_)
+    cstart = np.zeros(nx * ny * nz + 1, dtype=np.int64)
+    for j in range(m):
+        r = geo[j, 7] + clearance + pad
+        use[j] = True
+        for k in range(3):
+            c = geo[j, k]
+            if not (r < np.inf and abs(c) < np.inf):
+                box[j, 2 * k] = 0
+                box[j, 2 * k + 1] = dims[k] - 1
+                continue
+            if c + r < lo[k] - pad or c - r > hi[k] + pad:
+                use[j] = False
+            box[j, 2 * k] = _cell(c - r, lo[k], cell[k], dims[k])
+            box[j, 2 * k + 1] = _cell(c + r, lo[k], cell[k], dims[k])
+        if use[j]:
+            for ix in range(box[j, 0], box[j, 1] + 1):
+                for iy in range(box[j, 2], box[j, 3] + 1):
+                    for iz in range(box[j, 4], box[j, 5] + 1):
+                        cstart[(ix * ny + iy) * nz + iz + 1] += 1
+    for c in range(nx * ny * nz):
+        cstart[c + 1] += cstart[c]
+    citems = np.empty(cstart[-1], dtype=np.int64)
+    fill = cstart[:-1].copy()
+    for j in range(m):
+        if use[j]:
+            for ix in range(box[j, 0], box[j, 1] + 1):
+                for iy in range(box[j, 2], box[j, 3] + 1):
+                    for iz in range(box[j, 4], box[j, 5] + 1):
+                        c = (ix * ny + iy) * nz + iz
+                        citems[fill[c]] = j
+                        fill[c] += 1
+    return cstart, citems
+
+
+# ---------------------------------------------------------------- exact segment distances
+# Allocation-free copies of ``_kernels._box_sqdist`` and ``_kernels._cylinder_sqdist``:
+# the same operations in the same order (so the same bits, which tests/test_rrt.py
+# checks), with the scratch arrays passed in (``work``: 16 floats) instead of allocated
+# per call, which took a third of their time.
+
+
+@njit(cache=True)
+def _box_sq(a, b, c, h, work):
+    """Squared distance from segment a->b to the un-rounded box (c, h)."""
+    ts = work[0:8]
+    u0 = work[8:11]
+    du = work[11:14]
     for j in range(3):
-        if b[j] < lo[j] or b[j] > hi[j]:
+        u0[j] = a[j] - c[j]
+        du[j] = b[j] - a[j]
+    n = 0
+    ts[n] = 0.0
+    n += 1
+    ts[n] = 1.0
+    n += 1
+    for j in range(3):
+        if abs(du[j]) > _EPS:
+            for sgn in (1.0, -1.0):
+                t = (sgn * h[j] - u0[j]) / du[j]
+                ts[n] = min(max(t, 0.0), 1.0)
+                n += 1
+    _sort_small(ts, n)
+    best = np.inf
+    for m in range(n - 1):
+        t0, t1 = ts[m], ts[m + 1]
+        tm = 0.5 * (t0 + t1)
+        qa = qb = qc = 0.0
+        for j in range(3):
+            um = u0[j] + tm * du[j]
+            if um > h[j]:
+                side = 1.0
+            elif um < -h[j]:
+                side = -1.0
+            else:
+                continue
+            lin = side * du[j]
+            cst = side * u0[j] - h[j]
+            qa += lin * lin
+            qb += 2.0 * lin * cst
+            qc += cst * cst
+        best = min(best, _quad_min(qa, qb, qc, t0, t1))
+        if best <= 0.0:
+            return 0.0
+    return best
+
+
+@njit(cache=True)
+def _cylinder_sq(a, b, c, radius, hz, work):
+    """Squared distance from segment a->b to the vertical cylinder (c, radius, hz)."""
+    px, py = a[0] - c[0], a[1] - c[1]
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    z0 = a[2] - c[2]
+    dz = b[2] - a[2]
+    qa = dx * dx + dy * dy
+    qb = 2.0 * (px * dx + py * dy)
+    qc = px * px + py * py
+    ts = work[0:6]
+    n = 0
+    ts[n] = 0.0
+    n += 1
+    ts[n] = 1.0
+    n += 1
+    if abs(dz) > _EPS:
+        for zc in (hz, -hz):
+            ts[n] = min(max((zc - z0) / dz, 0.0), 1.0)
+            n += 1
+    disc = qb * qb - 4.0 * qa * (qc - radius * radius)
+    if qa > _EPS and disc >= 0.0:
+        sq = math.sqrt(disc)
+        for sgn in (-1.0, 1.0):
+            ts[n] = min(max((-qb + sgn * sq) / (2.0 * qa), 0.0), 1.0)
+            n += 1
+    _sort_small(ts, n)
+    r2 = radius * radius
+    best = np.inf
+    for m in range(n - 1):
+        t0, t1 = ts[m], ts[m + 1]
+        tm = 0.5 * (t0 + t1)
+        rho2 = qa * tm * tm + qb * tm + qc
+        zm = z0 + dz * tm
+        in_disk = rho2 <= r2
+        if -hz <= zm <= hz:
+            if in_disk:
+                return 0.0
+            val = math.sqrt(max(_quad_min(qa, qb, qc, t0, t1), 0.0)) - radius
+            val = val * val
+        else:
+            cap = hz if zm > hz else -hz
+            if in_disk:
+                w0 = z0 + dz * t0 - cap
+                w1 = z0 + dz * t1 - cap
+                val = min(w0 * w0, w1 * w1)
+            else:
+                val = _rim_min(qa, qb, qc, radius, z0 - cap, dz, t0, t1)
+        best = min(best, val)
+    return best
+
+
+@njit(cache=True)
+def _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin):
+    """True when the bounding sphere of shape ``j`` comes within ``margin`` of the
+    segment from ``a`` along ``ab`` (``den`` = |ab|^2): the prefilter of
+    ``_kernels._segment_min_dist_one``, the same operations."""
+    ac0, ac1, ac2 = geo[j, 0] - a0, geo[j, 1] - a1, geo[j, 2] - a2
+    t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
+    e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
+    return not math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - geo[j, 7] > margin
+
+
+@njit(cache=True)
+def _exact_clear(a, b, geo, j, margin, work):
+    """True when shape ``j`` is farther than ``margin`` from segment a -> b (exact)."""
+    if geo[j, 8] != 0.0:
+        sq = _cylinder_sq(a, b, geo[j, 0:3], geo[j, 3], geo[j, 5], work)
+    else:
+        sq = _box_sq(a, b, geo[j, 0:3], geo[j, 3:6], work)
+    return max(math.sqrt(max(sq, 0.0)) - geo[j, 6], 0.0) > margin
+
+
+@njit(cache=True)
+def scratch(m):
+    """Scratch of the edge tests on ``m`` shapes: ``mark`` (m + 2,) int (per shape the
+    last edge that examined it, then the edge counter and the last blocking shape) and
+    ``work`` (16,) float."""
+    mark = np.zeros(m + 2, dtype=np.int64)
+    mark[m + 1] = -1
+    return mark, np.empty(16)
+
+
+@njit(cache=True)
+def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
+    """True when segment a -> b stays in the bounds (``a`` is inside) and farther than
+    the clearance from every shape (exact); ``mark``, ``work``: :func:`scratch`.
+
+    The shape that blocked the previous edge is examined first (edges tested one after
+    the other tend to hit the same obstacle), then the shapes in the grid cells along
+    the edge, each once (every shape, when ``a`` is not in the bounds)."""
+    for k in range(3):
+        if b[k] < fpar[k] or b[k] > fpar[3 + k]:
             return False
-    return _segment_min_dist_one(a, b, center, half, rounding, radial, brad, every, clearance) > (
-        clearance
-    )
+    margin = fpar[6]
+    a0, a1, a2 = a[0], a[1], a[2]
+    ab0, ab1, ab2 = b[0] - a0, b[1] - a1, b[2] - a2
+    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    m = geo.shape[0]
+    mark[m] += 1
+    s = mark[m]
+    last = mark[m + 1]
+    if last >= 0:
+        mark[last] = s
+        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, last, margin) and not _exact_clear(
+            a, b, geo, last, margin, work
+        ):
+            return False
+    nx, ny, nz = ipar[0], ipar[1], ipar[2]
+    hx, hy, hz = fpar[7], fpar[8], fpar[9]
+    span = max(abs(ab0) / hx, max(abs(ab1) / hy, abs(ab2) / hz))
+    inside = True
+    for k in range(3):
+        if a[k] < fpar[k] or a[k] > fpar[3 + k]:
+            inside = False
+    if not (inside and span <= nx + ny + nz):
+        # a segment not in the bounds (or not finite): the grid may miss shapes
+        for j in range(m):
+            if (
+                j != last
+                and _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin)
+                and not _exact_clear(a, b, geo, j, margin, work)
+            ):
+                mark[m + 1] = j
+                return False
+        return True
+    # pieces short enough to span at most two cells per axis; the cells overlapping each
+    # piece's box (padded) hold every shape whose inflated sphere the piece touches
+    pad = fpar[10]
+    pieces = 1 + int(span)
+    p0, p1, p2 = a0, a1, a2
+    for p in range(pieces):
+        t = (p + 1) / pieces
+        q0, q1, q2 = a0 + t * ab0, a1 + t * ab1, a2 + t * ab2
+        x0 = _cell(min(p0, q0) - pad, fpar[0], hx, nx)
+        x1 = _cell(max(p0, q0) + pad, fpar[0], hx, nx)
+        y0 = _cell(min(p1, q1) - pad, fpar[1], hy, ny)
+        y1 = _cell(max(p1, q1) + pad, fpar[1], hy, ny)
+        z0 = _cell(min(p2, q2) - pad, fpar[2], hz, nz)
+        z1 = _cell(max(p2, q2) + pad, fpar[2], hz, nz)
+        for ix in range(x0, x1 + 1):
+            for iy in range(y0, y1 + 1):
+                c0 = (ix * ny + iy) * nz
+                for q in range(cstart[c0 + z0], cstart[c0 + z1 + 1]):
+                    j = citems[q]
+                    if mark[j] == s:
+                        continue
+                    mark[j] = s
+                    if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and not (
+                        _exact_clear(a, b, geo, j, margin, work)
+                    ):
+                        mark[m + 1] = j
+                        return False
+        p0, p1, p2 = q0, q1, q2
+    return True
+
+
+@njit(cache=True)
+def edge_free(a, b, geo, fpar, ipar, cstart, citems):
+    """:func:`_edge_free` with its own scratch (one call, one edge)."""
+    mark, work = scratch(geo.shape[0])
+    return _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work)
 
 
 @njit(cache=True)
@@ -45,95 +331,72 @@ def _nearest(nodes, n, q):
 
 
 @njit(cache=True)
-def _steer(a, q, step):
-    d = q - a
-    dist = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+def _steer(a, q, step, out):
+    """Write into ``out`` the point one ``step`` from ``a`` towards ``q`` (``q`` itself
+    if closer); True when that is ``q``."""
+    d0, d1, d2 = q[0] - a[0], q[1] - a[1], q[2] - a[2]
+    dist = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     if dist <= step:
-        return q.copy(), True
-    return a + d * (step / dist), False
+        out[0], out[1], out[2] = q[0], q[1], q[2]
+        return True
+    f = step / dist
+    out[0], out[1], out[2] = a[0] + d0 * f, a[1] + d1 * f, a[2] + d2 * f
+    return False
 
 
 @njit(cache=True)
-def grow(
-    samples,
-    nodes,
-    parents,
-    counts,
-    link,
-    step,
-    center,
-    half,
-    rounding,
-    radial,
-    brad,
-    clearance,
-    lo,
-    hi,
-):
+def _grow(samples, nodes, parents, state, step, geo, fpar, ipar, cstart, citems, mark, work):
     """Process ``samples`` (S, 3) with RRT-Connect; the trees persist across calls.
 
     ``nodes`` (2, C, 3) / ``parents`` (2, C) hold tree 0 (rooted at the start) and tree 1
-    (rooted at the goal), ``counts`` (3,) their sizes and the tree to extend next. Per
-    sample: EXTEND that tree one ``step`` towards the sample; if the edge is free, CONNECT
-    the other tree towards the new node in steps until blocked or joined; then swap.
-    Returns ``(code, used)``: code CONNECTED (``link`` = [node in tree 0, node in tree
-    1] that meet), FULL (node arrays exhausted) or CONTINUE; ``used`` samples consumed.
+    (rooted at the goal); ``state`` their sizes (``S_N0``, ``S_N1``) and the tree to
+    extend next (``S_TURN``). Per sample: EXTEND that tree one ``step`` towards the
+    sample; if the edge is free, CONNECT the other tree towards the new node in steps
+    until blocked or joined; then swap. Returns ``(code, used)``: code CONNECTED
+    (``state[S_LINK0]``, ``state[S_LINK1]``: the nodes of trees 0 and 1 that meet), FULL
+    (node arrays exhausted) or CONTINUE; ``used`` samples consumed.
     """
-    every = np.arange(center.shape[0])
     cap = nodes.shape[1]
+    new = np.empty(3)
+    nxt = np.empty(3)
     for s in range(samples.shape[0]):
-        a = counts[2]
+        a = state[S_TURN]
         b = 1 - a
         q = samples[s]
-        na = counts[a]
+        na = state[S_N0 + a]
         near = _nearest(nodes[a], na, q)
-        new, _ = _steer(nodes[a, near], q, step)
-        if edge_free(
-            nodes[a, near], new, center, half, rounding, radial, brad, every, clearance, lo, hi
-        ):
+        _steer(nodes[a, near], q, step, new)
+        if _edge_free(nodes[a, near], new, geo, fpar, ipar, cstart, citems, mark, work):
             if na >= cap:
                 return FULL, s + 1
             nodes[a, na] = new
             parents[a, na] = near
-            counts[a] = na + 1
-            cur = _nearest(nodes[b], counts[b], new)
+            state[S_N0 + a] = na + 1
+            cur = _nearest(nodes[b], state[S_N0 + b], new)
             while True:
-                nxt, arrived = _steer(nodes[b, cur], new, step)
-                if not edge_free(
-                    nodes[b, cur],
-                    nxt,
-                    center,
-                    half,
-                    rounding,
-                    radial,
-                    brad,
-                    every,
-                    clearance,
-                    lo,
-                    hi,
-                ):
+                arrived = _steer(nodes[b, cur], new, step, nxt)
+                if not _edge_free(nodes[b, cur], nxt, geo, fpar, ipar, cstart, citems, mark, work):
                     break
-                nb = counts[b]
+                nb = state[S_N0 + b]
                 if nb >= cap:
                     return FULL, s + 1
                 nodes[b, nb] = nxt
                 parents[b, nb] = cur
-                counts[b] = nb + 1
+                state[S_N0 + b] = nb + 1
                 cur = nb
                 if arrived:
-                    link[a] = na
-                    link[b] = nb
-                    counts[2] = b
+                    state[S_LINK0 + a] = na
+                    state[S_LINK0 + b] = nb
+                    state[S_TURN] = b
                     return CONNECTED, s + 1
-        counts[2] = b
+        state[S_TURN] = b
     return CONTINUE, samples.shape[0]
 
 
 @njit(cache=True)
-def greedy_shortcut(p, center, half, rounding, radial, brad, clearance, lo, hi):
+def _greedy_shortcut(p, geo, fpar, ipar, cstart, citems, mark, work):
     """Indices kept by the greedy shortcut: from each kept vertex, the farthest later
     vertex it sees with a free edge (the next one always: an edge of the path)."""
-    every = np.arange(center.shape[0])
     n = p.shape[0]
     keep = np.empty(n, dtype=np.intp)
     keep[0] = 0
@@ -142,9 +405,7 @@ def greedy_shortcut(p, center, half, rounding, radial, brad, clearance, lo, hi):
     while i < n - 1:
         j = n - 1
         while j > i + 1:
-            if edge_free(
-                p[i], p[j], center, half, rounding, radial, brad, every, clearance, lo, hi
-            ):
+            if _edge_free(p[i], p[j], geo, fpar, ipar, cstart, citems, mark, work):
                 break
             j -= 1
         keep[k] = j
@@ -185,15 +446,13 @@ def densify(p, spacing):
 
 
 @njit(cache=True)
-def shortcut(p, refine, spacing, center, half, rounding, radial, brad, clearance, lo, hi):
-    """Greedy shortcut, then up to ``refine`` densify-and-shortcut rounds (the compiled
-    twin of ``rrt.shortcut_path``)."""
-    q = p[greedy_shortcut(p, center, half, rounding, radial, brad, clearance, lo, hi)]
+def _shortcut(p, refine, spacing, geo, fpar, ipar, cstart, citems, mark, work):
+    q = p[_greedy_shortcut(p, geo, fpar, ipar, cstart, citems, mark, work)]
     for _ in range(refine):
         if q.shape[0] <= 2 or not spacing > 0:
             break
         dense = densify(q, spacing)
-        r = dense[greedy_shortcut(dense, center, half, rounding, radial, brad, clearance, lo, hi)]
+        r = dense[_greedy_shortcut(dense, geo, fpar, ipar, cstart, citems, mark, work)]
         lr, lq = _length(r), _length(q)
         if lr > (1.0 - 1e-3) * lq:
             if lr < lq:
@@ -201,6 +460,14 @@ def shortcut(p, refine, spacing, center, half, rounding, radial, brad, clearance
             break
         q = r
     return q
+
+
+@njit(cache=True)
+def shortcut(p, refine, spacing, geo, fpar, ipar, cstart, citems):
+    """Greedy shortcut, then up to ``refine`` densify-and-shortcut rounds (the compiled
+    twin of ``rrt.shortcut_path``)."""
+    mark, work = scratch(geo.shape[0])
+    return _shortcut(p, refine, spacing, geo, fpar, ipar, cstart, citems, mark, work)
 
 
 @njit(cache=True)
@@ -219,3 +486,107 @@ def cut_waypoints(p, spacing):
         out[: s.shape[0], k] = np.interp(s, cum, p[:, k])
     out[s.shape[0]] = p[n - 1]
     return out
+
+
+@njit(cache=True)
+def _trees(nodes, parents, state):
+    """Both trees as one node list: tree 1's indices shifted after tree 0's."""
+    n0, n1 = state[S_N0], state[S_N1]
+    out = np.empty((n0 + n1, 3))
+    par = np.empty(n0 + n1, dtype=np.intp)
+    for i in range(n0):
+        out[i] = nodes[0, i]
+        par[i] = parents[0, i]
+    for i in range(n1):
+        out[n0 + i] = nodes[1, i]
+        par[n0 + i] = parents[1, i] + n0 if parents[1, i] >= 0 else -1
+    return out, par
+
+
+@njit(cache=True)
+def straight_free(p0, pg, geo, fpar, ipar, cstart, citems):
+    """True when ``p0`` is in the bounds and the segment ``p0 -> pg`` is free."""
+    for k in range(3):
+        if p0[k] < fpar[k] or p0[k] > fpar[3 + k]:
+            return False
+    return edge_free(p0, pg, geo, fpar, ipar, cstart, citems)
+
+
+@njit(cache=True)
+def straight_result(p0, pg, spacing):
+    """Tree nodes and parents, raw path, path and waypoints of the straight pre-plan."""
+    straight = np.empty((2, 3))
+    straight[0] = p0
+    straight[1] = pg
+    par = np.empty(2, dtype=np.intp)
+    par[0], par[1] = -1, 0
+    return straight.copy(), par, straight, straight.copy(), cut_waypoints(straight, spacing)
+
+
+@njit(cache=True)
+def connect(u, p0, pg, nodes, parents, state, step, spacing, geo, fpar, ipar, cstart, citems):
+    """The compiled RRT-Connect pre-plan (after the straight test), fed with samples by
+    the caller, one call per chunk.
+
+    The first call (``state[S_STAGE]`` 0) roots the trees at ``p0`` and ``pg`` (m).
+    Each call scales its ``u`` (S, 3) uniform [0, 1) draws into the bounds and grows the
+    trees (:func:`_grow`); on connection the path is backtracked, shortcut
+    (``state[S_SHORTCUT]``, ``state[S_REFINE]`` rounds with ``step`` as their spacing)
+    and cut into waypoints every ``spacing`` (m). Returns ``(code, tree nodes, tree
+    parents, raw path, path, waypoints)``: code NEED (call again with more samples; the
+    arrays are empty), FOUND or FAILED (``state[S_DRAWN]`` reached ``state[S_MAX]`` or
+    the trees filled up).
+    """
+    empty = np.empty((0, 3))
+    mark, work = scratch(geo.shape[0])
+    if state[S_STAGE] == 0:
+        state[S_STAGE] = 1
+        nodes[0, 0] = p0
+        nodes[1, 0] = pg
+        parents[0, 0] = -1
+        parents[1, 0] = -1
+        state[S_N0], state[S_N1], state[S_TURN] = 1, 1, 0
+    samples = np.empty(u.shape)
+    for i in range(u.shape[0]):
+        for k in range(3):
+            # as Generator.uniform(lo, hi) computes it from the same draws
+            samples[i, k] = fpar[k] + (fpar[3 + k] - fpar[k]) * u[i, k]
+    code, used = _grow(
+        samples, nodes, parents, state, step, geo, fpar, ipar, cstart, citems, mark, work
+    )
+    state[S_DRAWN] += used
+    if code == CONTINUE and state[S_DRAWN] < state[S_MAX]:
+        return NEED, empty, np.empty(0, dtype=np.intp), empty, empty, empty
+    tn, tp = _trees(nodes, parents, state)
+    if code != CONNECTED:
+        return FAILED, tn, tp, empty, empty, empty
+    # tree 0 runs start -> meeting node, tree 1 meeting node -> goal; the node is in both
+    c0 = 0
+    i = state[S_LINK0]
+    while i >= 0:
+        c0 += 1
+        i = parents[0, i]
+    c1 = 0
+    i = state[S_LINK1]
+    while i >= 0:
+        c1 += 1
+        i = parents[1, i]
+    raw = np.empty((c0 + c1 - 1, 3))
+    i = state[S_LINK0]
+    for k in range(c0 - 1, -1, -1):
+        raw[k] = nodes[0, i]
+        i = parents[0, i]
+    i = parents[1, state[S_LINK1]]
+    for k in range(c0, c0 + c1 - 1):
+        raw[k] = nodes[1, i]
+        i = parents[1, i]
+    path = raw
+    if state[S_SHORTCUT] != 0:
+        if raw.shape[0] > 2:
+            path = _shortcut(
+                raw, state[S_REFINE], step, geo, fpar, ipar, cstart, citems, mark, work
+            )
+        else:
+            path = raw.copy()
+    wps = cut_waypoints(path, spacing) if path.shape[0] >= 2 else path.copy()
+    return FOUND, tn, tp, raw, path, wps

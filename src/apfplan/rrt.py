@@ -21,6 +21,8 @@ over the nodes added since) on large ones. Failure is a result, not an exception
 from __future__ import annotations
 
 import itertools
+import weakref
+from typing import TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -189,7 +191,9 @@ def rrt_connect(
     p0 = np.asarray(start, dtype=np.float64).reshape(3)
     pg = np.asarray(goal, dtype=np.float64).reshape(3)
     spacing = spacing if spacing is not None else step
-    if _straight_free(world, p0, pg):
+    if backend.NAME == "numba":
+        return _connect_compiled(world, p0, pg, rng, step, max_iter, spacing, shortcut, refine)
+    if world.segments_free(p0, pg)[0]:
         straight = np.vstack([p0, pg])
         nodes = straight.copy()
         return RRTResult(
@@ -204,11 +208,10 @@ def rrt_connect(
     parents[:, 0] = -1
     counts = np.array([1, 1, 0], dtype=np.intp)
     link = np.full(2, -1, dtype=np.intp)
-    grow = _grow_compiled if backend.NAME == "numba" else _grow_python
     drawn, code = 0, 0
     while drawn < max_iter:
         samples = rng.uniform(lo, hi, size=(min(_CHUNK, max_iter - drawn), 3))
-        code, used = grow(world, samples, nodes, parents, counts, link, step)
+        code, used = _grow_python(world, samples, nodes, parents, counts, link, step)
         drawn += used
         if code != 0:
             break
@@ -234,51 +237,103 @@ def rrt_connect(
     return RRTResult(True, tree_nodes, tree_parents, raw, path, wps, drawn)
 
 
-def _straight_free(world: World, a: FloatArray, b: FloatArray) -> bool:
-    """The exact free test of one segment, without numpy's per-call overhead."""
-    if backend.NAME != "numba":
-        return bool(world.segments_free(a, b)[0])
+#: packed obstacles and edge-test grid of a world (see ``_rrt_kernels``): geo, fpar,
+#: ipar, cstart, citems
+Packed: TypeAlias = tuple[
+    FloatArray, FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]
+]
+
+#: from this many obstacles on, compiled edge tests look them up in a uniform grid (below,
+#: in one cell)
+_GRID_MIN_SHAPES = 32
+#: most grid cells per axis
+_GRID_MAX_CELLS = 64
+#: id(world) -> its packed arrays; an entry goes with its world
+_PACKED: dict[int, Packed] = {}
+
+
+def _packed(world: World) -> Packed:
+    """The arrays the compiled RRT kernels test edges with, built once per world."""
+    key = id(world)
+    got = _PACKED.get(key)
+    if got is None:
+        got = _pack(world)
+        _PACKED[key] = got
+        weakref.finalize(world, _PACKED.pop, key, None)
+    return got
+
+
+def _pack(world: World) -> Packed:
     from apfplan import _rrt_kernels as RK
 
+    s = world.shapes
+    m = len(s)
+    geo = np.empty((m, 9))
+    geo[:, 0:3], geo[:, 3:6] = s.center, s.half
+    geo[:, 6], geo[:, 7], geo[:, 8] = s.rounding, world.bounding_radius, s.radial
     lo, hi = world.bounds.lo, world.bounds.hi
-    if np.any(a < lo) or np.any(a > hi):
-        return False
-    s = world.shapes
-    return bool(
-        RK.edge_free(
-            a,
-            b,
-            s.center,
-            s.half,
-            s.rounding,
-            s.radial,
-            world.bounding_radius,
-            np.arange(len(s)),
-            float(world.clearance),
-            lo,
-            hi,
-        )
-    )
+    clearance = float(world.clearance)
+    ext = hi - lo
+    if m >= _GRID_MIN_SHAPES:
+        # about one cell per obstacle
+        width = float(np.prod(ext) / m) ** (1.0 / 3.0)
+        dims = np.clip(np.ceil(ext / width), 1, _GRID_MAX_CELLS).astype(np.int64)
+    else:
+        dims = np.ones(3, dtype=np.int64)
+    # far above the rounding error of any coordinate of the scene
+    size = max(float(np.max(np.abs(np.concatenate([lo, hi])))), clearance)
+    if m:
+        reach = np.abs(s.center) + world.bounding_radius[:, None]
+        size = max(size, float(np.max(np.where(np.isfinite(reach), reach, 0.0))))
+    pad = 1e-9 * (1.0 + size)
+    cell = ext / dims
+    cstart, citems = RK.build_grid(geo, lo, hi, cell, dims, clearance, pad)
+    fpar = np.concatenate([lo, hi, [clearance], cell, [pad]])
+    ipar = np.asarray(dims, dtype=np.int64)
+    return geo, fpar, ipar, cstart, citems
 
 
-def _grow_compiled(
+def _connect_compiled(
     world: World,
-    samples: FloatArray,
-    nodes: FloatArray,
-    parents: NDArray[np.intp],
-    counts: NDArray[np.intp],
-    link: NDArray[np.intp],
+    p0: FloatArray,
+    pg: FloatArray,
+    rng: np.random.Generator,
     step: float,
-) -> tuple[int, int]:
+    max_iter: int,
+    spacing: float,
+    shortcut: bool,
+    refine: int,
+) -> RRTResult:
+    """:func:`rrt_connect` in one compiled call per chunk of samples (``_rrt_kernels``).
+
+    The kernel scales ``rng.random`` draws into the bounds as ``rng.uniform(lo, hi)``
+    would (the same bits), so both backends see the same samples.
+    """
     from apfplan import _rrt_kernels as RK
 
-    s = world.shapes
-    code, used = RK.grow(
-        samples, nodes, parents, counts, link, float(step), s.center, s.half, s.rounding,
-        s.radial, world.bounding_radius, float(world.clearance),
-        world.bounds.lo, world.bounds.hi,
-    )  # fmt: skip
-    return int(code), int(used)
+    packed = _packed(world)
+    if RK.straight_free(p0, pg, *packed):
+        tree_nodes, tree_parents, raw, path, wps = RK.straight_result(p0, pg, float(spacing))
+        return RRTResult(True, tree_nodes, tree_parents, raw, path, wps, 0)
+    cap = 2 * max_iter + 2
+    nodes = np.empty((2, cap, 3))
+    parents = np.empty((2, cap), dtype=np.intp)
+    state = np.zeros(RK.STATE_SIZE, dtype=np.intp)
+    state[RK.S_MAX], state[RK.S_SHORTCUT], state[RK.S_REFINE] = max_iter, shortcut, refine
+    step, spacing = float(step), float(spacing)
+    drawn = 0
+    while True:
+        u = rng.random((min(_CHUNK, max_iter - drawn), 3)) if drawn < max_iter else _NO_SAMPLES
+        code, tree_nodes, tree_parents, raw, path, wps = RK.connect(
+            u, p0, pg, nodes, parents, state, step, spacing, *packed
+        )
+        drawn = int(state[RK.S_DRAWN])
+        if code != RK.NEED:
+            break
+    return RRTResult(code == RK.FOUND, tree_nodes, tree_parents, raw, path, wps, drawn)
+
+
+_NO_SAMPLES = np.zeros((0, 3))
 
 
 def _grow_python(
@@ -290,7 +345,7 @@ def _grow_python(
     link: NDArray[np.intp],
     step: float,
 ) -> tuple[int, int]:
-    """The reference of ``_rrt_kernels.grow``: the same steps, one edge test per call."""
+    """The reference of ``_rrt_kernels._grow``: the same steps, one edge test per call."""
     cap = nodes.shape[1]
 
     def nearest(t: int, q: FloatArray) -> int:
@@ -348,20 +403,9 @@ def shortcut_path(
     if backend.NAME == "numba" and len(p) > 2:
         from apfplan import _rrt_kernels as RK
 
-        s = world.shapes
         return np.asarray(
             RK.shortcut(
-                np.ascontiguousarray(p),
-                int(refine),
-                float(spacing or 0.0),
-                s.center,
-                s.half,
-                s.rounding,
-                s.radial,
-                world.bounding_radius,
-                float(world.clearance),
-                world.bounds.lo,
-                world.bounds.hi,
+                np.ascontiguousarray(p), int(refine), float(spacing or 0.0), *_packed(world)
             )
         )
     p = _greedy_shortcut(world, p)
