@@ -115,20 +115,26 @@ def test_rrt_connect_compiled_and_python_grow_the_same_trees(
 
 
 @pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
-def test_compiled_segment_distances_are_the_kernels_bits() -> None:
-    # _rrt_kernels keeps allocation-free copies of the exact segment distances
+def test_compiled_segment_verdicts_are_those_of_the_kernels_distances() -> None:
+    # _rrt_kernels keeps allocation-free, early-leaving copies of the exact distances
     from apfplan import _kernels as K
     from apfplan import _rrt_kernels as RK
 
     rng = np.random.default_rng(0)
     work = np.empty(16)
-    for _ in range(3000):
+    for _ in range(4000):
         a, b, c = rng.uniform(-3, 3, (3, 3))
-        if rng.random() < 0.3:  # axis-parallel or degenerate segments, flat boxes
+        if rng.random() < 0.3:  # axis-parallel or degenerate segments
             b[rng.integers(3)] = a[rng.integers(3)]
-        h = rng.uniform(0, 2, 3) * (rng.random(3) < 0.9)
-        assert RK._box_sq(a, b, c, h, work) == K._box_sqdist(a, b, c, h)
-        assert RK._cylinder_sq(a, b, c, h[0], h[2], work) == K._cylinder_sqdist(a, b, c, h[0], h[2])
+        h = rng.uniform(0, 2, 3) * (rng.random(3) < 0.9)  # some flat boxes
+        r = float(rng.choice([0.0, 0.3]))
+        box = max(np.sqrt(max(K._box_sqdist(a, b, c, h), 0.0)) - r, 0.0)
+        cyl = max(np.sqrt(max(K._cylinder_sqdist(a, b, c, h[0], h[2]), 0.0)) - r, 0.0)
+        # margins about the distances themselves, where the verdicts flip
+        for m in (0.0, 0.1, box, np.nextafter(box, -1.0), np.nextafter(box, 9.0), 0.5 * box):
+            assert RK._box_clear(a, b, c, h, r, m, work) == (box > m)
+        for m in (0.0, 0.1, cyl, np.nextafter(cyl, -1.0), np.nextafter(cyl, 9.0), 0.5 * cyl):
+            assert RK._cylinder_clear(a, b, c, h[0], h[2], r, m, work) == (cyl > m)
 
 
 @pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")

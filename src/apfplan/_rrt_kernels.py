@@ -100,15 +100,26 @@ def build_grid(geo, lo, hi, cell, dims, clearance, pad):
 
 
 # ---------------------------------------------------------------- exact segment distances
-# Allocation-free copies of ``_kernels._box_sqdist`` and ``_kernels._cylinder_sqdist``:
-# the same operations in the same order (so the same bits, which tests/test_rrt.py
-# checks), with the scratch arrays passed in (``work``: 16 floats) instead of allocated
-# per call, which took a third of their time.
+# The verdicts ``_clear(sq, rounding, margin)`` of the exact squared distances of
+# ``_kernels._box_sqdist`` and ``_kernels._cylinder_sqdist``, by the same operations in
+# the same order, except that (a) the scratch arrays are passed in (``work``: 16 floats)
+# instead of allocated per call and (b) they return as soon as one piece of the segment
+# comes within ``margin``: the squared distance is the least of its pieces', and
+# ``_clear`` is monotone, so that piece decides the verdict. tests/test_rrt.py checks
+# the verdicts against the _kernels distances.
 
 
 @njit(cache=True)
-def _box_sq(a, b, c, h, work):
-    """Squared distance from segment a->b to the un-rounded box (c, h)."""
+def _clear(sq, rounding, margin):
+    """True when a shape at squared distance ``sq`` (m^2) from the segment, before its
+    ``rounding`` (m), is farther than ``margin`` (m): the final step of
+    ``_kernels._segment_min_dist_one``."""
+    return max(math.sqrt(max(sq, 0.0)) - rounding, 0.0) > margin
+
+
+@njit(cache=True)
+def _box_clear(a, b, c, h, rounding, margin, work):
+    """The verdict of the squared distance from segment a->b to the box (c, h)."""
     ts = work[0:8]
     u0 = work[8:11]
     du = work[11:14]
@@ -127,7 +138,6 @@ def _box_sq(a, b, c, h, work):
                 ts[n] = min(max(t, 0.0), 1.0)
                 n += 1
     _sort_small(ts, n)
-    best = np.inf
     for m in range(n - 1):
         t0, t1 = ts[m], ts[m + 1]
         tm = 0.5 * (t0 + t1)
@@ -145,15 +155,15 @@ def _box_sq(a, b, c, h, work):
             qa += lin * lin
             qb += 2.0 * lin * cst
             qc += cst * cst
-        best = min(best, _quad_min(qa, qb, qc, t0, t1))
-        if best <= 0.0:
-            return 0.0
-    return best
+        if not _clear(_quad_min(qa, qb, qc, t0, t1), rounding, margin):
+            return False
+    return True
 
 
 @njit(cache=True)
-def _cylinder_sq(a, b, c, radius, hz, work):
-    """Squared distance from segment a->b to the vertical cylinder (c, radius, hz)."""
+def _cylinder_clear(a, b, c, radius, hz, rounding, margin, work):
+    """The verdict of the squared distance from segment a->b to the vertical cylinder
+    (c, radius, hz)."""
     px, py = a[0] - c[0], a[1] - c[1]
     dx, dy = b[0] - a[0], b[1] - a[1]
     z0 = a[2] - c[2]
@@ -179,7 +189,6 @@ def _cylinder_sq(a, b, c, radius, hz, work):
             n += 1
     _sort_small(ts, n)
     r2 = radius * radius
-    best = np.inf
     for m in range(n - 1):
         t0, t1 = ts[m], ts[m + 1]
         tm = 0.5 * (t0 + t1)
@@ -188,7 +197,7 @@ def _cylinder_sq(a, b, c, radius, hz, work):
         in_disk = rho2 <= r2
         if -hz <= zm <= hz:
             if in_disk:
-                return 0.0
+                return _clear(0.0, rounding, margin)
             val = math.sqrt(max(_quad_min(qa, qb, qc, t0, t1), 0.0)) - radius
             val = val * val
         else:
@@ -199,8 +208,9 @@ def _cylinder_sq(a, b, c, radius, hz, work):
                 val = min(w0 * w0, w1 * w1)
             else:
                 val = _rim_min(qa, qb, qc, radius, z0 - cap, dz, t0, t1)
-        best = min(best, val)
-    return best
+        if not _clear(val, rounding, margin):
+            return False
+    return True
 
 
 @njit(cache=True)
@@ -218,10 +228,8 @@ def _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin):
 def _exact_clear(a, b, geo, j, margin, work):
     """True when shape ``j`` is farther than ``margin`` from segment a -> b (exact)."""
     if geo[j, 8] != 0.0:
-        sq = _cylinder_sq(a, b, geo[j, 0:3], geo[j, 3], geo[j, 5], work)
-    else:
-        sq = _box_sq(a, b, geo[j, 0:3], geo[j, 3:6], work)
-    return max(math.sqrt(max(sq, 0.0)) - geo[j, 6], 0.0) > margin
+        return _cylinder_clear(a, b, geo[j, 0:3], geo[j, 3], geo[j, 5], geo[j, 6], margin, work)
+    return _box_clear(a, b, geo[j, 0:3], geo[j, 3:6], geo[j, 6], margin, work)
 
 
 @njit(cache=True)
