@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from apfplan import backend
-from apfplan.geometry import Box, Obstacle
+from apfplan.geometry import Box, Cylinder, Obstacle
 from apfplan.rrt import cut_waypoints, path_length, rrt, rrt_connect, shortcut_path
 from apfplan.scenario_sets import SETS
 from apfplan.schema import load_scenario
@@ -179,3 +179,42 @@ def test_rrt_connect_takes_the_straight_line_when_it_is_free_and_fails_as_a_stat
     assert boxed.points_free(sealed_goal[None])[0]
     r = rrt_connect(boxed, START, sealed_goal, np.random.default_rng(0), step=1.0, max_iter=500)
     assert not r.success and r.iterations == 500 and len(r.waypoints) == 0
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
+@pytest.mark.parametrize("far", [1.0, 1e4])
+def test_compiled_edge_test_near_the_clearance_agrees_with_the_world(far: float) -> None:
+    # segments along a box face or past a cylinder at about the clearance, where the
+    # kernel's quick test of the bounding boxes hands over to the exact one
+    from apfplan import _rrt_kernels as RK
+    from apfplan.rrt import _packed
+
+    o = np.array([far, far, far])
+
+    def at(x: float, y: float, z: float) -> np.ndarray:
+        return o + np.array([x, y, z])
+
+    w = World(
+        Bounds(tuple(o - 10), tuple(o + 10)),
+        (
+            Box(tuple(at(-1, -1, -1)), tuple(at(1, 2, 3))),
+            Cylinder((far + 5, far), 0.5, far - 2, far + 2),
+        ),
+        clearance=0.1,
+    )
+    packed = _packed(w)
+    qpad = packed[1][11]
+    rng = np.random.default_rng(2)
+    offsets = 0.1 + qpad * np.concatenate(
+        [[-1e-6, 0.0, 1e-6, 0.5, 1.0, 1.001, 2.0], rng.uniform(-3, 3, 40)]
+    )
+    a, b = [], []
+    for d in offsets:
+        for lift in (0.0, 1e-3, 0.3):
+            a += [at(-3, -3, 3 + d), at(5.5 + d, -3, -1), at(2, 2 + d, 4)]
+            b += [at(3, 3, 3 + d + lift), at(5.5 + d + lift, 3, 1), at(-2, 2 + d + lift, -4)]
+    a, b = np.array(a), np.array(b)
+    mark, work = RK.scratch(len(w.shapes))
+    got = [RK._edge_free(a[k], b[k], *packed, mark, work) for k in range(len(a))]
+    assert got == (w.segment_distances(a, b) > w.clearance).tolist()
+    assert 0 < sum(got) < len(got)

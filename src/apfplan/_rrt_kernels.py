@@ -10,7 +10,7 @@ A world is packed once (``rrt._packed``, with :func:`build_grid`) into
 * ``geo`` (M, 9): per shape its centre (0-2), half extents (3-5), rounding (6),
   bounding radius (7) and radial flag (8, 1.0 for vertical cylinders), m;
 * ``fpar``: bounds ``lo`` (0-2) and ``hi`` (3-5), clearance (6), grid cell size per
-  axis (7-9) and the grid's safety pad (10), m;
+  axis (7-9), the grid's safety pad (10) and the quick test's (11), m;
 * ``ipar``: grid cells per axis (0-2);
 * ``cstart`` / ``citems``: the shapes registered in each grid cell (CSR layout).
 
@@ -225,10 +225,33 @@ def _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin):
 
 
 @njit(cache=True)
-def _exact_clear(a, b, geo, j, margin, work):
-    """True when shape ``j`` is farther than ``margin`` from segment a -> b (exact)."""
-    if geo[j, 8] != 0.0:
-        return _cylinder_clear(a, b, geo[j, 0:3], geo[j, 3], geo[j, 5], geo[j, 6], margin, work)
+def _exact_clear(a, b, geo, j, margin, qpad, work):
+    """True when shape ``j`` is farther than ``margin`` from segment a -> b (exact).
+
+    Shortcut: when the boxes bounding the segment and the shape (a cylinder's: its
+    radius across) are apart along an axis by more than ``margin`` + ``qpad`` (m), the
+    shape is clear. The exact distance says the same: its pieces are quadratics in the
+    segment parameter whose coefficients come from coordinates of at most ``S`` (the
+    scene's extent from the origin), evaluated with an error of some 1e-13 S^2 at most,
+    far below the ``qpad``^2 = 1e-10 (1 + S)^2 it would take to bring a shape that far
+    (for certain) within ``margin``. Callers pass ``qpad`` = inf when the segment's
+    start is out of the bounds (its coordinates may exceed ``S``).
+    """
+    c0, c1, c2 = geo[j, 0], geo[j, 1], geo[j, 2]
+    radial = geo[j, 8] != 0.0
+    e0, e2 = geo[j, 3], geo[j, 5]
+    e1 = e0 if radial else geo[j, 4]
+    gap = max(
+        max(min(a[0], b[0]) - (c0 + e0), (c0 - e0) - max(a[0], b[0])),
+        max(
+            max(min(a[1], b[1]) - (c1 + e1), (c1 - e1) - max(a[1], b[1])),
+            max(min(a[2], b[2]) - (c2 + e2), (c2 - e2) - max(a[2], b[2])),
+        ),
+    )
+    if gap - geo[j, 6] > margin + qpad:
+        return True
+    if radial:
+        return _cylinder_clear(a, b, geo[j, 0:3], e0, e2, geo[j, 6], margin, work)
     return _box_clear(a, b, geo[j, 0:3], geo[j, 3:6], geo[j, 6], margin, work)
 
 
@@ -260,27 +283,28 @@ def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
     m = geo.shape[0]
     mark[m] += 1
     s = mark[m]
+    inside = True
+    for k in range(3):
+        if a[k] < fpar[k] or a[k] > fpar[3 + k]:
+            inside = False
+    qpad = fpar[11] if inside else np.inf
     last = mark[m + 1]
     if last >= 0:
         mark[last] = s
         if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, last, margin) and not _exact_clear(
-            a, b, geo, last, margin, work
+            a, b, geo, last, margin, qpad, work
         ):
             return False
     nx, ny, nz = ipar[0], ipar[1], ipar[2]
     hx, hy, hz = fpar[7], fpar[8], fpar[9]
     span = max(abs(ab0) / hx, max(abs(ab1) / hy, abs(ab2) / hz))
-    inside = True
-    for k in range(3):
-        if a[k] < fpar[k] or a[k] > fpar[3 + k]:
-            inside = False
     if not (inside and span <= nx + ny + nz):
         # a segment not in the bounds (or not finite): the grid may miss shapes
         for j in range(m):
             if (
                 j != last
                 and _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin)
-                and not _exact_clear(a, b, geo, j, margin, work)
+                and not _exact_clear(a, b, geo, j, margin, qpad, work)
             ):
                 mark[m + 1] = j
                 return False
@@ -308,7 +332,7 @@ def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
                         continue
                     mark[j] = s
                     if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and not (
-                        _exact_clear(a, b, geo, j, margin, work)
+                        _exact_clear(a, b, geo, j, margin, qpad, work)
                     ):
                         mark[m + 1] = j
                         return False

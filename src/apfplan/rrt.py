@@ -285,10 +285,10 @@ def _pack(world: World) -> Packed:
     if m:
         reach = np.abs(s.center) + world.bounding_radius[:, None]
         size = max(size, float(np.max(np.where(np.isfinite(reach), reach, 0.0))))
-    pad = 1e-9 * (1.0 + size)
+    pad, qpad = 1e-9 * (1.0 + size), 1e-5 * (1.0 + size)
     cell = ext / dims
     cstart, citems = RK.build_grid(geo, lo, hi, cell, dims, clearance, pad)
-    fpar = np.concatenate([lo, hi, [clearance], cell, [pad]])
+    fpar = np.concatenate([lo, hi, [clearance], cell, [pad, qpad]])
     ipar = np.asarray(dims, dtype=np.int64)
     return geo, fpar, ipar, cstart, citems
 
