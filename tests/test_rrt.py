@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from apfplan import backend
-from apfplan.geometry import Box, Obstacle
+from apfplan.geometry import Box, Cylinder, Obstacle
 from apfplan.rrt import cut_waypoints, path_length, rrt, rrt_connect, shortcut_path
 from apfplan.scenario_sets import SETS
 from apfplan.schema import load_scenario
@@ -95,7 +95,9 @@ def test_rrt_connect_edges_free_and_path_certified(obs: list[Obstacle], seed: in
     assert np.array_equal(r.path[0], START) and np.array_equal(r.path[-1], GOAL)
 
 
-@pytest.mark.parametrize("name", ["paper", "trap", "urban", "bug-trap", "floors"])
+@pytest.mark.parametrize(
+    "name", ["paper", "trap", "urban", "bug-trap", "floors", "forest-150", "voxel", "city"]
+)
 def test_rrt_connect_compiled_and_python_grow_the_same_trees(
     name: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -108,7 +110,52 @@ def test_rrt_connect_compiled_and_python_grow_the_same_trees(
     assert compiled.iterations == python.iterations
     assert np.array_equal(compiled.nodes, python.nodes)
     assert np.array_equal(compiled.parents, python.parents)
+    assert np.array_equal(compiled.raw_path, python.raw_path)
     assert np.allclose(compiled.path, python.path, atol=1e-12)
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
+def test_compiled_segment_verdicts_are_those_of_the_kernels_distances() -> None:
+    # _rrt_kernels keeps allocation-free, early-leaving copies of the exact distances
+    from apfplan import _kernels as K
+    from apfplan import _rrt_kernels as RK
+
+    rng = np.random.default_rng(0)
+    work = np.empty(16)
+    for _ in range(4000):
+        a, b, c = rng.uniform(-3, 3, (3, 3))
+        if rng.random() < 0.3:  # axis-parallel or degenerate segments
+            b[rng.integers(3)] = a[rng.integers(3)]
+        h = rng.uniform(0, 2, 3) * (rng.random(3) < 0.9)  # some flat boxes
+        r = float(rng.choice([0.0, 0.3]))
+        box = max(np.sqrt(max(K._box_sqdist(a, b, c, h), 0.0)) - r, 0.0)
+        cyl = max(np.sqrt(max(K._cylinder_sqdist(a, b, c, h[0], h[2]), 0.0)) - r, 0.0)
+        # margins about the distances themselves, where the verdicts flip
+        for m in (0.0, 0.1, box, np.nextafter(box, -1.0), np.nextafter(box, 9.0), 0.5 * box):
+            assert RK._box_clear(a, b, c, h, r, m, work) == (box > m)
+        for m in (0.0, 0.1, cyl, np.nextafter(cyl, -1.0), np.nextafter(cyl, 9.0), 0.5 * cyl):
+            assert RK._cylinder_clear(a, b, c, h[0], h[2], r, m, work) == (cyl > m)
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
+@pytest.mark.parametrize("name", ["paper", "forest-150", "urban", "voxel", "city"])
+def test_compiled_edge_test_on_the_grid_agrees_with_the_world(name: str) -> None:
+    from apfplan import _rrt_kernels as RK
+    from apfplan.rrt import _packed
+
+    w = SETS[name](0)[0].world
+    packed = _packed(w)
+    rng = np.random.default_rng(1)
+    lo, hi = w.bounds.lo, w.bounds.hi
+    pad = 0.05 * (hi - lo)
+    a = rng.uniform(lo - pad, hi + pad, (600, 3))  # some start outside the bounds
+    scale = rng.choice([0.02, 0.2, 1.0], size=(600, 1))
+    b = np.clip(a + scale * rng.uniform(lo - hi, hi - lo, (600, 3)), lo, hi)
+    mark, work = RK.scratch(len(w.shapes))
+    got = [RK._edge_free(a[k], b[k], *packed, mark, work) for k in range(len(a))]
+    # the end is in the bounds; the kernel leaves the start to its callers
+    assert got == (w.segment_distances(a, b) > w.clearance).tolist()
+    assert 0 < sum(got) < len(got)
 
 
 def test_rrt_connect_takes_the_straight_line_when_it_is_free_and_fails_as_a_status() -> None:
@@ -132,3 +179,52 @@ def test_rrt_connect_takes_the_straight_line_when_it_is_free_and_fails_as_a_stat
     assert boxed.points_free(sealed_goal[None])[0]
     r = rrt_connect(boxed, START, sealed_goal, np.random.default_rng(0), step=1.0, max_iter=500)
     assert not r.success and r.iterations == 500 and len(r.waypoints) == 0
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
+def test_compiled_path_length_has_numpys_bits() -> None:
+    # the compiled twin repeats numpy's pairwise summation; strided and long paths too
+    rng = np.random.default_rng(3)
+    for n in [*range(2, 140), 257, 1000, 8193, 20001]:
+        x = rng.normal(size=(n, 3)) * rng.choice([1e-3, 1.0, 1e3]) + rng.normal(size=3) * 100
+        for p in (x, np.asfortranarray(x), np.repeat(x, 2, axis=0)[::2]):
+            assert path_length(p) == float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
+@pytest.mark.parametrize("far", [1.0, 1e4])
+def test_compiled_edge_test_near_the_clearance_agrees_with_the_world(far: float) -> None:
+    # segments along a box face or past a cylinder at about the clearance, where the
+    # kernel's quick test of the bounding boxes hands over to the exact one
+    from apfplan import _rrt_kernels as RK
+    from apfplan.rrt import _packed
+
+    o = np.array([far, far, far])
+
+    def at(x: float, y: float, z: float) -> np.ndarray:
+        return o + np.array([x, y, z])
+
+    w = World(
+        Bounds(tuple(o - 10), tuple(o + 10)),
+        (
+            Box(tuple(at(-1, -1, -1)), tuple(at(1, 2, 3))),
+            Cylinder((far + 5, far), 0.5, far - 2, far + 2),
+        ),
+        clearance=0.1,
+    )
+    packed = _packed(w)
+    qpad = packed[1][11]
+    rng = np.random.default_rng(2)
+    offsets = 0.1 + qpad * np.concatenate(
+        [[-1e-6, 0.0, 1e-6, 0.5, 1.0, 1.001, 2.0], rng.uniform(-3, 3, 40)]
+    )
+    a, b = [], []
+    for d in offsets:
+        for lift in (0.0, 1e-3, 0.3):
+            a += [at(-3, -3, 3 + d), at(5.5 + d, -3, -1), at(2, 2 + d, 4)]
+            b += [at(3, 3, 3 + d + lift), at(5.5 + d + lift, 3, 1), at(-2, 2 + d + lift, -4)]
+    a, b = np.array(a), np.array(b)
+    mark, work = RK.scratch(len(w.shapes))
+    got = [RK._edge_free(a[k], b[k], *packed, mark, work) for k in range(len(a))]
+    assert got == (w.segment_distances(a, b) > w.clearance).tolist()
+    assert 0 < sum(got) < len(got)
