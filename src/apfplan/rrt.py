@@ -21,7 +21,6 @@ over the nodes added since) on large ones. Failure is a result, not an exception
 from __future__ import annotations
 
 import itertools
-import weakref
 from typing import TypeAlias
 
 import numpy as np
@@ -248,19 +247,11 @@ Packed: TypeAlias = tuple[
 _GRID_MIN_SHAPES = 32
 #: most grid cells per axis
 _GRID_MAX_CELLS = 64
-#: id(world) -> its packed arrays; an entry goes with its world
-_PACKED: dict[int, Packed] = {}
 
 
 def _packed(world: World) -> Packed:
     """The arrays the compiled RRT kernels test edges with, built once per world."""
-    key = id(world)
-    got = _PACKED.get(key)
-    if got is None:
-        got = _pack(world)
-        _PACKED[key] = got
-        weakref.finalize(world, _PACKED.pop, key, None)
-    return got
+    return world.derived("rrt.packed", _pack)
 
 
 def _pack(world: World) -> Packed:

@@ -11,7 +11,9 @@ the asked radius are evaluated exactly.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,6 +30,7 @@ from apfplan.geometry import (
 
 #: up to this many obstacles a brute-force scan beats a k-d tree query
 _BRUTE_FORCE_MAX = 2048 if backend.NAME == "numba" else 48
+_T = TypeVar("_T")
 
 
 @dataclass(frozen=True)
@@ -92,6 +95,7 @@ class World:
     shapes: ShapeArrays = field(init=False, repr=False, compare=False)
     _radius: FloatArray = field(init=False, repr=False, compare=False)
     _tree: cKDTree | None = field(init=False, repr=False, compare=False)
+    _derived: dict[str, Any] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.clearance) and self.clearance >= 0):
@@ -102,6 +106,15 @@ class World:
         object.__setattr__(self, "_radius", np.ascontiguousarray(shapes.bounding_radius))
         tree = cKDTree(shapes.center) if len(shapes) > _BRUTE_FORCE_MAX else None
         object.__setattr__(self, "_tree", tree)
+        object.__setattr__(self, "_derived", {})
+
+    def derived(self, key: str, build: Callable[[World], _T]) -> _T:
+        """``build(self)``, computed once and kept with this world (which never changes):
+        for data a planner derives from the map, e.g. the RRT kernels' obstacle grid."""
+        if key not in self._derived:
+            self._derived[key] = build(self)
+        value: _T = self._derived[key]
+        return value
 
     @property
     def bounding_radius(self) -> FloatArray:
