@@ -52,6 +52,12 @@ def test_compiled_rollout_matches_numpy(name: str, planner: str) -> None:
     assert np.allclose(p1, p2, atol=1e-9) and np.allclose(v1, v2, atol=1e-9)
 
 
+def _geo(obs: list[Obstacle]) -> np.ndarray:
+    from apfplan.world import Bounds, World
+
+    return World(Bounds((-9, -9, -9), (9, 9, 9)), tuple(obs)).geo
+
+
 @given(
     st.lists(obstacles(), min_size=1, max_size=6),
     st.integers(0, 2**31),
@@ -60,14 +66,15 @@ def test_compiled_rollout_matches_numpy(name: str, planner: str) -> None:
 def test_step_segment_test_gives_the_exact_verdict(
     obs: list[Obstacle], seed: int, margin: float
 ) -> None:
-    """The roll-out's segment test (bounding-sphere and bounding-box skips, early exit)
-    clears ``margin`` exactly when the exact distance to every shape exceeds it."""
+    """The roll-out's segment test (bounding-sphere prefilter, quick accept, early
+    exit) clears ``margin`` exactly when the exact distance to every shape exceeds it."""
     from apfplan import _kernels as K
 
     shapes = pack(obs)
-    brad = shapes.bounding_radius
+    geo = _geo(obs)
     rng = np.random.default_rng(seed)
     every = np.arange(len(shapes))
+    work = np.empty(16)
     for _ in range(10):
         a, b = rng.uniform(-3, 3, 3), rng.uniform(-3, 3, 3)
         exact = NP.segment_distance_pairs(
@@ -75,9 +82,9 @@ def test_step_segment_test_gives_the_exact_verdict(
         ).min()
         if abs(exact - margin) < 1e-9:
             continue  # a tie within rounding: either verdict is right
-        args = (a, b, shapes.center, shapes.half, shapes.rounding, shapes.radial, brad)
-        assert (K._segment_min_dist_one(*args, every, margin) > margin) == (exact > margin)
-        assert (K._segment_min_dist_all(*args, margin) > margin) == (exact > margin)
+        qpad = 1e-5 * 10.0
+        for idx, n in ((every, len(shapes)), (every, -1)):
+            assert K._segment_clear(a, b, geo, idx, n, margin, qpad, work) == (exact > margin)
 
 
 @given(st.lists(obstacles(), min_size=1, max_size=8), st.integers(0, 2**31))
@@ -86,22 +93,25 @@ def test_segment_shape_lists_are_supersets(obs: list[Obstacle], seed: int) -> No
     shape the brute-force prefilter would keep for any segment they are used for."""
     from apfplan import _kernels as K
 
-    shapes = pack(obs)
-    c, brad = shapes.center, shapes.bounding_radius
+    geo = _geo(obs)
     rng = np.random.default_rng(seed)
     q, goal = rng.uniform(-3, 3, 3), rng.uniform(-3, 3, 3)
     margin, skin = 0.2, 0.5
-    out = np.zeros(len(shapes), dtype=np.intp)
-    kept = set(out[: K._near_segment_into(out, q, goal, c, brad, margin + skin)])
+    out = np.zeros(len(geo), dtype=np.intp)
+
+    def near(a: np.ndarray, b: np.ndarray, m: float, idx: np.ndarray | None = None) -> set[int]:
+        n = K._near_segment_of(
+            out, idx if idx is not None else out, -1 if idx is None else len(idx), a, b, geo, m
+        )
+        return set(out[:n].tolist())
+
+    kept = near(q, goal, margin + skin)
     step = rng.normal(size=3)
     p = q + rng.uniform(0, skin) * step / np.linalg.norm(step)  # within skin of q
-    needed = set(out[: K._near_segment_into(out, p, goal, c, brad, margin)])
-    assert needed <= kept
+    assert near(p, goal, margin) <= kept
     # the string-pull's bend bound: segments p -> w_j lie within `bend` of p -> w_top
     wps = rng.uniform(-3, 3, (4, 3))
     bend = max(K._point_segment_dist(w, p, wps[-1]) for w in wps[:-1])
-    sub = set(
-        out[: K._near_segment_of(out, np.arange(len(shapes)), p, wps[-1], c, brad, margin + bend)]
-    )
+    sub = near(p, wps[-1], margin + bend, np.arange(len(geo)))
     for w in wps:
-        assert set(out[: K._near_segment_into(out, p, w, c, brad, margin)]) <= sub
+        assert near(p, w, margin) <= sub

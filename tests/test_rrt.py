@@ -116,9 +116,9 @@ def test_rrt_connect_compiled_and_python_grow_the_same_trees(
 
 @pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
 def test_compiled_segment_verdicts_are_those_of_the_kernels_distances() -> None:
-    # _rrt_kernels keeps allocation-free, early-leaving copies of the exact distances
+    # the edge and roll-out tests use allocation-free, early-leaving verdicts of the
+    # exact distances
     from apfplan import _kernels as K
-    from apfplan import _rrt_kernels as RK
 
     rng = np.random.default_rng(0)
     work = np.empty(16)
@@ -132,9 +132,9 @@ def test_compiled_segment_verdicts_are_those_of_the_kernels_distances() -> None:
         cyl = max(np.sqrt(max(K._cylinder_sqdist(a, b, c, h[0], h[2]), 0.0)) - r, 0.0)
         # margins about the distances themselves, where the verdicts flip
         for m in (0.0, 0.1, box, np.nextafter(box, -1.0), np.nextafter(box, 9.0), 0.5 * box):
-            assert RK._box_clear(a, b, c, h, r, m, work) == (box > m)
+            assert K._box_clear(a, b, c, h, r, m, work) == (box > m)
         for m in (0.0, 0.1, cyl, np.nextafter(cyl, -1.0), np.nextafter(cyl, 9.0), 0.5 * cyl):
-            assert RK._cylinder_clear(a, b, c, h[0], h[2], r, m, work) == (cyl > m)
+            assert K._cylinder_clear(a, b, c, h[0], h[2], r, m, work) == (cyl > m)
 
 
 @pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")

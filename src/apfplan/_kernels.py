@@ -235,6 +235,162 @@ def _cylinder_sqdist(a, b, c, radius, hz):
     return best
 
 
+# ---------------------------------------------------------------- exact segment distances
+# The verdicts ``_clear(sq, rounding, margin)`` of the exact squared distances of
+# :func:`_box_sqdist` and :func:`_cylinder_sqdist`, by the same operations in
+# the same order, except that (a) the scratch arrays are passed in (``work``: 16 floats)
+# instead of allocated per call and (b) they return as soon as one piece of the segment
+# comes within ``margin``: the squared distance is the least of its pieces', and
+# ``_clear`` is monotone, so that piece decides the verdict. tests/test_rrt.py checks
+# the verdicts against those distances. ``geo``: the packed shapes (``World.geo``).
+
+
+@njit(cache=True)
+def _clear(sq, rounding, margin):
+    """True when a shape at squared distance ``sq`` (m^2) from the segment, before its
+    ``rounding`` (m), is farther than ``margin`` (m): the final step of
+    the segment tests."""
+    return max(math.sqrt(max(sq, 0.0)) - rounding, 0.0) > margin
+
+
+@njit(cache=True)
+def _box_clear(a, b, c, h, rounding, margin, work):
+    """The verdict of the squared distance from segment a->b to the box (c, h)."""
+    ts = work[0:8]
+    u0 = work[8:11]
+    du = work[11:14]
+    for j in range(3):
+        u0[j] = a[j] - c[j]
+        du[j] = b[j] - a[j]
+    n = 0
+    ts[n] = 0.0
+    n += 1
+    ts[n] = 1.0
+    n += 1
+    for j in range(3):
+        if abs(du[j]) > _EPS:
+            for sgn in (1.0, -1.0):
+                t = (sgn * h[j] - u0[j]) / du[j]
+                ts[n] = min(max(t, 0.0), 1.0)
+                n += 1
+    _sort_small(ts, n)
+    for m in range(n - 1):
+        t0, t1 = ts[m], ts[m + 1]
+        tm = 0.5 * (t0 + t1)
+        qa = qb = qc = 0.0
+        for j in range(3):
+            um = u0[j] + tm * du[j]
+            if um > h[j]:
+                side = 1.0
+            elif um < -h[j]:
+                side = -1.0
+            else:
+                continue
+            lin = side * du[j]
+            cst = side * u0[j] - h[j]
+            qa += lin * lin
+            qb += 2.0 * lin * cst
+            qc += cst * cst
+        if not _clear(_quad_min(qa, qb, qc, t0, t1), rounding, margin):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _cylinder_clear(a, b, c, radius, hz, rounding, margin, work):
+    """The verdict of the squared distance from segment a->b to the vertical cylinder
+    (c, radius, hz)."""
+    px, py = a[0] - c[0], a[1] - c[1]
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    z0 = a[2] - c[2]
+    dz = b[2] - a[2]
+    qa = dx * dx + dy * dy
+    qb = 2.0 * (px * dx + py * dy)
+    qc = px * px + py * py
+    ts = work[0:6]
+    n = 0
+    ts[n] = 0.0
+    n += 1
+    ts[n] = 1.0
+    n += 1
+    if abs(dz) > _EPS:
+        for zc in (hz, -hz):
+            ts[n] = min(max((zc - z0) / dz, 0.0), 1.0)
+            n += 1
+    disc = qb * qb - 4.0 * qa * (qc - radius * radius)
+    if qa > _EPS and disc >= 0.0:
+        sq = math.sqrt(disc)
+        for sgn in (-1.0, 1.0):
+            ts[n] = min(max((-qb + sgn * sq) / (2.0 * qa), 0.0), 1.0)
+            n += 1
+    _sort_small(ts, n)
+    r2 = radius * radius
+    for m in range(n - 1):
+        t0, t1 = ts[m], ts[m + 1]
+        tm = 0.5 * (t0 + t1)
+        rho2 = qa * tm * tm + qb * tm + qc
+        zm = z0 + dz * tm
+        in_disk = rho2 <= r2
+        if -hz <= zm <= hz:
+            if in_disk:
+                return _clear(0.0, rounding, margin)
+            val = math.sqrt(max(_quad_min(qa, qb, qc, t0, t1), 0.0)) - radius
+            val = val * val
+        else:
+            cap = hz if zm > hz else -hz
+            if in_disk:
+                w0 = z0 + dz * t0 - cap
+                w1 = z0 + dz * t1 - cap
+                val = min(w0 * w0, w1 * w1)
+            else:
+                val = _rim_min(qa, qb, qc, radius, z0 - cap, dz, t0, t1)
+        if not _clear(val, rounding, margin):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin):
+    """True when the bounding sphere of shape ``j`` comes within ``margin`` of the
+    segment from ``a`` along ``ab`` (``den`` = |ab|^2): the prefilter of
+    the segment tests, the same operations."""
+    ac0, ac1, ac2 = geo[j, 0] - a0, geo[j, 1] - a1, geo[j, 2] - a2
+    t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
+    e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
+    return not math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - geo[j, 7] > margin
+
+
+@njit(cache=True)
+def _exact_clear(a, b, geo, j, margin, qpad, work):
+    """True when shape ``j`` is farther than ``margin`` from segment a -> b (exact).
+
+    Shortcut: when the boxes bounding the segment and the shape (a cylinder's: its
+    radius across) are apart along an axis by more than ``margin`` + ``qpad`` (m), the
+    shape is clear. The exact distance says the same: its pieces are quadratics in the
+    segment parameter whose coefficients come from coordinates of at most ``S`` (the
+    scene's extent from the origin), evaluated with an error of some 1e-13 S^2 at most,
+    far below the ``qpad``^2 = 1e-10 (1 + S)^2 it would take to bring a shape that far
+    (for certain) within ``margin``. Callers pass ``qpad`` = inf when the segment's
+    start is out of the bounds (its coordinates may exceed ``S``).
+    """
+    c0, c1, c2 = geo[j, 0], geo[j, 1], geo[j, 2]
+    radial = geo[j, 8] != 0.0
+    e0, e2 = geo[j, 3], geo[j, 5]
+    e1 = e0 if radial else geo[j, 4]
+    gap = max(
+        max(min(a[0], b[0]) - (c0 + e0), (c0 - e0) - max(a[0], b[0])),
+        max(
+            max(min(a[1], b[1]) - (c1 + e1), (c1 - e1) - max(a[1], b[1])),
+            max(min(a[2], b[2]) - (c2 + e2), (c2 - e2) - max(a[2], b[2])),
+        ),
+    )
+    if gap - geo[j, 6] > margin + qpad:
+        return True
+    if radial:
+        return _cylinder_clear(a, b, geo[j, 0:3], e0, e2, geo[j, 6], margin, work)
+    return _box_clear(a, b, geo[j, 0:3], geo[j, 3:6], geo[j, 6], margin, work)
+
+
 @njit(cache=True)
 def segment_distance_pairs(a, b, center, half, rounding, radial):
     """Exact distance (K,) from segment ``a[k] -> b[k]`` to shape ``k``, m (0 if hit)."""
@@ -294,140 +450,6 @@ def obstacles_near_point(p, center, brad, radius):
             keep[n] = j
             n += 1
     return keep[:n]
-
-
-@njit(cache=True)
-def _segment_min_dist_one(a, b, center, half, rounding, radial, brad, idx, margin):
-    """A value > ``margin`` exactly when the segment a -> b stays farther than
-    ``margin`` from every shape of ``idx`` (exact test), m.
-
-    Callers only ask whether the segment clears ``margin``: the scan stops at the first
-    shape that close, and shapes that provably stay farther (bounding sphere, bounding
-    box) are not measured, so the value is the exact distance to the nearest measured
-    shape, or ``inf``."""
-    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
-    best = np.inf
-    for jj in range(idx.shape[0]):
-        j = idx[jj]
-        # the bounding-sphere test inline: a call per shape, with its array arguments'
-        # reference counting, costs more than the test
-        ac0, ac1, ac2 = center[j, 0] - a[0], center[j, 1] - a[1], center[j, 2] - a[2]
-        t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
-        e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
-        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] > margin:
-            continue
-        if _boxes_apart(a, b, center, half, rounding, radial, j, margin):
-            continue
-        best = min(best, _segment_shape_exact(a, b, center, half, rounding, radial, j))
-        if best <= margin:
-            return best
-    return best
-
-
-@njit(cache=True)
-def _segment_min_dist_all(a, b, center, half, rounding, radial, brad, margin):
-    """:func:`_segment_min_dist_one` over every shape."""
-    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
-    best = np.inf
-    for j in range(center.shape[0]):
-        ac0, ac1, ac2 = center[j, 0] - a[0], center[j, 1] - a[1], center[j, 2] - a[2]
-        t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
-        e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
-        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] > margin:
-            continue
-        if _boxes_apart(a, b, center, half, rounding, radial, j, margin):
-            continue
-        best = min(best, _segment_shape_exact(a, b, center, half, rounding, radial, j))
-        if best <= margin:
-            return best
-    return best
-
-
-@njit(cache=True, inline="always")
-def _boxes_apart(a, b, center, half, rounding, radial, j, margin):
-    """True when the bounding boxes of segment a -> b and of shape ``j`` grown by its
-    rounding and ``margin`` are disjoint: then the segment is farther than ``margin``.
-    The box is padded by 1e-9 of its coordinates' size, so rounding in this test never
-    skips a shape the exact test would find within ``margin``."""
-    for ax in range(3):
-        h = half[j, 0] if radial[j] and ax == 1 else half[j, ax]
-        c = center[j, ax]
-        grow = rounding[j] + margin + 1e-9 * (1.0 + abs(c) + h + margin)
-        if max(a[ax], b[ax]) < c - h - grow or min(a[ax], b[ax]) > c + h + grow:
-            return True
-    return False
-
-
-@njit(cache=True)
-def _segment_shape_exact(a, b, center, half, rounding, radial, j):
-    """Exact distance from segment a -> b to shape ``j``, m (0 when they meet)."""
-    if radial[j]:
-        sq = _cylinder_sqdist(a, b, center[j], half[j, 0], half[j, 2])
-    else:
-        sq = _box_sqdist(a, b, center[j], half[j])
-    return max(math.sqrt(max(sq, 0.0)) - rounding[j], 0.0)
-
-
-@njit(cache=True)
-def _near_into(out, p, center, brad, radius):
-    """Write into ``out`` the indices of the shapes whose bounding sphere comes within
-    ``radius`` of ``p`` (as :func:`obstacles_near_point`); returns their count."""
-    n = 0
-    for j in range(center.shape[0]):
-        e0 = p[0] - center[j, 0]
-        e1 = p[1] - center[j, 1]
-        e2 = p[2] - center[j, 2]
-        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] <= radius:
-            out[n] = j
-            n += 1
-    return n
-
-
-@njit(cache=True)
-def _near_segment_into(out, a, b, center, brad, margin):
-    """Write into ``out`` the indices of the shapes whose bounding sphere comes within
-    ``margin`` of segment a -> b (the prefilter of :func:`_segment_shape_dist`)."""
-    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
-    n = 0
-    for j in range(center.shape[0]):
-        ac0, ac1, ac2 = center[j, 0] - a[0], center[j, 1] - a[1], center[j, 2] - a[2]
-        t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
-        e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
-        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] <= margin:
-            out[n] = j
-            n += 1
-    return n
-
-
-@njit(cache=True)
-def _near_segment_of(out, idx, a, b, center, brad, margin):
-    """:func:`_near_segment_into` over the shapes ``idx`` only."""
-    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
-    n = 0
-    for jj in range(idx.shape[0]):
-        j = idx[jj]
-        ac0, ac1, ac2 = center[j, 0] - a[0], center[j, 1] - a[1], center[j, 2] - a[2]
-        t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) / den, 0.0), 1.0)
-        e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
-        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - brad[j] <= margin:
-            out[n] = j
-            n += 1
-    return n
-
-
-@njit(cache=True, inline="always")
-def _point_segment_dist(x, a, b):
-    """Distance from point ``x`` to segment a -> b, m."""
-    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
-    ax0, ax1, ax2 = x[0] - a[0], x[1] - a[1], x[2] - a[2]
-    t = min(max((ax0 * ab0 + ax1 * ab1 + ax2 * ab2) / den, 0.0), 1.0)
-    e0, e1, e2 = ax0 - t * ab0, ax1 - t * ab1, ax2 - t * ab2
-    return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
 
 
 @njit(cache=True, inline="always")
@@ -535,9 +557,10 @@ def nearest_nodes(samples, nodes, n):
 
 
 # ---------------------------------------------------------------- one UAV, one step
-# The step and its small helpers are inlined (numba IR) into the roll-out and fleet loops:
-# a compiled call with array arguments pays reference counting on each, which at a few
-# hundred steps per plan costs more than the step's arithmetic.
+# The step and its small helpers are inlined (numba IR) into the roll-out and fleet
+# loops, and the per-UAV state travels in three packed arrays: every array argument of
+# a compiled call costs reference counting (some 6 ns each), which at a few hundred
+# steps per plan weighed more than the step's arithmetic.
 # Parameter vector layout shared by the single roll-out and the fleet step.
 P_K_ATT, P_K_REP, P_RHO0, P_FLOOR, P_SHIELD, P_SPEED, P_DT, P_TURN = 0, 1, 2, 3, 4, 5, 6, 7
 P_GOAL_TOL, P_WINDOW, P_PROGRESS, P_REACH_WP, P_IMPROVED, P_GUIDED, P_HEADING = (
@@ -551,7 +574,20 @@ P_GOAL_TOL, P_WINDOW, P_PROGRESS, P_REACH_WP, P_IMPROVED, P_GUIDED, P_HEADING = 
 )
 P_ESCAPE = 15
 P_FOLLOW = 16
-N_PARAMS = 17
+#: the world: bounds lo (3) and hi (3), clearance, quick-test pad (``_exact_clear``)
+P_LO, P_HI, P_CLEAR, P_QPAD = 17, 20, 23, 24
+N_PARAMS = 25
+
+# Per-UAV float state ``F`` (n, F_HIST + window + 1): position, heading, attractor, the
+# step's end point and new heading (written by the step), goal, an extra force (other
+# UAVs), three shape lists' reference point and radius, then the ring of attractor
+# distances the shock test looks back on.
+F_P, F_H, F_ATT, F_PN, F_HN, F_GOAL, F_EXTRA, F_CACHE = 0, 3, 6, 9, 12, 15, 18, 21
+F_HIST = F_CACHE + 12
+# Per-UAV int state ``Z`` (n, N_Z): following the waypoints (0/1), waypoint index, step
+# of the last attractor switch, escapes so far, lengths of the four shape lists
+Z_FOLLOW, Z_WP, Z_LAST, Z_ESC, Z_NC = 0, 1, 2, 3, 4
+N_Z = 8
 
 # status codes (-1: still flying)
 FLYING, REACHED, STUCK, COLLIDED, OUT_OF_BOUNDS, TIMEOUT, NO_PREPLAN = -1, 0, 1, 2, 3, 4, 5
@@ -583,50 +619,86 @@ def goal_in_turn_circle(p, heading, goal, attractor, dmin, influence, speed, max
     return True
 
 
+@njit(cache=True)
+def _near_into(out, p, geo, radius):
+    """Write into ``out`` the indices of the shapes whose bounding sphere comes within
+    ``radius`` of ``p`` (as :func:`obstacles_near_point`); returns their count."""
+    n = 0
+    for j in range(geo.shape[0]):
+        e0 = p[0] - geo[j, 0]
+        e1 = p[1] - geo[j, 1]
+        e2 = p[2] - geo[j, 2]
+        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - geo[j, 7] <= radius:
+            out[n] = j
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def _near_segment_of(out, idx, n_idx, a, b, geo, margin):
+    """Write into ``out`` the shapes among ``idx[:n_idx]`` (all of them when ``n_idx`` <
+    0) whose bounding sphere comes within ``margin`` of segment a -> b (the prefilter of
+    the exact tests, :func:`_near`); returns their count."""
+    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    total = geo.shape[0] if n_idx < 0 else n_idx
+    n = 0
+    for jj in range(total):
+        j = jj if n_idx < 0 else idx[jj]
+        if _near(a[0], a[1], a[2], ab0, ab1, ab2, den, geo, j, margin):
+            out[n] = j
+            n += 1
+    return n
+
+
+@njit(cache=True)
+def _segment_clear(a, b, geo, idx, n_idx, margin, qpad, work):
+    """True when segment a -> b stays farther than ``margin`` from every shape of
+    ``idx[:n_idx]`` (of all shapes when ``n_idx`` < 0): the exact test, leaving at the
+    first shape that close. ``a`` must be in the scene's bounds (``qpad``:
+    :func:`_exact_clear`); ``work``: 16 floats of scratch."""
+    a0, a1, a2 = a[0], a[1], a[2]
+    ab0, ab1, ab2 = b[0] - a0, b[1] - a1, b[2] - a2
+    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    total = geo.shape[0] if n_idx < 0 else n_idx
+    for jj in range(total):
+        j = jj if n_idx < 0 else idx[jj]
+        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and not _exact_clear(
+            a, b, geo, j, margin, qpad, work
+        ):
+            return False
+    return True
+
+
 @njit(cache=True, inline="always")
-def uav_advance(
-    i,
-    k,
-    P,
-    H,
-    ATT,
-    FOLLOW,
-    WP,
-    LAST,
-    ESC,
-    HIST,
-    CACHE,
-    CAND,
-    NCAND,
-    goals,
-    wps,
-    wp_off,
-    center,
-    half,
-    rounding,
-    radial,
-    brad,
-    lo,
-    hi,
-    clearance,
-    ed,
-    en,
-    extra,
-    PN,
-    HN,
-    prm,
-):
+def _point_segment_dist(x, a, b):
+    """Distance from point ``x`` to segment a -> b, m."""
+    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    ax0, ax1, ax2 = x[0] - a[0], x[1] - a[1], x[2] - a[2]
+    t = min(max((ax0 * ab0 + ax1 * ab1 + ax2 * ab2) / den, 0.0), 1.0)
+    e0, e1, e2 = ax0 - t * ab0, ax1 - t * ab1, ax2 - t * ab2
+    return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+
+
+@njit(cache=True, inline="always")
+def uav_advance(i, k, F, Z, CAND, wps, wp_off, geo, moving, ne, work, prm):
     """Advance UAV ``i`` by one step from step ``k``; the planner logic of every roll-out.
 
-    ``ed`` (E,) / ``en`` (E, 3): distances to the inflated surfaces and normals of extra
-    obstacles the UAV perceives (moving ones); ``extra`` (3,): an extra force (other
-    UAVs). Writes the step's end point to ``PN[i]`` and the new heading to ``HN[i]``
-    (``P`` and ``H`` are read only), updates the planner state of ``i`` in place and
-    returns the code: FLYING or a final status; on REACHED ``PN[i]`` is the closest
-    point of the step to the goal.
+    ``F`` / ``Z`` / ``CAND``: the per-UAV state (layouts above, :func:`new_uav_state`);
+    ``wps`` / ``wp_off``: every UAV's waypoints, UAV i's are ``wps[wp_off[i]:wp_off[i +
+    1]]``; ``geo``: the static shapes (``World.geo``); ``moving[:ne]`` (E, 4): distance
+    to the inflated surface and normal of the extra (moving) obstacles the UAV
+    perceives; ``work``: 16 floats of scratch; ``prm``: parameters (``P_*``). The extra
+    force (other UAVs) is read from ``F[i, F_EXTRA:]``.
 
-    Allocation-free: scalars, views and per-UAV shape lists kept in ``CAND[i]``
-    (``NCAND[i]`` long, built around ``CACHE[i]``): [0] the shapes within the influence
+    Writes the step's end point to ``F[i, F_PN:]`` and the new heading to ``F[i,
+    F_HN:]`` (position and heading stay), updates the planner state of ``i`` and
+    returns the code: FLYING or a final status; on REACHED the end point is the
+    closest point of the step to the goal.
+
+    Per-UAV shape lists in ``CAND[i]`` (``Z[i, Z_NC + l]`` long; lists 0-2 built around
+    ``F[i, F_CACHE + 4 l:]``, point and radius): [0] the shapes within the influence
     radius plus a skin (the force), [1] those within reach of the string-pulling
     segments and [3] the part of [1] near them, [2] those near the straight line to the
     goal. Each list is a superset of what its query would find by brute force, so the
@@ -634,33 +706,37 @@ def uav_advance(
     """
     k_att, k_rep, rho0, floor = prm[P_K_ATT], prm[P_K_REP], prm[P_RHO0], prm[P_FLOOR]
     speed, dt, max_turn = prm[P_SPEED], prm[P_DT], prm[P_TURN]
+    clearance, qpad = prm[P_CLEAR], prm[P_QPAD]
+    lo = prm[P_LO : P_LO + 3]
+    hi = prm[P_HI : P_HI + 3]
     improved = prm[P_IMPROVED] > 0.5
     guided = prm[P_GUIDED] > 0.5
     window = int(prm[P_WINDOW])
     step_len = speed * dt
     influence = 2.0 * rho0 if improved else rho0
     skin = max(influence, 10.0 * step_len)
-    p = P[i]
+    p = F[i, F_P : F_P + 3]
     p0, p1, p2 = p[0], p[1], p[2]
-    goal = goals[i]
-    att = ATT[i]
+    goal = F[i, F_GOAL : F_GOAL + 3]
+    att = F[i, F_ATT : F_ATT + 3]
+    c0 = F_CACHE
+    c1 = F_CACHE + 4
+    c2 = F_CACHE + 8
     w0, w1 = wp_off[i], wp_off[i + 1]
     nwp = w1 - w0
-    if _dist(p, CACHE[i, 0]) > skin:
+    if _dist(p, F[i, c0 : c0 + 3]) > skin:
         for a in range(3):
-            CACHE[i, 0, a] = p[a]
-        NCAND[i, 0] = _near_into(CAND[i, 0], p, center, brad, influence + clearance + skin)
-    nc = NCAND[i, 0]
-    cand = CAND[i, 0, :nc]
-    ne = ed.shape[0]
+            F[i, c0 + a] = p[a]
+        Z[i, Z_NC] = _near_into(CAND[i, 0], p, geo, influence + clearance + skin)
+    nc = Z[i, Z_NC]
     dmin = np.inf
     dmin_static = np.inf
     r0 = r1 = r2 = 0.0
     for j in range(nc):
-        c = cand[j]
+        c = CAND[i, 0, j]
         sd, g0, g1, g2 = _sd_grad_one(
-            p0, p1, p2, center[c, 0], center[c, 1], center[c, 2],
-            half[c, 0], half[c, 1], half[c, 2], rounding[c], radial[c],
+            p0, p1, p2, geo[c, 0], geo[c, 1], geo[c, 2],
+            geo[c, 3], geo[c, 4], geo[c, 5], geo[c, 6], geo[c, 8] != 0.0,
         )  # fmt: skip
         dj = sd - clearance
         dmin = min(dmin, dj)
@@ -673,14 +749,15 @@ def uav_advance(
         r1 += w * g1
         r2 += w * g2
     for j in range(ne):
-        dmin = min(dmin, ed[j])
+        dj = moving[j, 0]
+        dmin = min(dmin, dj)
         if improved:
-            w = _lam(ed[j], rho0) * _rep_mag(ed[j], k_rep, 2.0 * rho0, floor)
+            w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
         else:
-            w = _rep_mag(ed[j], k_rep, rho0, floor)
-        r0 += w * en[j, 0]
-        r1 += w * en[j, 1]
-        r2 += w * en[j, 2]
+            w = _rep_mag(dj, k_rep, rho0, floor)
+        r0 += w * moving[j, 1]
+        r1 += w * moving[j, 2]
+        r2 += w * moving[j, 3]
     # the bounds' faces repel like obstacle surfaces (not part of eta)
     wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, rho0, floor)
     wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, rho0, floor)
@@ -712,40 +789,42 @@ def uav_advance(
             f0 = 2.0 * k_att * (att[0] - p0) + wall0
             f1 = 2.0 * k_att * (att[1] - p1) + wall1
             f2 = 2.0 * k_att * (att[2] - p2) + wall2
-    f0 = f0 + extra[0]
-    f1 = f1 + extra[1]
-    f2 = f2 + extra[2]
-    h0, h1, h2 = H[i, 0], H[i, 1], H[i, 2]
+    f0 = f0 + F[i, F_EXTRA]
+    f1 = f1 + F[i, F_EXTRA + 1]
+    f2 = f2 + F[i, F_EXTRA + 2]
+    heading = F[i, F_H : F_H + 3]
+    h0, h1, h2 = heading[0], heading[1], heading[2]
     if prm[P_HEADING] > 0.5:
-        if not goal_in_turn_circle(p, H[i], goal, att, dmin, influence, speed, max_turn, lo, hi):
+        if not goal_in_turn_circle(p, heading, goal, att, dmin, influence, speed, max_turn, lo, hi):
             h0, h1, h2 = _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn)
     else:
         fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
         if fn > 1e-12:
             h0, h1, h2 = f0 / fn, f1 / fn, f2 / fn
-    HN[i, 0], HN[i, 1], HN[i, 2] = h0, h1, h2
-    pn = PN[i]
+    F[i, F_HN], F[i, F_HN + 1], F[i, F_HN + 2] = h0, h1, h2
+    pn = F[i, F_PN : F_PN + 3]
     pn[0], pn[1], pn[2] = p0 + step_len * h0, p1 + step_len * h1, p2 + step_len * h2
     for j in range(3):
         if pn[j] < lo[j] or pn[j] > hi[j]:
             return OUT_OF_BOUNDS
-    if nc > 0 and dmin_static <= step_len:
-        dist = _segment_min_dist_one(p, pn, center, half, rounding, radial, brad, cand, clearance)
-        if not dist > clearance:
-            return COLLIDED
+    if (
+        nc > 0
+        and dmin_static <= step_len
+        and not _segment_clear(p, pn, geo, CAND[i, 0], nc, clearance, qpad, work)
+    ):
+        return COLLIDED
     k1 = k + 1
     s0, s1, s2 = pn[0] - p0, pn[1] - p1, pn[2] - p2
     gs = (goal[0] - p0) * s0 + (goal[1] - p1) * s1 + (goal[2] - p2) * s2
     t = min(max(gs / (s0 * s0 + s1 * s1 + s2 * s2), 0.0), 1.0)
-    c0, c1, c2 = p0 + t * s0, p1 + t * s1, p2 + t * s2
-    e0, e1, e2 = goal[0] - c0, goal[1] - c1, goal[2] - c2
+    e0, e1, e2 = goal[0] - (p0 + t * s0), goal[1] - (p1 + t * s1), goal[2] - (p2 + t * s2)
     if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) <= prm[P_GOAL_TOL]:
-        pn[0], pn[1], pn[2] = c0, c1, c2
+        pn[0], pn[1], pn[2] = p0 + t * s0, p1 + t * s1, p2 + t * s2
         return REACHED
     # from here on the UAV is at the step's end
-    following = FOLLOW[i]
-    wp = WP[i]
-    last = LAST[i]
+    following = Z[i, Z_FOLLOW] != 0
+    wp = Z[i, Z_WP]
+    last = Z[i, Z_LAST]
     if guided and following:
         while wp < nwp - 1 and _dist(wps[w0 + wp], pn) < prm[P_REACH_WP]:
             wp += 1
@@ -756,32 +835,29 @@ def uav_advance(
             # sight (exact test with the clearance), so the flight cuts the corners of
             # the waypoint chain where it can. Only shapes within reach of the farthest
             # candidate can touch a segment from p to any of them: list [1] holds every
-            # shape within `reach` of CACHE[i, 1], rebuilt when it no longer covers them.
+            # shape within `reach` of its point, rebuilt when it no longer covers them.
             top = min(nwp - 1, wp + look)
             far = 0.0
             for j in range(wp + 1, top + 1):
                 far = max(far, _dist(pn, wps[w0 + j]))
-            if not _dist(pn, CACHE[i, 1]) + far + clearance <= CACHE[i, 1, 3]:
+            if not _dist(pn, F[i, c1 : c1 + 3]) + far + clearance <= F[i, c1 + 3]:
                 for a in range(3):
-                    CACHE[i, 1, a] = pn[a]
-                CACHE[i, 1, 3] = far + clearance + skin
-                NCAND[i, 1] = _near_into(CAND[i, 1], pn, center, brad, CACHE[i, 1, 3])
+                    F[i, c1 + a] = pn[a]
+                F[i, c1 + 3] = far + clearance + skin
+                Z[i, Z_NC + 1] = _near_into(CAND[i, 1], pn, geo, F[i, c1 + 3])
             # every segment p -> wps[j] lies within `bend` of the segment p -> wps[top]
             # (distance to a segment is convex along a segment), so list [3] keeps only
             # the shapes of [1] near that one: the candidates the checks can meet
             bend = 0.0
             for j in range(wp + 1, top):
                 bend = max(bend, _point_segment_dist(wps[w0 + j], pn, wps[w0 + top]))
-            NCAND[i, 3] = _near_segment_of(
-                CAND[i, 3], CAND[i, 1, : NCAND[i, 1]], pn, wps[w0 + top], center, brad,
+            n3 = _near_segment_of(
+                CAND[i, 3], CAND[i, 1], Z[i, Z_NC + 1], pn, wps[w0 + top], geo,
                 clearance + bend,
             )  # fmt: skip
-            local = CAND[i, 3, : NCAND[i, 3]]
+            Z[i, Z_NC + 3] = n3
             for j in range(top, wp, -1):
-                dist = _segment_min_dist_one(
-                    pn, wps[w0 + j], center, half, rounding, radial, brad, local, clearance
-                )
-                if dist > clearance:
+                if _segment_clear(pn, wps[w0 + j], geo, CAND[i, 3], n3, clearance, qpad, work):
                     wp = j
                     last = k1
                     break
@@ -789,18 +865,16 @@ def uav_advance(
             att[a] = wps[w0 + wp, a]
         if k1 % 5 == 0:
             # list [2]: shapes whose bounding sphere comes within margin + skin of the
-            # segment from CACHE[i, 2] to the goal; from any point within `skin` of
+            # segment from its point to the goal; from any point within `skin` of
             # there, the segment to the goal is within `skin` of that one
             margin = clearance + influence
-            if _dist(pn, CACHE[i, 2]) > skin:
+            if _dist(pn, F[i, c2 : c2 + 3]) > skin:
                 for a in range(3):
-                    CACHE[i, 2, a] = pn[a]
-                NCAND[i, 2] = _near_segment_into(CAND[i, 2], pn, goal, center, brad, margin + skin)
-            line = CAND[i, 2, : NCAND[i, 2]]
-            dist = _segment_min_dist_one(
-                pn, goal, center, half, rounding, radial, brad, line, margin
-            )
-            if dist > margin:
+                    F[i, c2 + a] = pn[a]
+                Z[i, Z_NC + 2] = _near_segment_of(
+                    CAND[i, 2], CAND[i, 2], -1, pn, goal, geo, margin + skin
+                )
+            if _segment_clear(pn, goal, geo, CAND[i, 2], Z[i, Z_NC + 2], margin, qpad, work):
                 following = False
                 for a in range(3):
                     att[a] = goal[a]
@@ -813,16 +887,16 @@ def uav_advance(
             following = False
             for a in range(3):
                 att[a] = goal[a]
-    hs = HIST.shape[1]
-    HIST[i, k1 % hs] = _dist(att, pn)
+    hs = F.shape[1] - F_HIST
+    F[i, F_HIST + k1 % hs] = _dist(att, pn)
     code = FLYING
     if k1 - last >= window:
-        progress = HIST[i, (k1 - window) % hs] - HIST[i, k1 % hs]
+        progress = F[i, F_HIST + (k1 - window) % hs] - F[i, F_HIST + k1 % hs]
         if progress < prm[P_PROGRESS] * window * step_len:
-            if (not guided) or ESC[i] >= nwp + 3 or nwp == 0:
+            if (not guided) or Z[i, Z_ESC] >= nwp + 3 or nwp == 0:
                 code = STUCK
             else:
-                ESC[i] += 1
+                Z[i, Z_ESC] += 1
                 if following:
                     wp = min(wp + 1, nwp - 1)
                 else:
@@ -842,68 +916,65 @@ def uav_advance(
                 top = min(nwp - 1, wp + reach)
                 bottom = max(0, wp - reach)
                 for j in range(top, bottom - 1, -1):
-                    dist = _segment_min_dist_all(
-                        pn, wps[w0 + j], center, half, rounding, radial, brad, clearance
-                    )
-                    if dist > clearance:
+                    if _segment_clear(pn, wps[w0 + j], geo, CAND[i, 3], -1, clearance, qpad, work):
                         wp = j
                         break
                 for a in range(3):
                     att[a] = wps[w0 + wp, a]
                 last = k1
-                HIST[i, k1 % hs] = _dist(att, pn)
-    FOLLOW[i] = following
-    WP[i] = wp
-    LAST[i] = last
+                F[i, F_HIST + k1 % hs] = _dist(att, pn)
+    Z[i, Z_FOLLOW] = 1 if following else 0
+    Z[i, Z_WP] = wp
+    Z[i, Z_LAST] = last
     return code
 
 
 @njit(cache=True)
 def new_uav_state(starts, goals, n_shapes, window):
-    """Initial planner state of N UAVs (heading and attractor towards each goal)."""
+    """Initial planner state ``(F, Z, CAND)`` of N UAVs (layouts above): heading and
+    attractor towards each goal, no shape list built yet."""
     n = starts.shape[0]
-    P = starts.copy()
-    H = np.empty((n, 3))
+    F = np.zeros((n, F_HIST + window + 1))
     for i in range(n):
-        h = goals[i] - starts[i]
-        hn = _norm3(h)
-        if hn > 0:
-            H[i] = h / hn
-        else:
-            H[i, 0], H[i, 1], H[i, 2] = 1.0, 0.0, 0.0
-    ATT = goals.copy()
-    FOLLOW = np.zeros(n, dtype=np.bool_)
-    WP = np.zeros(n, dtype=np.intp)
-    LAST = np.zeros(n, dtype=np.intp)
-    ESC = np.zeros(n, dtype=np.intp)
-    HIST = np.empty((n, window + 1))
-    for i in range(n):
-        HIST[i, 0] = _dist(goals[i], starts[i])
-    # shape lists per UAV (see uav_advance): reference point and radius, indices
-    CACHE = np.full((n, 3, 4), np.inf)
-    CACHE[:, :, 3] = -1.0  # no radius yet: the first query builds each list
+        h0, h1, h2 = (
+            goals[i, 0] - starts[i, 0],
+            goals[i, 1] - starts[i, 1],
+            goals[i, 2] - starts[i, 2],
+        )
+        hn = math.sqrt(h0 * h0 + h1 * h1 + h2 * h2)
+        if not hn > 0:
+            h0, h1, h2, hn = 1.0, 0.0, 0.0, 1.0
+        for a in range(3):
+            F[i, F_P + a] = starts[i, a]
+            F[i, F_ATT + a] = goals[i, a]
+            F[i, F_GOAL + a] = goals[i, a]
+        F[i, F_H], F[i, F_H + 1], F[i, F_H + 2] = h0 / hn, h1 / hn, h2 / hn
+        for c in range(3):
+            for a in range(3):
+                F[i, F_CACHE + 4 * c + a] = np.inf
+            F[i, F_CACHE + 4 * c + 3] = -1.0  # no radius yet: the first query builds it
+        F[i, F_HIST] = _dist(goals[i], starts[i])
+    Z = np.zeros((n, N_Z), dtype=np.intp)
     CAND = np.zeros((n, 4, max(n_shapes, 1)), dtype=np.intp)
-    NCAND = np.zeros((n, 4), dtype=np.intp)
-    return P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND
+    return F, Z, CAND
 
 
 @njit(cache=True)
-def start_following(P, ATT, FOLLOW, HIST, wps, wp_off, prm):
+def start_following(F, Z, wps, wp_off, prm):
     """With ``prm[P_FOLLOW]`` > 0 (the look-ahead, in waypoints): every UAV with
     waypoints follows them from take-off."""
     if prm[P_FOLLOW] < 0.5:
         return
-    for i in range(P.shape[0]):
+    for i in range(F.shape[0]):
         if wp_off[i + 1] > wp_off[i]:
-            FOLLOW[i] = True
-            ATT[i] = wps[wp_off[i]]
-            HIST[i, 0] = _dist(ATT[i], P[i])
+            Z[i, Z_FOLLOW] = 1
+            for a in range(3):
+                F[i, F_ATT + a] = wps[wp_off[i], a]
+            F[i, F_HIST] = _dist(F[i, F_ATT : F_ATT + 3], F[i, F_P : F_P + 3])
 
 
 @njit(cache=True)
-def rollout(
-    start, goal, waypoints, center, half, rounding, radial, brad, lo, hi, clearance, prm, max_steps
-):
+def rollout(start, goal, waypoints, geo, prm, max_steps):
     """Single-UAV roll-out (the compiled twin of ``planners.rollout_numpy``).
 
     Returns ``(status_code, positions, velocities)``.
@@ -911,69 +982,33 @@ def rollout(
     starts = start.reshape(1, 3).copy()
     goals = goal.reshape(1, 3).copy()
     window = int(prm[P_WINDOW])
-    P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND = new_uav_state(
-        starts, goals, center.shape[0], window
-    )
+    F, Z, CAND = new_uav_state(starts, goals, geo.shape[0], window)
     wp_off = np.array([0, waypoints.shape[0]])
-    start_following(P, ATT, FOLLOW, HIST, waypoints, wp_off, prm)
+    start_following(F, Z, waypoints, wp_off, prm)
     positions = np.empty((max_steps + 2, 3))
     velocities = np.empty((max_steps + 2, 3))
     positions[0] = starts[0]
-    ed = np.empty(0)
-    en = np.empty((0, 3))
-    extra = np.zeros(3)
-    PN = np.empty((1, 3))
-    HN = np.empty((1, 3))
+    moving = np.empty((0, 4))
+    work = np.empty(16)
     speed = prm[P_SPEED]
     status = TIMEOUT
     k = 0
     first = True
     while k < max_steps:
-        code = uav_advance(
-            0,
-            k,
-            P,
-            H,
-            ATT,
-            FOLLOW,
-            WP,
-            LAST,
-            ESC,
-            HIST,
-            CACHE,
-            CAND,
-            NCAND,
-            goals,
-            waypoints,
-            wp_off,
-            center,
-            half,
-            rounding,
-            radial,
-            brad,
-            lo,
-            hi,
-            clearance,
-            ed,
-            en,
-            extra,
-            PN,
-            HN,
-            prm,
-        )
+        code = uav_advance(0, k, F, Z, CAND, waypoints, wp_off, geo, moving, 0, work, prm)
         if first:
             for a in range(3):
-                velocities[0, a] = speed * HN[0, a]
+                velocities[0, a] = speed * F[0, F_HN + a]
             first = False
         if code in (OUT_OF_BOUNDS, COLLIDED):
             status = code
             break
         k += 1
         for a in range(3):
-            velocities[k, a] = speed * HN[0, a]
-            positions[k, a] = PN[0, a]
-            H[0, a] = HN[0, a]
-            P[0, a] = PN[0, a]
+            velocities[k, a] = speed * F[0, F_HN + a]
+            positions[k, a] = F[0, F_PN + a]
+            F[0, F_H + a] = F[0, F_HN + a]
+            F[0, F_P + a] = F[0, F_PN + a]
         if code != FLYING:
             status = code
             break
@@ -1069,29 +1104,13 @@ def interval_force(i, p, goal, others, valid, fly, edges, sep):
 @njit(cache=True)
 def fleet_step(
     k,
-    P,
-    H,
-    ATT,
-    FOLLOW,
-    WP,
-    LAST,
-    ESC,
-    HIST,
-    CACHE,
+    F,
+    Z,
     CAND,
-    NCAND,
     flying,
-    goals,
     wps,
     wp_off,
-    center,
-    half,
-    rounding,
-    radial,
-    brad,
-    lo,
-    hi,
-    clearance,
+    geo,
     prm,
     mc0,
     mc1,
@@ -1115,18 +1134,22 @@ def fleet_step(
     start of the step, ``mc0``), feels the inter-UAV interval forces from its *beliefs*
     of the others (pulling along its RNG edges ``EDGES``, re-chosen when ``refresh``),
     and runs :func:`uav_advance`. Its step is then checked against every moving obstacle
-    continuously (relative motion, exact segment test).
+    continuously (relative motion, exact segment test). ``F`` / ``Z`` / ``CAND``: the
+    fleet's state (:func:`new_uav_state`); positions and headings are not updated here.
 
-    Beliefs: with ``central`` every UAV reads the true ``P`` of the ``alive`` others;
+    Beliefs: with ``central`` every UAV reads the true position of the ``alive`` others;
     otherwise row i of the tables ``[receiver, sender]`` (time sent ``BT``, position,
     velocity, flying) extrapolated at constant velocity to ``t``, dropped when older
     than ``stale`` (s).
     """
-    n = P.shape[0]
+    n = F.shape[0]
     nm = mc0.shape[0]
+    clearance = prm[P_CLEAR]
     codes = np.full(n, FLYING)
-    p_out = P.copy()
-    h_out = H.copy()
+    for i in range(n):
+        for a in range(3):  # a UAV not flying stays where it is
+            F[i, F_PN + a] = F[i, F_P + a]
+            F[i, F_HN + a] = F[i, F_H + a]
     hit_moving = np.zeros(n, dtype=np.bool_)
     m_radial = np.zeros(nm, dtype=np.bool_)
     m_brad = np.empty(nm)
@@ -1139,16 +1162,18 @@ def fleet_step(
     others = np.empty((n, 3))
     valid = np.zeros(n, dtype=np.bool_)
     fly = np.zeros(n, dtype=np.bool_)
+    moving = np.empty((nm, 4))
+    work = np.empty(16)
     for i in range(n):
         if not flying[i]:
             continue
-        p = P[i]
+        p = F[i, F_P : F_P + 3]
         for j in range(n):
             if central:
                 valid[j] = alive[j] and j != i
                 fly[j] = valid[j] and flying[j]
                 for c in range(3):
-                    others[j, c] = P[j, c]
+                    others[j, c] = F[j, F_P + c]
             else:
                 age = t - BT[i, j]
                 valid[j] = age <= stale
@@ -1156,53 +1181,24 @@ def fleet_step(
                 for c in range(3):
                     others[j, c] = BPOS[i, j, c] + BVEL[i, j, c] * age if valid[j] else 0.0
         # moving obstacles within the sensing range
-        ed = np.empty(nm)
-        en = np.empty((nm, 3))
         ne = 0
         if nm > 0:
             dm, gm = sd_grad_point(p, mc0, m_half, m_round, m_radial)
             for m in range(nm):
                 if dm[m] <= sep[S_SENSE]:
-                    ed[ne] = dm[m] - clearance
-                    en[ne] = gm[m]
+                    moving[ne, 0] = dm[m] - clearance
+                    for c in range(3):
+                        moving[ne, 1 + c] = gm[m, c]
                     ne += 1
         # the safe interval, from what i believes of the others
         if refresh:
             EDGES[i] = rng_edges_row(i, p, others, valid, fly, sep[S_DMAX])
-        extra = interval_force(i, p, goals[i], others, valid, fly, EDGES[i], sep)
-        code = uav_advance(
-            i,
-            k,
-            P,
-            H,
-            ATT,
-            FOLLOW,
-            WP,
-            LAST,
-            ESC,
-            HIST,
-            CACHE,
-            CAND,
-            NCAND,
-            goals,
-            wps,
-            wp_off,
-            center,
-            half,
-            rounding,
-            radial,
-            brad,
-            lo,
-            hi,
-            clearance,
-            ed[:ne],
-            en[:ne],
-            extra,
-            p_out,
-            h_out,
-            prm,
-        )
-        p_new = p_out[i]
+        goal = F[i, F_GOAL : F_GOAL + 3]
+        extra = interval_force(i, p, goal, others, valid, fly, EDGES[i], sep)
+        for c in range(3):
+            F[i, F_EXTRA + c] = extra[c]
+        code = uav_advance(i, k, F, Z, CAND, wps, wp_off, geo, moving, ne, work, prm)
+        p_new = F[i, F_PN : F_PN + 3]
         if code in (FLYING, REACHED, STUCK):
             for m in range(nm):
                 if _dist(p, mc0[m]) - m_brad[m] > clearance + step_len + m_moved[m]:
@@ -1216,7 +1212,7 @@ def fleet_step(
                     hit_moving[i] = True
                     break
         codes[i] = code
-    return codes, p_out, h_out, hit_moving
+    return codes, F[:, F_PN : F_PN + 3].copy(), F[:, F_HN : F_HN + 3].copy(), hit_moving
 
 
 @njit(cache=True)

@@ -271,27 +271,19 @@ def rollout(
         return rollout_numpy(world, start, goal, waypoints, params, strategy)
     from apfplan import _kernels
 
-    s = world.shapes
     code, pos, vel = _kernels.rollout(
         start,
         goal,
         np.ascontiguousarray(waypoints, dtype=np.float64).reshape(-1, 3),
-        s.center,
-        s.half,
-        s.rounding,
-        s.radial,
-        world.bounding_radius,
-        world.bounds.lo,
-        world.bounds.hi,
-        float(world.clearance),
-        kernel_params(params, strategy),
+        world.geo,
+        kernel_params(params, strategy, world),
         int(_f(params.max_steps)),
     )
     return _STATUS_CODES[int(code)], pos, vel
 
 
-def kernel_params(params: PlannerParams, strategy: Strategy) -> FloatArray:
-    """The parameter vector of the compiled kernels (layout in ``_kernels``)."""
+def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> FloatArray:
+    """The parameter vector of the compiled kernels on ``world`` (layout in ``_kernels``)."""
     from apfplan import _kernels as K
 
     rho0 = _f(params.rho0)
@@ -315,6 +307,11 @@ def kernel_params(params: PlannerParams, strategy: Strategy) -> FloatArray:
     # None: search every waypoint (a bound larger than any path)
     prm[K.P_ESCAPE] = 2.0**31 if params.escape_reach is None else float(params.escape_reach)
     prm[K.P_FOLLOW] = float(LOOKAHEAD) if follows_from_start(params, strategy) else 0.0
+    prm[K.P_LO : K.P_LO + 3] = world.bounds.lo
+    prm[K.P_HI : K.P_HI + 3] = world.bounds.hi
+    prm[K.P_CLEAR] = float(world.clearance)
+    # the pad of the exact tests' quick accept (``_kernels._exact_clear``)
+    prm[K.P_QPAD] = 1e-5 * (1.0 + world.scene_size)
     return prm
 
 

@@ -259,9 +259,7 @@ def _pack(world: World) -> Packed:
 
     s = world.shapes
     m = len(s)
-    geo = np.empty((m, 9))
-    geo[:, 0:3], geo[:, 3:6] = s.center, s.half
-    geo[:, 6], geo[:, 7], geo[:, 8] = s.rounding, world.bounding_radius, s.radial
+    geo = world.geo
     lo, hi = world.bounds.lo, world.bounds.hi
     clearance = float(world.clearance)
     ext = hi - lo
@@ -272,10 +270,7 @@ def _pack(world: World) -> Packed:
     else:
         dims = np.ones(3, dtype=np.int64)
     # far above the rounding error of any coordinate of the scene
-    size = max(float(np.max(np.abs(np.concatenate([lo, hi])))), clearance)
-    if m:
-        reach = np.abs(s.center) + world.bounding_radius[:, None]
-        size = max(size, float(np.max(np.where(np.isfinite(reach), reach, 0.0))))
+    size = world.scene_size
     pad, qpad = 1e-9 * (1.0 + size), 1e-5 * (1.0 + size)
     cell = ext / dims
     cstart, citems = RK.build_grid(geo, lo, hi, cell, dims, clearance, pad)

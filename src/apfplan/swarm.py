@@ -226,15 +226,12 @@ def simulate(
 
     dt, speed = _f(params.dt), _f(params.speed)
     max_steps = int(_f(params.max_steps)) if duration is None else math.ceil(duration / dt - 1e-9)
-    prm = kernel_params(params, strategy)
+    prm = kernel_params(params, strategy, world)
     window = int(prm[K.P_WINDOW])
-    shapes = world.shapes
-    brad = world.bounding_radius
-    lo, hi = world.bounds.lo, world.bounds.hi
-    P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND = K.new_uav_state(
-        starts, goals, len(shapes), window
-    )
-    K.start_following(P, ATT, FOLLOW, HIST, wps, wp_off, prm)
+    F, Z, CAND = K.new_uav_state(starts, goals, len(world.shapes), window)
+    # views into the fleet's state
+    P, H = F[:, K.F_P : K.F_P + 3], F[:, K.F_H : K.F_H + 3]
+    K.start_following(F, Z, wps, wp_off, prm)
     status: list[Status | None] = [None if r.success else Status.NO_PREPLAN for r in pre]
     flying = np.array([s is None for s in status])
     present = flying.copy()  # in the air (flying or hovering at the goal)
@@ -284,9 +281,7 @@ def simulate(
             tables, stale = no_tables, 0.0
         mnext = advance(mstate, mmodel, world.bounds, moving_rng)
         codes, p_new, h_new, hit_moving = K.fleet_step(
-            k, P, H, ATT, FOLLOW, WP, LAST, ESC, HIST, CACHE, CAND, NCAND, flying,
-            goals, wps, wp_off, shapes.center, shapes.half, shapes.rounding, shapes.radial,
-            brad, lo, hi, float(world.clearance), prm,
+            k, F, Z, CAND, flying, wps, wp_off, world.geo, prm,
             mstate.center, mnext.center, mstate.half, mstate.rounding,
             t, network is None, alive, *tables, stale, edges, k % topology_steps == 0, sep_vec,
         )  # fmt: skip

@@ -122,6 +122,19 @@ class World:
         return self._radius
 
     @property
+    def geo(self) -> FloatArray:
+        """(M, 9) the shapes packed for the compiled kernels: centre (0-2), half extents
+        (3-5), rounding (6), bounding radius (7), radial flag (8: 1.0 for vertical
+        cylinders), m (built once)."""
+        return self.derived("geo", _pack_geo)
+
+    @property
+    def scene_size(self) -> float:
+        """The largest coordinate magnitude of the scene (bounds, clearance, obstacles'
+        bounding spheres), m: the scale of the rounding error of its geometry."""
+        return self.derived("scene_size", _scene_size)
+
+    @property
     def max_bounding_radius(self) -> float:
         """Largest obstacle bounding-sphere radius, m (0 without obstacles)."""
         return float(self._radius.max()) if len(self._radius) else 0.0
@@ -253,3 +266,20 @@ def _pointwise_sd(p: FloatArray, shapes: ShapeArrays, idx: NDArray[np.intp]) -> 
         np.repeat(p, k, axis=0), shapes.take(idx.reshape(-1))
     )
     return sd.reshape(n, k)
+
+
+def _pack_geo(world: World) -> FloatArray:
+    s = world.shapes
+    geo = np.empty((len(s), 9))
+    geo[:, 0:3], geo[:, 3:6] = s.center, s.half
+    geo[:, 6], geo[:, 7], geo[:, 8] = s.rounding, world.bounding_radius, s.radial
+    return geo
+
+
+def _scene_size(world: World) -> float:
+    lo, hi = world.bounds.lo, world.bounds.hi
+    size = max(float(np.max(np.abs(np.concatenate([lo, hi])))), float(world.clearance))
+    if len(world.shapes):
+        reach = np.abs(world.shapes.center) + world.bounding_radius[:, None]
+        size = max(size, float(np.max(np.where(np.isfinite(reach), reach, 0.0))))
+    return size
