@@ -557,10 +557,10 @@ def nearest_nodes(samples, nodes, n):
 
 
 # ---------------------------------------------------------------- one UAV, one step
-# The step and its small helpers are inlined (numba IR) into the roll-out and fleet
-# loops, and the per-UAV state travels in three packed arrays: every array argument of
-# a compiled call costs reference counting (some 6 ns each), which at a few hundred
-# steps per plan weighed more than the step's arithmetic.
+# Every array argument of a compiled call costs reference counting (some 6-12 ns each,
+# measured), which at a few hundred steps per plan weighed more than a step's
+# arithmetic: so the per-UAV state travels in three packed arrays, the small helpers
+# are inlined (numba IR), and one call of uav_fly flies a whole single-UAV roll-out.
 # Parameter vector layout shared by the single roll-out and the fleet step.
 P_K_ATT, P_K_REP, P_RHO0, P_FLOOR, P_SHIELD, P_SPEED, P_DT, P_TURN = 0, 1, 2, 3, 4, 5, 6, 7
 P_GOAL_TOL, P_WINDOW, P_PROGRESS, P_REACH_WP, P_IMPROVED, P_GUIDED, P_HEADING = (
@@ -681,9 +681,20 @@ def _point_segment_dist(x, a, b):
     return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
 
 
-@njit(cache=True, inline="always")
-def uav_advance(i, k, F, Z, CAND, wps, wp_off, geo, moving, ne, work, prm):
-    """Advance UAV ``i`` by one step from step ``k``; the planner logic of every roll-out.
+@njit(cache=True)
+def uav_fly(
+    i, k, k_end, commit, F, Z, CAND, wps, wp_off, geo, moving, ne, work, prm, positions, velocities
+):
+    """Fly UAV ``i`` from step ``k``; the planner logic of every roll-out. Returns ``(code,
+    k)``: the last step's code (FLYING or a final status) and the step reached.
+
+    ``commit`` False (a fleet): one step; its end point goes to ``F[i, F_PN:]`` and the new
+    heading to ``F[i, F_HN:]`` (position and heading stay); on REACHED the end point is
+    the closest point of the step to the goal. ``commit`` True (one UAV): steps until a
+    final status or step ``k_end``, each taken (position and heading updated) and
+    recorded as row k of ``positions`` / ``velocities`` (row 0: the first heading).
+    One call flies the whole roll-out: each array argument of a compiled call costs
+    reference counting, which per step weighed more than the step's arithmetic.
 
     ``F`` / ``Z`` / ``CAND``: the per-UAV state (layouts above, :func:`new_uav_state`);
     ``wps`` / ``wp_off``: every UAV's waypoints, UAV i's are ``wps[wp_off[i]:wp_off[i +
@@ -691,11 +702,6 @@ def uav_advance(i, k, F, Z, CAND, wps, wp_off, geo, moving, ne, work, prm):
     to the inflated surface and normal of the extra (moving) obstacles the UAV
     perceives; ``work``: 16 floats of scratch; ``prm``: parameters (``P_*``). The extra
     force (other UAVs) is read from ``F[i, F_EXTRA:]``.
-
-    Writes the step's end point to ``F[i, F_PN:]`` and the new heading to ``F[i,
-    F_HN:]`` (position and heading stay), updates the planner state of ``i`` and
-    returns the code: FLYING or a final status; on REACHED the end point is the
-    closest point of the step to the goal.
 
     Per-UAV shape lists in ``CAND[i]`` (``Z[i, Z_NC + l]`` long; lists 0-2 built around
     ``F[i, F_CACHE + 4 l:]``, point and radius): [0] the shapes within the influence
@@ -716,7 +722,6 @@ def uav_advance(i, k, F, Z, CAND, wps, wp_off, geo, moving, ne, work, prm):
     influence = 2.0 * rho0 if improved else rho0
     skin = max(influence, 10.0 * step_len)
     p = F[i, F_P : F_P + 3]
-    p0, p1, p2 = p[0], p[1], p[2]
     goal = F[i, F_GOAL : F_GOAL + 3]
     att = F[i, F_ATT : F_ATT + 3]
     c0 = F_CACHE
@@ -724,209 +729,236 @@ def uav_advance(i, k, F, Z, CAND, wps, wp_off, geo, moving, ne, work, prm):
     c2 = F_CACHE + 8
     w0, w1 = wp_off[i], wp_off[i + 1]
     nwp = w1 - w0
-    if _dist(p, F[i, c0 : c0 + 3]) > skin:
-        for a in range(3):
-            F[i, c0 + a] = p[a]
-        Z[i, Z_NC] = _near_into(CAND[i, 0], p, geo, influence + clearance + skin)
-    nc = Z[i, Z_NC]
-    dmin = np.inf
-    dmin_static = np.inf
-    r0 = r1 = r2 = 0.0
-    for j in range(nc):
-        c = CAND[i, 0, j]
-        sd, g0, g1, g2 = _sd_grad_one(
-            p0, p1, p2, geo[c, 0], geo[c, 1], geo[c, 2],
-            geo[c, 3], geo[c, 4], geo[c, 5], geo[c, 6], geo[c, 8] != 0.0,
-        )  # fmt: skip
-        dj = sd - clearance
-        dmin = min(dmin, dj)
-        dmin_static = min(dmin_static, dj)
-        if improved:
-            w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
-        else:
-            w = _rep_mag(dj, k_rep, rho0, floor)
-        r0 += w * g0
-        r1 += w * g1
-        r2 += w * g2
-    for j in range(ne):
-        dj = moving[j, 0]
-        dmin = min(dmin, dj)
-        if improved:
-            w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
-        else:
-            w = _rep_mag(dj, k_rep, rho0, floor)
-        r0 += w * moving[j, 1]
-        r1 += w * moving[j, 2]
-        r2 += w * moving[j, 3]
-    # the bounds' faces repel like obstacle surfaces (not part of eta)
-    wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, rho0, floor)
-    wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, rho0, floor)
-    wall1 = 0.0 + _rep_mag(p1 - lo[1], k_rep, rho0, floor)
-    wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, rho0, floor)
-    wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, rho0, floor)
-    wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, rho0, floor)
-    # component by component, in the numpy twin's order of operations
-    sensed = nc + ne > 0
-    if improved:
-        e = _eta(dmin, rho0) if sensed else 1.0
-        r = min(_dist(p, goal) / prm[P_SHIELD], 1.0)
-        ek = e * k_att
-        rr = r * r
-        if sensed:
-            f0 = ek * (att[0] - p0) + rr * (r0 + wall0)
-            f1 = ek * (att[1] - p1) + rr * (r1 + wall1)
-            f2 = ek * (att[2] - p2) + rr * (r2 + wall2)
-        else:
-            f0 = ek * (att[0] - p0) + rr * wall0
-            f1 = ek * (att[1] - p1) + rr * wall1
-            f2 = ek * (att[2] - p2) + rr * wall2
-    else:
-        if sensed:
-            f0 = 2.0 * k_att * (att[0] - p0) + r0 + wall0
-            f1 = 2.0 * k_att * (att[1] - p1) + r1 + wall1
-            f2 = 2.0 * k_att * (att[2] - p2) + r2 + wall2
-        else:
-            f0 = 2.0 * k_att * (att[0] - p0) + wall0
-            f1 = 2.0 * k_att * (att[1] - p1) + wall1
-            f2 = 2.0 * k_att * (att[2] - p2) + wall2
-    f0 = f0 + F[i, F_EXTRA]
-    f1 = f1 + F[i, F_EXTRA + 1]
-    f2 = f2 + F[i, F_EXTRA + 2]
-    heading = F[i, F_H : F_H + 3]
-    h0, h1, h2 = heading[0], heading[1], heading[2]
-    if prm[P_HEADING] > 0.5:
-        if not goal_in_turn_circle(p, heading, goal, att, dmin, influence, speed, max_turn, lo, hi):
-            h0, h1, h2 = _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn)
-    else:
-        fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
-        if fn > 1e-12:
-            h0, h1, h2 = f0 / fn, f1 / fn, f2 / fn
-    F[i, F_HN], F[i, F_HN + 1], F[i, F_HN + 2] = h0, h1, h2
-    pn = F[i, F_PN : F_PN + 3]
-    pn[0], pn[1], pn[2] = p0 + step_len * h0, p1 + step_len * h1, p2 + step_len * h2
-    for j in range(3):
-        if pn[j] < lo[j] or pn[j] > hi[j]:
-            return OUT_OF_BOUNDS
-    if (
-        nc > 0
-        and dmin_static <= step_len
-        and not _segment_clear(p, pn, geo, CAND[i, 0], nc, clearance, qpad, work)
-    ):
-        return COLLIDED
-    k1 = k + 1
-    s0, s1, s2 = pn[0] - p0, pn[1] - p1, pn[2] - p2
-    gs = (goal[0] - p0) * s0 + (goal[1] - p1) * s1 + (goal[2] - p2) * s2
-    t = min(max(gs / (s0 * s0 + s1 * s1 + s2 * s2), 0.0), 1.0)
-    e0, e1, e2 = goal[0] - (p0 + t * s0), goal[1] - (p1 + t * s1), goal[2] - (p2 + t * s2)
-    if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) <= prm[P_GOAL_TOL]:
-        pn[0], pn[1], pn[2] = p0 + t * s0, p1 + t * s1, p2 + t * s2
-        return REACHED
-    # from here on the UAV is at the step's end
-    following = Z[i, Z_FOLLOW] != 0
-    wp = Z[i, Z_WP]
-    last = Z[i, Z_LAST]
-    if guided and following:
-        while wp < nwp - 1 and _dist(wps[w0 + wp], pn) < prm[P_REACH_WP]:
-            wp += 1
-            last = k1
-        look = int(prm[P_FOLLOW])
-        if k1 % 5 == 0 and look > 0:
-            # string-pull: aim at the farthest of the next `look` waypoints in plain
-            # sight (exact test with the clearance), so the flight cuts the corners of
-            # the waypoint chain where it can. Only shapes within reach of the farthest
-            # candidate can touch a segment from p to any of them: list [1] holds every
-            # shape within `reach` of its point, rebuilt when it no longer covers them.
-            top = min(nwp - 1, wp + look)
-            far = 0.0
-            for j in range(wp + 1, top + 1):
-                far = max(far, _dist(pn, wps[w0 + j]))
-            if not _dist(pn, F[i, c1 : c1 + 3]) + far + clearance <= F[i, c1 + 3]:
-                for a in range(3):
-                    F[i, c1 + a] = pn[a]
-                F[i, c1 + 3] = far + clearance + skin
-                Z[i, Z_NC + 1] = _near_into(CAND[i, 1], pn, geo, F[i, c1 + 3])
-            # every segment p -> wps[j] lies within `bend` of the segment p -> wps[top]
-            # (distance to a segment is convex along a segment), so list [3] keeps only
-            # the shapes of [1] near that one: the candidates the checks can meet
-            bend = 0.0
-            for j in range(wp + 1, top):
-                bend = max(bend, _point_segment_dist(wps[w0 + j], pn, wps[w0 + top]))
-            n3 = _near_segment_of(
-                CAND[i, 3], CAND[i, 1], Z[i, Z_NC + 1], pn, wps[w0 + top], geo,
-                clearance + bend,
-            )  # fmt: skip
-            Z[i, Z_NC + 3] = n3
-            for j in range(top, wp, -1):
-                if _segment_clear(pn, wps[w0 + j], geo, CAND[i, 3], n3, clearance, qpad, work):
-                    wp = j
-                    last = k1
-                    break
-        for a in range(3):
-            att[a] = wps[w0 + wp, a]
-        if k1 % 5 == 0:
-            # list [2]: shapes whose bounding sphere comes within margin + skin of the
-            # segment from its point to the goal; from any point within `skin` of
-            # there, the segment to the goal is within `skin` of that one
-            margin = clearance + influence
-            if _dist(pn, F[i, c2 : c2 + 3]) > skin:
-                for a in range(3):
-                    F[i, c2 + a] = pn[a]
-                Z[i, Z_NC + 2] = _near_segment_of(
-                    CAND[i, 2], CAND[i, 2], -1, pn, goal, geo, margin + skin
-                )
-            if _segment_clear(pn, goal, geo, CAND[i, 2], Z[i, Z_NC + 2], margin, qpad, work):
-                following = False
-                for a in range(3):
-                    att[a] = goal[a]
-                last = k1
-            elif wp == nwp - 1:
-                following = False
-                for a in range(3):
-                    att[a] = goal[a]
-        elif wp == nwp - 1:
-            following = False
+    while True:
+        p0, p1, p2 = p[0], p[1], p[2]
+        if _dist(p, F[i, c0 : c0 + 3]) > skin:
             for a in range(3):
-                att[a] = goal[a]
-    hs = F.shape[1] - F_HIST
-    F[i, F_HIST + k1 % hs] = _dist(att, pn)
-    code = FLYING
-    if k1 - last >= window:
-        progress = F[i, F_HIST + (k1 - window) % hs] - F[i, F_HIST + k1 % hs]
-        if progress < prm[P_PROGRESS] * window * step_len:
-            if (not guided) or Z[i, Z_ESC] >= nwp + 3 or nwp == 0:
-                code = STUCK
+                F[i, c0 + a] = p[a]
+            Z[i, Z_NC] = _near_into(CAND[i, 0], p, geo, influence + clearance + skin)
+        nc = Z[i, Z_NC]
+        dmin = np.inf
+        dmin_static = np.inf
+        r0 = r1 = r2 = 0.0
+        for j in range(nc):
+            c = CAND[i, 0, j]
+            sd, g0, g1, g2 = _sd_grad_one(
+                p0, p1, p2, geo[c, 0], geo[c, 1], geo[c, 2],
+                geo[c, 3], geo[c, 4], geo[c, 5], geo[c, 6], geo[c, 8] != 0.0,
+            )  # fmt: skip
+            dj = sd - clearance
+            dmin = min(dmin, dj)
+            dmin_static = min(dmin_static, dj)
+            if improved:
+                w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
             else:
-                Z[i, Z_ESC] += 1
-                if following:
-                    wp = min(wp + 1, nwp - 1)
-                else:
-                    best = 0
-                    bestd = np.inf
-                    for j in range(nwp):
-                        dd = _dist(wps[w0 + j], pn)
-                        if dd < bestd:
-                            bestd = dd
-                            best = j
-                    wp = min(best + 1, nwp - 1)
-                    following = True
-                # prefer the farthest waypoint in plain sight: one behind a wall pulls the
-                # UAV into that wall (a cup trap), so never aim past what it can see; the
-                # search spans escape_reach waypoints either side of the candidate
-                reach = int(prm[P_ESCAPE])
-                top = min(nwp - 1, wp + reach)
-                bottom = max(0, wp - reach)
-                for j in range(top, bottom - 1, -1):
-                    if _segment_clear(pn, wps[w0 + j], geo, CAND[i, 3], -1, clearance, qpad, work):
-                        wp = j
-                        break
+                w = _rep_mag(dj, k_rep, rho0, floor)
+            r0 += w * g0
+            r1 += w * g1
+            r2 += w * g2
+        for j in range(ne):
+            dj = moving[j, 0]
+            dmin = min(dmin, dj)
+            if improved:
+                w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
+            else:
+                w = _rep_mag(dj, k_rep, rho0, floor)
+            r0 += w * moving[j, 1]
+            r1 += w * moving[j, 2]
+            r2 += w * moving[j, 3]
+        # the bounds' faces repel like obstacle surfaces (not part of eta)
+        wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, rho0, floor)
+        wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, rho0, floor)
+        wall1 = 0.0 + _rep_mag(p1 - lo[1], k_rep, rho0, floor)
+        wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, rho0, floor)
+        wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, rho0, floor)
+        wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, rho0, floor)
+        # component by component, in the numpy twin's order of operations
+        sensed = nc + ne > 0
+        if improved:
+            e = _eta(dmin, rho0) if sensed else 1.0
+            r = min(_dist(p, goal) / prm[P_SHIELD], 1.0)
+            ek = e * k_att
+            rr = r * r
+            if sensed:
+                f0 = ek * (att[0] - p0) + rr * (r0 + wall0)
+                f1 = ek * (att[1] - p1) + rr * (r1 + wall1)
+                f2 = ek * (att[2] - p2) + rr * (r2 + wall2)
+            else:
+                f0 = ek * (att[0] - p0) + rr * wall0
+                f1 = ek * (att[1] - p1) + rr * wall1
+                f2 = ek * (att[2] - p2) + rr * wall2
+        else:
+            if sensed:
+                f0 = 2.0 * k_att * (att[0] - p0) + r0 + wall0
+                f1 = 2.0 * k_att * (att[1] - p1) + r1 + wall1
+                f2 = 2.0 * k_att * (att[2] - p2) + r2 + wall2
+            else:
+                f0 = 2.0 * k_att * (att[0] - p0) + wall0
+                f1 = 2.0 * k_att * (att[1] - p1) + wall1
+                f2 = 2.0 * k_att * (att[2] - p2) + wall2
+        f0 = f0 + F[i, F_EXTRA]
+        f1 = f1 + F[i, F_EXTRA + 1]
+        f2 = f2 + F[i, F_EXTRA + 2]
+        heading = F[i, F_H : F_H + 3]
+        h0, h1, h2 = heading[0], heading[1], heading[2]
+        if prm[P_HEADING] > 0.5:
+            if not goal_in_turn_circle(
+                p, heading, goal, att, dmin, influence, speed, max_turn, lo, hi
+            ):
+                h0, h1, h2 = _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn)
+        else:
+            fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+            if fn > 1e-12:
+                h0, h1, h2 = f0 / fn, f1 / fn, f2 / fn
+        F[i, F_HN], F[i, F_HN + 1], F[i, F_HN + 2] = h0, h1, h2
+        pn = F[i, F_PN : F_PN + 3]
+        pn[0], pn[1], pn[2] = p0 + step_len * h0, p1 + step_len * h1, p2 + step_len * h2
+        code = FLYING
+        for j in range(3):
+            if pn[j] < lo[j] or pn[j] > hi[j]:
+                code = OUT_OF_BOUNDS
+        if (
+            code == FLYING
+            and nc > 0
+            and dmin_static <= step_len
+            and not _segment_clear(p, pn, geo, CAND[i, 0], nc, clearance, qpad, work)
+        ):
+            code = COLLIDED
+        k1 = k + 1
+        if code == FLYING:
+            s0, s1, s2 = pn[0] - p0, pn[1] - p1, pn[2] - p2
+            gs = (goal[0] - p0) * s0 + (goal[1] - p1) * s1 + (goal[2] - p2) * s2
+            t = min(max(gs / (s0 * s0 + s1 * s1 + s2 * s2), 0.0), 1.0)
+            e0, e1, e2 = goal[0] - (p0 + t * s0), goal[1] - (p1 + t * s1), goal[2] - (p2 + t * s2)
+            if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) <= prm[P_GOAL_TOL]:
+                pn[0], pn[1], pn[2] = p0 + t * s0, p1 + t * s1, p2 + t * s2
+                code = REACHED
+        if code == FLYING:
+            # from here on the UAV is at the step's end
+            following = Z[i, Z_FOLLOW] != 0
+            wp = Z[i, Z_WP]
+            last = Z[i, Z_LAST]
+            if guided and following:
+                while wp < nwp - 1 and _dist(wps[w0 + wp], pn) < prm[P_REACH_WP]:
+                    wp += 1
+                    last = k1
+                look = int(prm[P_FOLLOW])
+                if k1 % 5 == 0 and look > 0:
+                    # string-pull: aim at the farthest of the next `look` waypoints in plain
+                    # sight (exact test with the clearance), so the flight cuts the corners of
+                    # the waypoint chain where it can. Only shapes within reach of the farthest
+                    # candidate can touch a segment from p to any of them: list [1] holds every
+                    # shape within `reach` of its point, rebuilt when it no longer covers them.
+                    top = min(nwp - 1, wp + look)
+                    far = 0.0
+                    for j in range(wp + 1, top + 1):
+                        far = max(far, _dist(pn, wps[w0 + j]))
+                    if not _dist(pn, F[i, c1 : c1 + 3]) + far + clearance <= F[i, c1 + 3]:
+                        for a in range(3):
+                            F[i, c1 + a] = pn[a]
+                        F[i, c1 + 3] = far + clearance + skin
+                        Z[i, Z_NC + 1] = _near_into(CAND[i, 1], pn, geo, F[i, c1 + 3])
+                    # every segment p -> wps[j] lies within `bend` of the segment p -> wps[top]
+                    # (distance to a segment is convex along a segment), so list [3] keeps only
+                    # the shapes of [1] near that one: the candidates the checks can meet
+                    bend = 0.0
+                    for j in range(wp + 1, top):
+                        bend = max(bend, _point_segment_dist(wps[w0 + j], pn, wps[w0 + top]))
+                    n3 = _near_segment_of(
+                        CAND[i, 3], CAND[i, 1], Z[i, Z_NC + 1], pn, wps[w0 + top], geo,
+                        clearance + bend,
+                    )  # fmt: skip
+                    Z[i, Z_NC + 3] = n3
+                    for j in range(top, wp, -1):
+                        if _segment_clear(
+                            pn, wps[w0 + j], geo, CAND[i, 3], n3, clearance, qpad, work
+                        ):
+                            wp = j
+                            last = k1
+                            break
                 for a in range(3):
                     att[a] = wps[w0 + wp, a]
-                last = k1
-                F[i, F_HIST + k1 % hs] = _dist(att, pn)
-    Z[i, Z_FOLLOW] = 1 if following else 0
-    Z[i, Z_WP] = wp
-    Z[i, Z_LAST] = last
-    return code
+                if k1 % 5 == 0:
+                    # list [2]: shapes whose bounding sphere comes within margin + skin of the
+                    # segment from its point to the goal; from any point within `skin` of
+                    # there, the segment to the goal is within `skin` of that one
+                    margin = clearance + influence
+                    if _dist(pn, F[i, c2 : c2 + 3]) > skin:
+                        for a in range(3):
+                            F[i, c2 + a] = pn[a]
+                        Z[i, Z_NC + 2] = _near_segment_of(
+                            CAND[i, 2], CAND[i, 2], -1, pn, goal, geo, margin + skin
+                        )
+                    if _segment_clear(
+                        pn, goal, geo, CAND[i, 2], Z[i, Z_NC + 2], margin, qpad, work
+                    ):
+                        following = False
+                        for a in range(3):
+                            att[a] = goal[a]
+                        last = k1
+                    elif wp == nwp - 1:
+                        following = False
+                        for a in range(3):
+                            att[a] = goal[a]
+                elif wp == nwp - 1:
+                    following = False
+                    for a in range(3):
+                        att[a] = goal[a]
+            hs = F.shape[1] - F_HIST
+            F[i, F_HIST + k1 % hs] = _dist(att, pn)
+            if k1 - last >= window:
+                progress = F[i, F_HIST + (k1 - window) % hs] - F[i, F_HIST + k1 % hs]
+                if progress < prm[P_PROGRESS] * window * step_len:
+                    if (not guided) or Z[i, Z_ESC] >= nwp + 3 or nwp == 0:
+                        code = STUCK
+                    else:
+                        Z[i, Z_ESC] += 1
+                        if following:
+                            wp = min(wp + 1, nwp - 1)
+                        else:
+                            best = 0
+                            bestd = np.inf
+                            for j in range(nwp):
+                                dd = _dist(wps[w0 + j], pn)
+                                if dd < bestd:
+                                    bestd = dd
+                                    best = j
+                            wp = min(best + 1, nwp - 1)
+                            following = True
+                        # prefer the farthest waypoint in plain sight: one behind a wall pulls the
+                        # UAV into that wall (a cup trap), so never aim past what it can see; the
+                        # search spans escape_reach waypoints either side of the candidate
+                        reach = int(prm[P_ESCAPE])
+                        top = min(nwp - 1, wp + reach)
+                        bottom = max(0, wp - reach)
+                        for j in range(top, bottom - 1, -1):
+                            if _segment_clear(
+                                pn, wps[w0 + j], geo, CAND[i, 3], -1, clearance, qpad, work
+                            ):
+                                wp = j
+                                break
+                        for a in range(3):
+                            att[a] = wps[w0 + wp, a]
+                        last = k1
+                        F[i, F_HIST + k1 % hs] = _dist(att, pn)
+            Z[i, Z_FOLLOW] = 1 if following else 0
+            Z[i, Z_WP] = wp
+            Z[i, Z_LAST] = last
+        if not commit:
+            return code, k
+        if k == 0:
+            for a in range(3):
+                velocities[0, a] = speed * F[i, F_HN + a]
+        if code in (OUT_OF_BOUNDS, COLLIDED):
+            return code, k
+        k = k1
+        for a in range(3):
+            velocities[k, a] = speed * F[i, F_HN + a]
+            positions[k, a] = F[i, F_PN + a]
+            F[i, F_H + a] = F[i, F_HN + a]
+            F[i, F_P + a] = F[i, F_PN + a]
+        if code != FLYING or k >= k_end:
+            return code, k
 
 
 @njit(cache=True)
@@ -990,28 +1022,13 @@ def rollout(start, goal, waypoints, geo, prm, max_steps):
     positions[0] = starts[0]
     moving = np.empty((0, 4))
     work = np.empty(16)
-    speed = prm[P_SPEED]
-    status = TIMEOUT
-    k = 0
-    first = True
-    while k < max_steps:
-        code = uav_advance(0, k, F, Z, CAND, waypoints, wp_off, geo, moving, 0, work, prm)
-        if first:
-            for a in range(3):
-                velocities[0, a] = speed * F[0, F_HN + a]
-            first = False
-        if code in (OUT_OF_BOUNDS, COLLIDED):
-            status = code
-            break
-        k += 1
-        for a in range(3):
-            velocities[k, a] = speed * F[0, F_HN + a]
-            positions[k, a] = F[0, F_PN + a]
-            F[0, F_H + a] = F[0, F_HN + a]
-            F[0, F_P + a] = F[0, F_PN + a]
-        if code != FLYING:
-            status = code
-            break
+    status, k = TIMEOUT, 0
+    if max_steps > 0:
+        code, k = uav_fly(
+            0, 0, max_steps, True, F, Z, CAND, waypoints, wp_off, geo, moving, 0, work, prm,
+            positions, velocities,
+        )  # fmt: skip
+        status = TIMEOUT if code == FLYING else code
     n = k + 1
     return status, positions[:n].copy(), velocities[:n].copy()
 
@@ -1133,7 +1150,7 @@ def fleet_step(
     Each UAV perceives the moving obstacles within the sensing range (their state at the
     start of the step, ``mc0``), feels the inter-UAV interval forces from its *beliefs*
     of the others (pulling along its RNG edges ``EDGES``, re-chosen when ``refresh``),
-    and runs :func:`uav_advance`. Its step is then checked against every moving obstacle
+    and runs :func:`uav_fly` for one step. Its step is then checked against every moving obstacle
     continuously (relative motion, exact segment test). ``F`` / ``Z`` / ``CAND``: the
     fleet's state (:func:`new_uav_state`); positions and headings are not updated here.
 
@@ -1164,6 +1181,7 @@ def fleet_step(
     fly = np.zeros(n, dtype=np.bool_)
     moving = np.empty((nm, 4))
     work = np.empty(16)
+    none = np.empty((0, 3))  # no recording: the fleet loop commits the steps
     for i in range(n):
         if not flying[i]:
             continue
@@ -1197,7 +1215,9 @@ def fleet_step(
         extra = interval_force(i, p, goal, others, valid, fly, EDGES[i], sep)
         for c in range(3):
             F[i, F_EXTRA + c] = extra[c]
-        code = uav_advance(i, k, F, Z, CAND, wps, wp_off, geo, moving, ne, work, prm)
+        code, _ = uav_fly(
+            i, k, k + 1, False, F, Z, CAND, wps, wp_off, geo, moving, ne, work, prm, none, none
+        )
         p_new = F[i, F_PN : F_PN + 3]
         if code in (FLYING, REACHED, STUCK):
             for m in range(nm):
