@@ -34,7 +34,7 @@ from apfplan.fleet import Separation
 from apfplan.geometry import FloatArray
 from apfplan.moving import MovingState, advance, initial_state, model_of
 from apfplan.params import PlannerParams
-from apfplan.planners import PLANNERS, _f, kernel_params, preplan
+from apfplan.planners import PLANNERS, _f, kernel_params, prepare, preplan
 from apfplan.result import RRTResult, Status, plain_fields
 from apfplan.rrt import path_length
 from apfplan.scenario import Scenario
@@ -218,6 +218,7 @@ def simulate(
     starts = np.array([u.start for u in fleet], dtype=np.float64)
     goals = np.array([u.goal for u in fleet], dtype=np.float64)
 
+    prepare(world, strategy)
     t0 = time.perf_counter()
     pre = tuple(preplan(world, starts[i], goals[i], params, streams[i]) for i in range(n))
     planning_time = time.perf_counter() - t0

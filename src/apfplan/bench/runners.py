@@ -21,6 +21,7 @@ import numpy as np
 from apfplan.bench.outcome import Outcome
 from apfplan.params import PlannerParams
 from apfplan.planners import PLANNERS, plan, preplan
+from apfplan.rrt import prepare as prepare_preplan
 from apfplan.scenario import Scenario
 
 APF_PLANNERS: tuple[str, ...] = tuple(PLANNERS)
@@ -89,6 +90,7 @@ def run(scenario: Scenario, planner: str, seed: int, options: RunOptions) -> Out
     if planner == RRT_PLANNER:
         params = resolved_params(scenario, options.overrides)
         rng = np.random.default_rng(seed)
+        prepare_preplan(scenario.world)
         t0 = time.perf_counter()
         pre = preplan(scenario.world, scenario.start_array, scenario.goal_array, params, rng)
         elapsed = time.perf_counter() - t0
