@@ -663,10 +663,38 @@ def _segment_clear(a, b, geo, idx, n_idx, margin, qpad, work):
     total = geo.shape[0] if n_idx < 0 else n_idx
     for jj in range(total):
         j = jj if n_idx < 0 else idx[jj]
-        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and not _exact_clear(
-            a, b, geo, j, margin, qpad, work
-        ):
+        if not _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin):
+            continue
+        if geo[j, 8] == 0.0:
+            if geo[j, 3] == 0.0 and geo[j, 4] == 0.0 and geo[j, 5] == 0.0:
+                # a sphere: the bounding-sphere distance just computed is the exact one
+                return False
+            if margin > 0.0 and _segment_meets_box(a, b, geo, j):
+                return False  # through the box itself: distance 0
+        if not _exact_clear(a, b, geo, j, margin, qpad, work):
             return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _segment_meets_box(a, b, geo, j):
+    """True when segment a -> b meets the box of shape ``j`` before its rounding (slab
+    test), which puts it at distance 0 from the shape."""
+    t0, t1 = 0.0, 1.0
+    for ax in range(3):
+        lo = geo[j, ax] - geo[j, 3 + ax]
+        hi = geo[j, ax] + geo[j, 3 + ax]
+        d = b[ax] - a[ax]
+        if d == 0.0:
+            if a[ax] < lo or a[ax] > hi:
+                return False
+        else:
+            ta, tb = (lo - a[ax]) / d, (hi - a[ax]) / d
+            if ta > tb:
+                ta, tb = tb, ta
+            t0, t1 = max(t0, ta), min(t1, tb)
+            if t0 > t1:
+                return False
     return True
 
 
