@@ -5,7 +5,7 @@ same steps (``APFPLAN_BACKEND=numpy``); ``tests/test_rrt.py`` checks the two agr
 Edges are tested exactly: every shape whose bounding sphere comes within the clearance
 of the segment is measured with the exact segment distance (``_kernels``).
 
-A world is packed once (``rrt._packed``, with :func:`build_grid`) into
+A world is packed once (``rrt._packed``, with ``_kernels.build_grid``) into
 
 * ``geo`` (M, 9): per shape its centre (0-2), half extents (3-5), rounding (6),
   bounding radius (7) and radial flag (8, 1.0 for vertical cylinders), m;
@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit
 
-from apfplan._kernels import _exact_clear, _near
+from apfplan._kernels import _edge_free, edge_free, scratch
 
 # _grow() outcome codes
 CONTINUE, CONNECTED, FULL = 0, 1, 2
@@ -38,157 +38,6 @@ NEED, FOUND, FAILED = 0, 1, 2
 # connect() state slots
 S_STAGE, S_N0, S_N1, S_TURN, S_LINK0, S_LINK1, S_DRAWN, S_MAX, S_SHORTCUT, S_REFINE = range(10)
 STATE_SIZE = 10
-
-
-@njit(cache=True)
-def _cell(x, lo, h, n):
-    """Grid cell (0 .. n-1, clamped) of coordinate ``x``; monotone in ``x``."""
-    v = (x - lo) / h
-    if v >= n:
-        return n - 1
-    if v > 0.0:
-        return int(v)
-    return 0
-
-
-@njit(cache=True)
-def build_grid(geo, lo, hi, cell, dims, clearance, pad):
-    """Register each shape in the cells (``cell`` (3,) m wide, ``dims`` (3,) per axis,
-    from ``lo``) that its bounding sphere, inflated by ``clearance`` + ``pad`` (m),
-    overlaps.
-
-    Returns ``(cstart, citems)``: the shapes of cell ``(ix * ny + iy) * nz + iz`` are
-    ``citems[cstart[c] : cstart[c + 1]]``, in increasing order. Shapes that cannot come
-    within the clearance of a point in the bounds ``lo``, ``hi`` are left out.
-    """
-    m = geo.shape[0]
-    nx, ny, nz = dims[0], dims[1], dims[2]
-    box = np.empty((m, 6), dtype=np.int64)
-    use = np.zeros(m, dtype=np.bool_)
-    cstart = np.zeros(nx * ny * nz + 1, dtype=np.int64)
-    for j in range(m):
-        r = geo[j, 7] + clearance + pad
-        use[j] = True
-        for k in range(3):
-            c = geo[j, k]
-            if not (r < np.inf and abs(c) < np.inf):
-                box[j, 2 * k] = 0
-                box[j, 2 * k + 1] = dims[k] - 1
-                continue
-            if c + r < lo[k] - pad or c - r > hi[k] + pad:
-                use[j] = False
-            box[j, 2 * k] = _cell(c - r, lo[k], cell[k], dims[k])
-            box[j, 2 * k + 1] = _cell(c + r, lo[k], cell[k], dims[k])
-        if use[j]:
-            for ix in range(box[j, 0], box[j, 1] + 1):
-                for iy in range(box[j, 2], box[j, 3] + 1):
-                    for iz in range(box[j, 4], box[j, 5] + 1):
-                        cstart[(ix * ny + iy) * nz + iz + 1] += 1
-    for c in range(nx * ny * nz):
-        cstart[c + 1] += cstart[c]
-    citems = np.empty(cstart[-1], dtype=np.int64)
-    fill = cstart[:-1].copy()
-    for j in range(m):
-        if use[j]:
-            for ix in range(box[j, 0], box[j, 1] + 1):
-                for iy in range(box[j, 2], box[j, 3] + 1):
-                    for iz in range(box[j, 4], box[j, 5] + 1):
-                        c = (ix * ny + iy) * nz + iz
-                        citems[fill[c]] = j
-                        fill[c] += 1
-    return cstart, citems
-
-
-@njit(cache=True)
-def scratch(m):
-    """Scratch of the edge tests on ``m`` shapes: ``mark`` (m + 2,) int (per shape the
-    last edge that examined it, then the edge counter and the last blocking shape) and
-    ``work`` (16,) float."""
-    mark = np.zeros(m + 2, dtype=np.int64)
-    mark[m + 1] = -1
-    return mark, np.empty(16)
-
-
-@njit(cache=True)
-def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
-    """True when segment a -> b stays in the bounds (``a`` is inside) and farther than
-    the clearance from every shape (exact); ``mark``, ``work``: :func:`scratch`.
-
-    The shape that blocked the previous edge is examined first (edges tested one after
-    the other tend to hit the same obstacle), then the shapes in the grid cells along
-    the edge, each once (every shape, when ``a`` is not in the bounds)."""
-    for k in range(3):
-        if b[k] < fpar[k] or b[k] > fpar[3 + k]:
-            return False
-    margin = fpar[6]
-    a0, a1, a2 = a[0], a[1], a[2]
-    ab0, ab1, ab2 = b[0] - a0, b[1] - a1, b[2] - a2
-    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
-    m = geo.shape[0]
-    mark[m] += 1
-    s = mark[m]
-    inside = True
-    for k in range(3):
-        if a[k] < fpar[k] or a[k] > fpar[3 + k]:
-            inside = False
-    qpad = fpar[11] if inside else np.inf
-    last = mark[m + 1]
-    if last >= 0:
-        mark[last] = s
-        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, last, margin) and not _exact_clear(
-            a, b, geo, last, margin, qpad, work
-        ):
-            return False
-    nx, ny, nz = ipar[0], ipar[1], ipar[2]
-    hx, hy, hz = fpar[7], fpar[8], fpar[9]
-    span = max(abs(ab0) / hx, max(abs(ab1) / hy, abs(ab2) / hz))
-    if not (inside and span <= nx + ny + nz):
-        # a segment not in the bounds (or not finite): the grid may miss shapes
-        for j in range(m):
-            if (
-                j != last
-                and _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin)
-                and not _exact_clear(a, b, geo, j, margin, qpad, work)
-            ):
-                mark[m + 1] = j
-                return False
-        return True
-    # pieces short enough to span at most two cells per axis; the cells overlapping each
-    # piece's box (padded) hold every shape whose inflated sphere the piece touches
-    pad = fpar[10]
-    pieces = 1 + int(span)
-    p0, p1, p2 = a0, a1, a2
-    for p in range(pieces):
-        t = (p + 1) / pieces
-        q0, q1, q2 = a0 + t * ab0, a1 + t * ab1, a2 + t * ab2
-        x0 = _cell(min(p0, q0) - pad, fpar[0], hx, nx)
-        x1 = _cell(max(p0, q0) + pad, fpar[0], hx, nx)
-        y0 = _cell(min(p1, q1) - pad, fpar[1], hy, ny)
-        y1 = _cell(max(p1, q1) + pad, fpar[1], hy, ny)
-        z0 = _cell(min(p2, q2) - pad, fpar[2], hz, nz)
-        z1 = _cell(max(p2, q2) + pad, fpar[2], hz, nz)
-        for ix in range(x0, x1 + 1):
-            for iy in range(y0, y1 + 1):
-                c0 = (ix * ny + iy) * nz
-                for q in range(cstart[c0 + z0], cstart[c0 + z1 + 1]):
-                    j = citems[q]
-                    if mark[j] == s:
-                        continue
-                    mark[j] = s
-                    if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and not (
-                        _exact_clear(a, b, geo, j, margin, qpad, work)
-                    ):
-                        mark[m + 1] = j
-                        return False
-        p0, p1, p2 = q0, q1, q2
-    return True
-
-
-@njit(cache=True)
-def edge_free(a, b, geo, fpar, ipar, cstart, citems):
-    """:func:`_edge_free` with its own scratch (one call, one edge)."""
-    mark, work = scratch(geo.shape[0])
-    return _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work)
 
 
 @njit(cache=True)

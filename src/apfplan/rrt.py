@@ -264,7 +264,7 @@ def _packed(world: World) -> Packed:
 
 
 def _pack(world: World) -> Packed:
-    from apfplan import _rrt_kernels as RK
+    from apfplan import _kernels as K
 
     s = world.shapes
     m = len(s)
@@ -282,7 +282,7 @@ def _pack(world: World) -> Packed:
     size = world.scene_size
     pad, qpad = 1e-9 * (1.0 + size), 1e-5 * (1.0 + size)
     cell = ext / dims
-    cstart, citems = RK.build_grid(geo, lo, hi, cell, dims, clearance, pad)
+    cstart, citems = K.build_grid(geo, lo, hi, cell, dims, clearance, pad)
     fpar = np.concatenate([lo, hi, [clearance], cell, [pad, qpad]])
     ipar = np.asarray(dims, dtype=np.int64)
     return geo, fpar, ipar, cstart, citems
