@@ -89,8 +89,8 @@ def test_step_segment_test_gives_the_exact_verdict(
 
 @given(st.lists(obstacles(), min_size=1, max_size=8), st.integers(0, 2**31))
 def test_segment_shape_lists_are_supersets(obs: list[Obstacle], seed: int) -> None:
-    """The lists the roll-out keeps for its goal-line and string-pull tests hold every
-    shape the brute-force prefilter would keep for any segment they are used for."""
+    """The list the roll-out keeps for its goal-line test holds every shape the
+    brute-force prefilter would keep for any segment it is used for."""
     from apfplan import _kernels as K
 
     geo = _geo(obs)
@@ -99,19 +99,10 @@ def test_segment_shape_lists_are_supersets(obs: list[Obstacle], seed: int) -> No
     margin, skin = 0.2, 0.5
     out = np.zeros(len(geo), dtype=np.intp)
 
-    def near(a: np.ndarray, b: np.ndarray, m: float, idx: np.ndarray | None = None) -> set[int]:
-        n = K._near_segment_of(
-            out, idx if idx is not None else out, -1 if idx is None else len(idx), a, b, geo, m
-        )
-        return set(out[:n].tolist())
+    def near(a: np.ndarray, b: np.ndarray, m: float) -> set[int]:
+        return set(out[: K._near_segment_of(out, out, -1, a, b, geo, m)].tolist())
 
     kept = near(q, goal, margin + skin)
     step = rng.normal(size=3)
     p = q + rng.uniform(0, skin) * step / np.linalg.norm(step)  # within skin of q
     assert near(p, goal, margin) <= kept
-    # the string-pull's bend bound: segments p -> w_j lie within `bend` of p -> w_top
-    wps = rng.uniform(-3, 3, (4, 3))
-    bend = max(K._point_segment_dist(w, p, wps[-1]) for w in wps[:-1])
-    sub = near(p, wps[-1], margin + bend, np.arange(len(geo)))
-    for w in wps:
-        assert near(p, w, margin) <= sub

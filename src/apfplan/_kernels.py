@@ -729,14 +729,14 @@ N_PARAMS = 25
 
 # Per-UAV float state ``F`` (n, F_HIST + window + 1): position, heading, attractor, the
 # step's end point and new heading (written by the step), goal, an extra force (other
-# UAVs), three shape lists' reference point and radius, then the ring of attractor
+# UAVs), two shape lists' reference point and radius, then the ring of attractor
 # distances the shock test looks back on.
 F_P, F_H, F_ATT, F_PN, F_HN, F_GOAL, F_EXTRA, F_CACHE = 0, 3, 6, 9, 12, 15, 18, 21
-F_HIST = F_CACHE + 12
+F_HIST = F_CACHE + 8
 # Per-UAV int state ``Z`` (n, N_Z): following the waypoints (0/1), waypoint index, step
-# of the last attractor switch, escapes so far, lengths of the four shape lists
+# of the last attractor switch, escapes so far, lengths of the two shape lists
 Z_FOLLOW, Z_WP, Z_LAST, Z_ESC, Z_NC = 0, 1, 2, 3, 4
-N_Z = 8
+N_Z = 6
 
 # status codes (-1: still flying)
 FLYING, REACHED, STUCK, COLLIDED, OUT_OF_BOUNDS, TIMEOUT, NO_PREPLAN = -1, 0, 1, 2, 3, 4, 5
@@ -854,21 +854,11 @@ def _segment_meets_box(a, b, geo, j):
     return True
 
 
-@njit(cache=True, inline="always")
-def _point_segment_dist(x, a, b):
-    """Distance from point ``x`` to segment a -> b, m."""
-    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
-    ax0, ax1, ax2 = x[0] - a[0], x[1] - a[1], x[2] - a[2]
-    t = min(max((ax0 * ab0 + ax1 * ab1 + ax2 * ab2) / den, 0.0), 1.0)
-    e0, e1, e2 = ax0 - t * ab0, ax1 - t * ab1, ax2 - t * ab2
-    return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
-
-
 @njit(cache=True)
 def uav_fly(
-    i, k, k_end, commit, F, Z, CAND, wps, wp_off, geo, moving, ne, work, prm, positions, velocities
-):
+    i, k, k_end, commit, F, Z, CAND, wps, wp_off, geo, fpar, ipar, cstart, citems, mark,
+    moving, ne, work, prm, positions, velocities,
+):  # fmt: skip
     """Fly UAV ``i`` from step ``k``; the planner logic of every roll-out. Returns ``(code,
     k)``: the last step's code (FLYING or a final status) and the step reached.
 
@@ -882,17 +872,17 @@ def uav_fly(
 
     ``F`` / ``Z`` / ``CAND``: the per-UAV state (layouts above, :func:`new_uav_state`);
     ``wps`` / ``wp_off``: every UAV's waypoints, UAV i's are ``wps[wp_off[i]:wp_off[i +
-    1]]``; ``geo``: the static shapes (``World.geo``); ``moving[:ne]`` (E, 4): distance
+    1]]``; ``geo``: the static shapes (``World.geo``); ``fpar`` ... ``citems``: their edge
+    test grid (``rrt._packed``), ``mark`` its scratch (:func:`scratch`, with ``work``:
+    16 floats); ``moving[:ne]`` (E, 4): distance
     to the inflated surface and normal of the extra (moving) obstacles the UAV
-    perceives; ``work``: 16 floats of scratch; ``prm``: parameters (``P_*``). The extra
+    perceives; ``prm``: parameters (``P_*``). The extra
     force (other UAVs) is read from ``F[i, F_EXTRA:]``.
 
-    Per-UAV shape lists in ``CAND[i]`` (``Z[i, Z_NC + l]`` long; lists 0-2 built around
-    ``F[i, F_CACHE + 4 l:]``, point and radius): [0] the shapes within the influence
-    radius plus a skin (the force), [1] those within reach of the string-pulling
-    segments and [3] the part of [1] near them, [2] those near the straight line to the
-    goal. Each list is a superset of what its query would find by brute force, so the
-    result is the same.
+    Per-UAV shape lists in ``CAND[i]`` (``Z[i, Z_NC + l]`` long, built around ``F[i,
+    F_CACHE + 4 l:]``): [0] the shapes within the influence radius plus a skin (the
+    force), [1] those near the straight line to the goal. Each list is a superset of
+    what its query would find by brute force, so the result is the same.
     """
     k_att, k_rep, rho0, floor = prm[P_K_ATT], prm[P_K_REP], prm[P_RHO0], prm[P_FLOOR]
     speed, dt, max_turn = prm[P_SPEED], prm[P_DT], prm[P_TURN]
@@ -910,7 +900,6 @@ def uav_fly(
     att = F[i, F_ATT : F_ATT + 3]
     c0 = F_CACHE
     c1 = F_CACHE + 4
-    c2 = F_CACHE + 8
     w0, w1 = wp_off[i], wp_off[i + 1]
     nwp = w1 - w0
     while True:
@@ -1030,51 +1019,29 @@ def uav_fly(
                 if k1 % 5 == 0 and look > 0:
                     # string-pull: aim at the farthest of the next `look` waypoints in plain
                     # sight (exact test with the clearance), so the flight cuts the corners of
-                    # the waypoint chain where it can. Only shapes within reach of the farthest
-                    # candidate can touch a segment from p to any of them: list [1] holds every
-                    # shape within `reach` of its point, rebuilt when it no longer covers them.
+                    # the waypoint chain where it can; the grid's edge test looks only at the
+                    # shapes along each segment
                     top = min(nwp - 1, wp + look)
-                    far = 0.0
-                    for j in range(wp + 1, top + 1):
-                        far = max(far, _dist(pn, wps[w0 + j]))
-                    if not _dist(pn, F[i, c1 : c1 + 3]) + far + clearance <= F[i, c1 + 3]:
-                        for a in range(3):
-                            F[i, c1 + a] = pn[a]
-                        F[i, c1 + 3] = far + clearance + skin
-                        Z[i, Z_NC + 1] = _near_into(CAND[i, 1], pn, geo, F[i, c1 + 3])
-                    # every segment p -> wps[j] lies within `bend` of the segment p -> wps[top]
-                    # (distance to a segment is convex along a segment), so list [3] keeps only
-                    # the shapes of [1] near that one: the candidates the checks can meet
-                    bend = 0.0
-                    for j in range(wp + 1, top):
-                        bend = max(bend, _point_segment_dist(wps[w0 + j], pn, wps[w0 + top]))
-                    n3 = _near_segment_of(
-                        CAND[i, 3], CAND[i, 1], Z[i, Z_NC + 1], pn, wps[w0 + top], geo,
-                        clearance + bend,
-                    )  # fmt: skip
-                    Z[i, Z_NC + 3] = n3
                     for j in range(top, wp, -1):
-                        if _segment_clear(
-                            pn, wps[w0 + j], geo, CAND[i, 3], n3, clearance, qpad, work
-                        ):
+                        if _edge_free(pn, wps[w0 + j], geo, fpar, ipar, cstart, citems, mark, work):
                             wp = j
                             last = k1
                             break
                 for a in range(3):
                     att[a] = wps[w0 + wp, a]
                 if k1 % 5 == 0:
-                    # list [2]: shapes whose bounding sphere comes within margin + skin of the
+                    # list [1]: shapes whose bounding sphere comes within margin + skin of the
                     # segment from its point to the goal; from any point within `skin` of
                     # there, the segment to the goal is within `skin` of that one
                     margin = clearance + influence
-                    if _dist(pn, F[i, c2 : c2 + 3]) > skin:
+                    if _dist(pn, F[i, c1 : c1 + 3]) > skin:
                         for a in range(3):
-                            F[i, c2 + a] = pn[a]
-                        Z[i, Z_NC + 2] = _near_segment_of(
-                            CAND[i, 2], CAND[i, 2], -1, pn, goal, geo, margin + skin
+                            F[i, c1 + a] = pn[a]
+                        Z[i, Z_NC + 1] = _near_segment_of(
+                            CAND[i, 1], CAND[i, 1], -1, pn, goal, geo, margin + skin
                         )
                     if _segment_clear(
-                        pn, goal, geo, CAND[i, 2], Z[i, Z_NC + 2], margin, qpad, work
+                        pn, goal, geo, CAND[i, 1], Z[i, Z_NC + 1], margin, qpad, work
                     ):
                         following = False
                         for a in range(3):
@@ -1117,7 +1084,7 @@ def uav_fly(
                         bottom = max(0, wp - reach)
                         for j in range(top, bottom - 1, -1):
                             if _segment_clear(
-                                pn, wps[w0 + j], geo, CAND[i, 3], -1, clearance, qpad, work
+                                pn, wps[w0 + j], geo, CAND[i, 0], -1, clearance, qpad, work
                             ):
                                 wp = j
                                 break
@@ -1165,13 +1132,13 @@ def new_uav_state(starts, goals, n_shapes, window):
             F[i, F_ATT + a] = goals[i, a]
             F[i, F_GOAL + a] = goals[i, a]
         F[i, F_H], F[i, F_H + 1], F[i, F_H + 2] = h0 / hn, h1 / hn, h2 / hn
-        for c in range(3):
+        for c in range(2):
             for a in range(3):
                 F[i, F_CACHE + 4 * c + a] = np.inf
             F[i, F_CACHE + 4 * c + 3] = -1.0  # no radius yet: the first query builds it
         F[i, F_HIST] = _dist(goals[i], starts[i])
     Z = np.zeros((n, N_Z), dtype=np.intp)
-    CAND = np.zeros((n, 4, max(n_shapes, 1)), dtype=np.intp)
+    CAND = np.zeros((n, 2, max(n_shapes, 1)), dtype=np.intp)
     return F, Z, CAND
 
 
@@ -1190,8 +1157,9 @@ def start_following(F, Z, wps, wp_off, prm):
 
 
 @njit(cache=True)
-def rollout(start, goal, waypoints, geo, prm, max_steps):
-    """Single-UAV roll-out (the compiled twin of ``planners.rollout_numpy``).
+def rollout(start, goal, waypoints, geo, fpar, ipar, cstart, citems, prm, max_steps):
+    """Single-UAV roll-out (the compiled twin of ``planners.rollout_numpy``) on the
+    shapes ``geo`` and their edge-test grid (``rrt._packed``).
 
     Returns ``(status_code, positions, velocities)``.
     """
@@ -1205,12 +1173,12 @@ def rollout(start, goal, waypoints, geo, prm, max_steps):
     velocities = np.empty((max_steps + 2, 3))
     positions[0] = starts[0]
     moving = np.empty((0, 4))
-    work = np.empty(16)
+    mark, work = scratch(geo.shape[0])
     status, k = TIMEOUT, 0
     if max_steps > 0:
         code, k = uav_fly(
-            0, 0, max_steps, True, F, Z, CAND, waypoints, wp_off, geo, moving, 0, work, prm,
-            positions, velocities,
+            0, 0, max_steps, True, F, Z, CAND, waypoints, wp_off, geo, fpar, ipar, cstart,
+            citems, mark, moving, 0, work, prm, positions, velocities,
         )  # fmt: skip
         status = TIMEOUT if code == FLYING else code
     n = k + 1
@@ -1312,6 +1280,10 @@ def fleet_step(
     wps,
     wp_off,
     geo,
+    fpar,
+    ipar,
+    cstart,
+    citems,
     prm,
     mc0,
     mc1,
@@ -1364,7 +1336,7 @@ def fleet_step(
     valid = np.zeros(n, dtype=np.bool_)
     fly = np.zeros(n, dtype=np.bool_)
     moving = np.empty((nm, 4))
-    work = np.empty(16)
+    mark, work = scratch(geo.shape[0])
     none = np.empty((0, 3))  # no recording: the fleet loop commits the steps
     for i in range(n):
         if not flying[i]:
@@ -1400,8 +1372,9 @@ def fleet_step(
         for c in range(3):
             F[i, F_EXTRA + c] = extra[c]
         code, _ = uav_fly(
-            i, k, k + 1, False, F, Z, CAND, wps, wp_off, geo, moving, ne, work, prm, none, none
-        )
+            i, k, k + 1, False, F, Z, CAND, wps, wp_off, geo, fpar, ipar, cstart, citems,
+            mark, moving, ne, work, prm, none, none,
+        )  # fmt: skip
         p_new = F[i, F_PN : F_PN + 3]
         if code in (FLYING, REACHED, STUCK):
             for m in range(nm):

@@ -39,7 +39,7 @@ from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
 from apfplan.result import PlanResult, RRTResult, Status
-from apfplan.rrt import cut_waypoints, path_length, rrt, rrt_connect
+from apfplan.rrt import cut_waypoints, edge_grid, path_length, rrt, rrt_connect
 from apfplan.rrt import prepare as prepare_preplan
 from apfplan.scenario import Scenario
 from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step
@@ -92,7 +92,7 @@ def plan(
     )
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     rng = np.random.default_rng(run_seed)
-    prepare(world, strategy)
+    prepare(world)
     t0 = time.perf_counter()
     start, goal = scenario.start_array, scenario.goal_array
     pre: RRTResult | None = None
@@ -163,15 +163,14 @@ def plan(
     )
 
 
-def prepare(world: World, strategy: Strategy) -> None:
-    """One-off map preprocessing for ``strategy``'s kernels (packed shapes, the RRT's
-    edge-test grid), kept with the world: :func:`plan` does it before its clock starts,
-    so planning time counts planning only (docs/benchmarks.md)."""
+def prepare(world: World) -> None:
+    """One-off map preprocessing for the compiled kernels (packed shapes, the edge-test
+    grid), kept with the world: :func:`plan` does it before its clock starts, so
+    planning time counts planning only (docs/benchmarks.md)."""
     if backend.NAME == "numba":
         world.geo  # noqa: B018 -- built and kept with the world
         world.scene_size  # noqa: B018
-    if strategy.guided:
-        prepare_preplan(world)
+    prepare_preplan(world)  # the roll-out tests edges on the same grid
 
 
 def preplan(
@@ -289,6 +288,7 @@ def rollout(
         goal,
         np.ascontiguousarray(waypoints, dtype=np.float64).reshape(-1, 3),
         world.geo,
+        *edge_grid(world),
         kernel_params(params, strategy, world),
         int(_f(params.max_steps)),
     )

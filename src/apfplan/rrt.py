@@ -258,6 +258,15 @@ def prepare(world: World) -> None:
         _packed(world)
 
 
+def edge_grid(
+    world: World,
+) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """The edge-test grid of ``world``'s shapes for the compiled kernels: ``fpar``,
+    ``ipar``, ``cstart``, ``citems`` (layouts in ``_rrt_kernels``), built once."""
+    _, fpar, ipar, cstart, citems = _packed(world)
+    return fpar, ipar, cstart, citems
+
+
 def _packed(world: World) -> Packed:
     """The arrays the compiled RRT kernels test edges with, built once per world."""
     return world.derived("rrt.packed", _pack)

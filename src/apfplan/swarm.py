@@ -36,7 +36,7 @@ from apfplan.moving import MovingState, advance, initial_state, model_of
 from apfplan.params import PlannerParams
 from apfplan.planners import PLANNERS, _f, kernel_params, prepare, preplan
 from apfplan.result import RRTResult, Status, plain_fields
-from apfplan.rrt import path_length
+from apfplan.rrt import edge_grid, path_length
 from apfplan.scenario import Scenario
 
 _CODES = {
@@ -218,7 +218,7 @@ def simulate(
     starts = np.array([u.start for u in fleet], dtype=np.float64)
     goals = np.array([u.goal for u in fleet], dtype=np.float64)
 
-    prepare(world, strategy)
+    prepare(world)
     t0 = time.perf_counter()
     pre = tuple(preplan(world, starts[i], goals[i], params, streams[i]) for i in range(n))
     planning_time = time.perf_counter() - t0
@@ -233,6 +233,7 @@ def simulate(
     # views into the fleet's state
     P, H = F[:, K.F_P : K.F_P + 3], F[:, K.F_H : K.F_H + 3]
     K.start_following(F, Z, wps, wp_off, prm)
+    grid = edge_grid(world)
     status: list[Status | None] = [None if r.success else Status.NO_PREPLAN for r in pre]
     flying = np.array([s is None for s in status])
     present = flying.copy()  # in the air (flying or hovering at the goal)
@@ -282,7 +283,7 @@ def simulate(
             tables, stale = no_tables, 0.0
         mnext = advance(mstate, mmodel, world.bounds, moving_rng)
         codes, p_new, h_new, hit_moving = K.fleet_step(
-            k, F, Z, CAND, flying, wps, wp_off, world.geo, prm,
+            k, F, Z, CAND, flying, wps, wp_off, world.geo, *grid, prm,
             mstate.center, mnext.center, mstate.half, mstate.rounding,
             t, network is None, alive, *tables, stale, edges, k % topology_steps == 0, sep_vec,
         )  # fmt: skip
