@@ -300,32 +300,36 @@ def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> Fl
     from apfplan import _kernels as K
 
     rho0 = _f(params.rho0)
-    step_len = _f(params.speed) * _f(params.dt)
-    prm = np.zeros(K.N_PARAMS)
-    prm[K.P_K_ATT] = params.k_att
-    prm[K.P_K_REP] = _f(params.k_rep)
-    prm[K.P_RHO0] = rho0
-    prm[K.P_FLOOR] = params.force_floor * rho0
-    prm[K.P_SHIELD] = _f(params.goal_shield)
-    prm[K.P_SPEED] = _f(params.speed)
-    prm[K.P_DT] = _f(params.dt)
-    prm[K.P_TURN] = _f(params.max_turn_rate)
-    prm[K.P_GOAL_TOL] = params.goal_tolerance
-    prm[K.P_WINDOW] = max(2, math.ceil(_f(params.stuck_window) / step_len))
-    prm[K.P_PROGRESS] = params.stuck_progress
-    prm[K.P_REACH_WP] = 0.5 * _f(params.waypoint_spacing)
-    prm[K.P_IMPROVED] = float(strategy.improved_fields)
-    prm[K.P_GUIDED] = float(strategy.guided)
-    prm[K.P_HEADING] = float(params.vehicle == "heading")
-    # None: search every waypoint (a bound larger than any path)
-    prm[K.P_ESCAPE] = 2.0**31 if params.escape_reach is None else float(params.escape_reach)
-    prm[K.P_FOLLOW] = float(LOOKAHEAD) if follows_from_start(params, strategy) else 0.0
-    prm[K.P_LO : K.P_LO + 3] = world.bounds.lo
-    prm[K.P_HI : K.P_HI + 3] = world.bounds.hi
-    prm[K.P_CLEAR] = float(world.clearance)
-    # the pad of the exact tests' quick accept (``_kernels._exact_clear``)
-    prm[K.P_QPAD] = 1e-5 * (1.0 + world.scene_size)
-    return prm
+    speed, dt = _f(params.speed), _f(params.dt)
+    lo, hi = world.bounds.lo, world.bounds.hi
+    # one list in the layout's order (a plain list and one array: this runs every plan)
+    values = [
+        params.k_att,  # P_K_ATT
+        _f(params.k_rep),  # P_K_REP
+        rho0,  # P_RHO0
+        params.force_floor * rho0,  # P_FLOOR
+        _f(params.goal_shield),  # P_SHIELD
+        speed,  # P_SPEED
+        dt,  # P_DT
+        _f(params.max_turn_rate),  # P_TURN
+        params.goal_tolerance,  # P_GOAL_TOL
+        max(2, math.ceil(_f(params.stuck_window) / (speed * dt))),  # P_WINDOW
+        params.stuck_progress,  # P_PROGRESS
+        0.5 * _f(params.waypoint_spacing),  # P_REACH_WP
+        float(strategy.improved_fields),  # P_IMPROVED
+        float(strategy.guided),  # P_GUIDED
+        float(params.vehicle == "heading"),  # P_HEADING
+        # None: search every waypoint (a bound larger than any path)
+        2.0**31 if params.escape_reach is None else float(params.escape_reach),  # P_ESCAPE
+        float(LOOKAHEAD) if follows_from_start(params, strategy) else 0.0,  # P_FOLLOW
+        lo[0], lo[1], lo[2],  # P_LO
+        hi[0], hi[1], hi[2],  # P_HI
+        float(world.clearance),  # P_CLEAR
+        # the pad of the exact tests' quick accept (``_kernels._exact_clear``)
+        1e-5 * (1.0 + world.scene_size),  # P_QPAD
+    ]  # fmt: skip
+    assert len(values) == K.N_PARAMS
+    return np.array(values, dtype=np.float64)
 
 
 def follows_from_start(params: PlannerParams, strategy: Strategy) -> bool:
