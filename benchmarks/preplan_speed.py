@@ -6,7 +6,9 @@ Per set: every scenario of ``SETS[name](0)`` with run seeds 0-4, each pre-planne
 ``--runs`` times warm (numba compiled and each world's packing cached), with the
 improved planner's resolved parameters; the run's generator is made outside the timed
 call, as ``plan`` passes it in. Prints a Markdown table of the median and 90th
-percentile wall time (ms) and the pre-plans' success.
+percentile wall time (ms), the pre-plans' success, and the median time of the one-off
+map preprocessing ``apfplan.planners.prepare`` on a fresh copy of each world (ms; not
+part of a planning time).
 """
 
 from __future__ import annotations
@@ -18,8 +20,9 @@ import time
 import numpy as np
 
 from apfplan import backend
-from apfplan.planners import PLANNERS, preplan, warm_up
+from apfplan.planners import PLANNERS, prepare, preplan, warm_up
 from apfplan.scenario_sets import SETS
+from apfplan.world import World
 
 DEFAULT_SETS = "paper,forest-20,urban,trap,voxel,window,forest-500,forest-1000,city"
 
@@ -32,14 +35,21 @@ def main() -> None:
     warm_up()
     vehicle = PLANNERS["improved"].default_vehicle
     print(f"backend {backend.NAME}; {args.runs} runs x scenarios x 5 seeds per set")
-    print("| set | runs | success | median (ms) | p90 (ms) |")
-    print("|---|---|---|---|---|")
+    print("| set | runs | success | median (ms) | p90 (ms) | map preprocessing (ms) |")
+    print("|---|---|---|---|---|---|")
     for name in args.sets.split(","):
         cases = []
         for sc in SETS[name](0):
             w = sc.world
             params = sc.planner_params().resolve(w.bounds.extent, w.clearance, vehicle)
             cases += [(w, sc.start_array, sc.goal_array, params, seed) for seed in range(5)]
+        prep = []
+        for sc in SETS[name](0):
+            for _ in range(3):
+                fresh = World(sc.world.bounds, sc.world.obstacles, sc.world.clearance)
+                t0 = time.perf_counter()
+                prepare(fresh)
+                prep.append(time.perf_counter() - t0)
         times, ok = [], []
         for rep in range(args.runs + 1):
             for w, start, goal, params, seed in cases:
@@ -52,7 +62,8 @@ def main() -> None:
         p90 = statistics.quantiles(times, n=10)[-1]
         print(
             f"| {name} | {len(times)} | {100 * sum(ok) / len(ok):.0f} % "
-            f"| {1e3 * statistics.median(times):.3f} | {1e3 * p90:.3f} |"
+            f"| {1e3 * statistics.median(times):.3f} | {1e3 * p90:.3f} "
+            f"| {1e3 * statistics.median(prep):.3f} |"
         )
 
 
