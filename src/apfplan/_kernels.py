@@ -109,9 +109,19 @@ def _sort_small(x, n):
 @njit(cache=True)
 def _box_sqdist(a, b, c, h):
     """Squared distance from segment a->b to the un-rounded box (c, h)."""
-    ts = np.empty(8)
-    u0 = np.empty(3)
-    du = np.empty(3)
+    return _box_pieces(a, b, c, h, np.empty(16), 0.0, 0.0, False)
+
+
+@njit(cache=True, inline="always")
+def _box_pieces(a, b, c, h, work, rounding, margin, verdict):
+    """The squared distance from segment a->b to the box (c, h): the least over the
+    pieces of the segment between the parameters where it crosses a face plane, each a
+    quadratic. ``work``: 14 floats of scratch. With ``verdict``, returns at the first
+    piece whose value fails ``_clear(value, rounding, margin)`` (that value: the
+    verdict of the least is the same, ``_clear`` being monotone)."""
+    ts = work[0:8]
+    u0 = work[8:11]
+    du = work[11:14]
     for j in range(3):
         u0[j] = a[j] - c[j]
         du[j] = b[j] - a[j]
@@ -145,8 +155,12 @@ def _box_sqdist(a, b, c, h):
             qa += lin * lin
             qb += 2.0 * lin * cst
             qc += cst * cst
-        best = min(best, _quad_min(qa, qb, qc, t0, t1))
-        if best <= 0.0:
+        val = _quad_min(qa, qb, qc, t0, t1)
+        best = min(best, val)
+        if verdict:
+            if not _clear(val, rounding, margin):
+                return val
+        elif best <= 0.0:
             return 0.0
     return best
 
@@ -186,6 +200,14 @@ def _rim_min(qa, qb, qc, radius, w0, dz, t0, t1):
 @njit(cache=True)
 def _cylinder_sqdist(a, b, c, radius, hz):
     """Squared distance from segment a->b to the vertical cylinder (c, radius, hz)."""
+    return _cylinder_pieces(a, b, c, radius, hz, np.empty(16), 0.0, 0.0, False)
+
+
+@njit(cache=True, inline="always")
+def _cylinder_pieces(a, b, c, radius, hz, work, rounding, margin, verdict):
+    """The squared distance from segment a->b to the vertical cylinder (c, radius, hz),
+    the least over the pieces between the parameters where it crosses the caps' planes
+    or the side; ``work``: 6 floats of scratch; ``verdict``: as :func:`_box_pieces`."""
     px, py = a[0] - c[0], a[1] - c[1]
     dx, dy = b[0] - a[0], b[1] - a[1]
     z0 = a[2] - c[2]
@@ -193,7 +215,7 @@ def _cylinder_sqdist(a, b, c, radius, hz):
     qa = dx * dx + dy * dy
     qb = 2.0 * (px * dx + py * dy)
     qc = px * px + py * py
-    ts = np.empty(6)
+    ts = work[0:6]
     n = 0
     ts[n] = 0.0
     n += 1
@@ -232,17 +254,18 @@ def _cylinder_sqdist(a, b, c, radius, hz):
             else:
                 val = _rim_min(qa, qb, qc, radius, z0 - cap, dz, t0, t1)
         best = min(best, val)
+        if verdict and not _clear(val, rounding, margin):
+            return val
     return best
 
 
-# ---------------------------------------------------------------- exact segment distances
-# The verdicts ``_clear(sq, rounding, margin)`` of the exact squared distances of
-# :func:`_box_sqdist` and :func:`_cylinder_sqdist`, by the same operations in
-# the same order, except that (a) the scratch arrays are passed in (``work``: 16 floats)
-# instead of allocated per call and (b) they return as soon as one piece of the segment
-# comes within ``margin``: the squared distance is the least of its pieces', and
-# ``_clear`` is monotone, so that piece decides the verdict. tests/test_rrt.py checks
-# the verdicts against those distances. ``geo``: the packed shapes (``World.geo``).
+# ---------------------------------------------------------------- exact segment verdicts
+# ``_clear(sq, rounding, margin)`` of the exact squared distances of :func:`_box_pieces`
+# and :func:`_cylinder_pieces`, with the scratch passed in (``work``: 16 floats) and
+# leaving as soon as one piece of the segment comes within ``margin``: the squared
+# distance is the least of its pieces', and ``_clear`` is monotone, so that piece
+# decides the verdict. tests/test_rrt.py checks the verdicts against the distances.
+# ``geo``: the packed shapes (``World.geo``).
 
 
 @njit(cache=True)
@@ -256,97 +279,15 @@ def _clear(sq, rounding, margin):
 @njit(cache=True)
 def _box_clear(a, b, c, h, rounding, margin, work):
     """The verdict of the squared distance from segment a->b to the box (c, h)."""
-    ts = work[0:8]
-    u0 = work[8:11]
-    du = work[11:14]
-    for j in range(3):
-        u0[j] = a[j] - c[j]
-        du[j] = b[j] - a[j]
-    n = 0
-    ts[n] = 0.0
-    n += 1
-    ts[n] = 1.0
-    n += 1
-    for j in range(3):
-        if abs(du[j]) > _EPS:
-            for sgn in (1.0, -1.0):
-                t = (sgn * h[j] - u0[j]) / du[j]
-                ts[n] = min(max(t, 0.0), 1.0)
-                n += 1
-    _sort_small(ts, n)
-    for m in range(n - 1):
-        t0, t1 = ts[m], ts[m + 1]
-        tm = 0.5 * (t0 + t1)
-        qa = qb = qc = 0.0
-        for j in range(3):
-            um = u0[j] + tm * du[j]
-            if um > h[j]:
-                side = 1.0
-            elif um < -h[j]:
-                side = -1.0
-            else:
-                continue
-            lin = side * du[j]
-            cst = side * u0[j] - h[j]
-            qa += lin * lin
-            qb += 2.0 * lin * cst
-            qc += cst * cst
-        if not _clear(_quad_min(qa, qb, qc, t0, t1), rounding, margin):
-            return False
-    return True
+    return _clear(_box_pieces(a, b, c, h, work, rounding, margin, True), rounding, margin)
 
 
 @njit(cache=True)
 def _cylinder_clear(a, b, c, radius, hz, rounding, margin, work):
     """The verdict of the squared distance from segment a->b to the vertical cylinder
     (c, radius, hz)."""
-    px, py = a[0] - c[0], a[1] - c[1]
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    z0 = a[2] - c[2]
-    dz = b[2] - a[2]
-    qa = dx * dx + dy * dy
-    qb = 2.0 * (px * dx + py * dy)
-    qc = px * px + py * py
-    ts = work[0:6]
-    n = 0
-    ts[n] = 0.0
-    n += 1
-    ts[n] = 1.0
-    n += 1
-    if abs(dz) > _EPS:
-        for zc in (hz, -hz):
-            ts[n] = min(max((zc - z0) / dz, 0.0), 1.0)
-            n += 1
-    disc = qb * qb - 4.0 * qa * (qc - radius * radius)
-    if qa > _EPS and disc >= 0.0:
-        sq = math.sqrt(disc)
-        for sgn in (-1.0, 1.0):
-            ts[n] = min(max((-qb + sgn * sq) / (2.0 * qa), 0.0), 1.0)
-            n += 1
-    _sort_small(ts, n)
-    r2 = radius * radius
-    for m in range(n - 1):
-        t0, t1 = ts[m], ts[m + 1]
-        tm = 0.5 * (t0 + t1)
-        rho2 = qa * tm * tm + qb * tm + qc
-        zm = z0 + dz * tm
-        in_disk = rho2 <= r2
-        if -hz <= zm <= hz:
-            if in_disk:
-                return _clear(0.0, rounding, margin)
-            val = math.sqrt(max(_quad_min(qa, qb, qc, t0, t1), 0.0)) - radius
-            val = val * val
-        else:
-            cap = hz if zm > hz else -hz
-            if in_disk:
-                w0 = z0 + dz * t0 - cap
-                w1 = z0 + dz * t1 - cap
-                val = min(w0 * w0, w1 * w1)
-            else:
-                val = _rim_min(qa, qb, qc, radius, z0 - cap, dz, t0, t1)
-        if not _clear(val, rounding, margin):
-            return False
-    return True
+    val = _cylinder_pieces(a, b, c, radius, hz, work, rounding, margin, True)
+    return _clear(val, rounding, margin)
 
 
 @njit(cache=True)
