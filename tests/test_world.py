@@ -62,3 +62,26 @@ def test_invalid_world_raises() -> None:
         World(B, (), clearance=-1.0)
     with pytest.raises(ValueError):
         Bounds((0, 0, 0), (1, 0, 1))
+
+
+def test_derived_data_is_built_once_and_travels_with_the_world() -> None:
+    import pickle
+
+    w = World(Bounds((0, 0, 0), (10, 10, 10)), (Sphere((5, 5, 5), 1.0),), clearance=0.5)
+    calls: list[int] = []
+
+    def build(world: World) -> list[int]:
+        calls.append(1)
+        return [len(world.shapes)]
+
+    first = w.derived("test.count", build)
+    assert w.derived("test.count", build) is first and len(calls) == 1
+    copy = pickle.loads(pickle.dumps(w))
+    assert copy == w  # derived data is not part of the world's value
+    assert copy.derived("test.count", build) == [1] and len(calls) == 1
+    # the packed shapes the compiled kernels read
+    geo = w.geo
+    assert geo.shape == (1, 9)
+    assert np.array_equal(geo[:, 0:3], w.shapes.center)
+    assert np.array_equal(geo[:, 7], w.bounding_radius)
+    assert w.scene_size >= 10.0
