@@ -521,44 +521,39 @@ def build_grid(geo, lo, hi, cell, dims, clearance, pad):
     overlaps.
 
     Returns ``(cstart, citems)``: the shapes of cell ``(ix * ny + iy) * nz + iz`` are
-    ``citems[cstart[c] : cstart[c + 1]]``, in increasing order. Shapes that cannot come
-    within the clearance of a point in the bounds ``lo``, ``hi`` are left out.
+    ``citems[cstart[c] : cstart[c + 1]]``, in increasing order. Every shape is
+    registered (one beyond the bounds in the cells at their edge), so that queries with
+    any radius -- the roll-out's neighbour list as well as the edge tests -- find it.
     """
     m = geo.shape[0]
     nx, ny, nz = dims[0], dims[1], dims[2]
     box = np.empty((m, 6), dtype=np.int64)
-    use = np.zeros(m, dtype=np.bool_)
     cstart = np.zeros(nx * ny * nz + 1, dtype=np.int64)
     for j in range(m):
         r = geo[j, 7] + clearance + pad
-        use[j] = True
         for k in range(3):
             c = geo[j, k]
             if not (r < np.inf and abs(c) < np.inf):
                 box[j, 2 * k] = 0
                 box[j, 2 * k + 1] = dims[k] - 1
                 continue
-            if c + r < lo[k] - pad or c - r > hi[k] + pad:
-                use[j] = False
             box[j, 2 * k] = _cell(c - r, lo[k], cell[k], dims[k])
             box[j, 2 * k + 1] = _cell(c + r, lo[k], cell[k], dims[k])
-        if use[j]:
-            for ix in range(box[j, 0], box[j, 1] + 1):
-                for iy in range(box[j, 2], box[j, 3] + 1):
-                    for iz in range(box[j, 4], box[j, 5] + 1):
-                        cstart[(ix * ny + iy) * nz + iz + 1] += 1
+        for ix in range(box[j, 0], box[j, 1] + 1):
+            for iy in range(box[j, 2], box[j, 3] + 1):
+                for iz in range(box[j, 4], box[j, 5] + 1):
+                    cstart[(ix * ny + iy) * nz + iz + 1] += 1
     for c in range(nx * ny * nz):
         cstart[c + 1] += cstart[c]
     citems = np.empty(cstart[-1], dtype=np.int64)
     fill = cstart[:-1].copy()
     for j in range(m):
-        if use[j]:
-            for ix in range(box[j, 0], box[j, 1] + 1):
-                for iy in range(box[j, 2], box[j, 3] + 1):
-                    for iz in range(box[j, 4], box[j, 5] + 1):
-                        c = (ix * ny + iy) * nz + iz
-                        citems[fill[c]] = j
-                        fill[c] += 1
+        for ix in range(box[j, 0], box[j, 1] + 1):
+            for iy in range(box[j, 2], box[j, 3] + 1):
+                for iz in range(box[j, 4], box[j, 5] + 1):
+                    c = (ix * ny + iy) * nz + iz
+                    citems[fill[c]] = j
+                    fill[c] += 1
     return cstart, citems
 
 
@@ -725,6 +720,47 @@ def _near_into(out, p, geo, radius):
 
 
 @njit(cache=True)
+def _near_grid_into(out, p, geo, radius, fpar, ipar, cstart, citems, mark):
+    """:func:`_near_into` through the edge-test grid: only the cells that the box of the
+    ball (``p``, ``radius``) overlaps are visited (a shape registered in a cell covers it
+    with its bounding sphere inflated by the clearance, so every shape whose bounding
+    sphere comes within ``radius`` of ``p`` is in one of them), each shape once
+    (``mark``: :func:`scratch`). The indices come out in increasing order, as a scan
+    over all shapes gives them; returns their count."""
+    m = geo.shape[0]
+    mark[m] += 1
+    s = mark[m]
+    nx, ny, nz = ipar[0], ipar[1], ipar[2]
+    hx, hy, hz = fpar[7], fpar[8], fpar[9]
+    pad = fpar[10]
+    x0 = _cell(p[0] - radius - pad, fpar[0], hx, nx)
+    x1 = _cell(p[0] + radius + pad, fpar[0], hx, nx)
+    y0 = _cell(p[1] - radius - pad, fpar[1], hy, ny)
+    y1 = _cell(p[1] + radius + pad, fpar[1], hy, ny)
+    z0 = _cell(p[2] - radius - pad, fpar[2], hz, nz)
+    z1 = _cell(p[2] + radius + pad, fpar[2], hz, nz)
+    n = 0
+    for ix in range(x0, x1 + 1):
+        for iy in range(y0, y1 + 1):
+            c0 = (ix * ny + iy) * nz
+            for q in range(cstart[c0 + z0], cstart[c0 + z1 + 1]):
+                j = citems[q]
+                if mark[j] == s:
+                    continue
+                mark[j] = s
+                e0, e1, e2 = p[0] - geo[j, 0], p[1] - geo[j, 1], p[2] - geo[j, 2]
+                if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - geo[j, 7] <= radius:
+                    # insert in order (lists are short)
+                    k = n
+                    while k > 0 and out[k - 1] > j:
+                        out[k] = out[k - 1]
+                        k -= 1
+                    out[k] = j
+                    n += 1
+    return n
+
+
+@njit(cache=True)
 def _near_segment_of(out, idx, n_idx, a, b, geo, margin):
     """Write into ``out`` the shapes among ``idx[:n_idx]`` (all of them when ``n_idx`` <
     0) whose bounding sphere comes within ``margin`` of segment a -> b (the prefilter of
@@ -836,6 +872,9 @@ def uav_fly(
     step_len = speed * dt
     influence = 2.0 * rho0 if improved else rho0
     skin = max(influence, 10.0 * step_len)
+    # the force's neighbour list comes from the grid, so it can be refreshed often and
+    # kept small: a skin of a quarter of the influence radius
+    skin0 = max(0.25 * influence, 2.0 * step_len)
     p = F[i, F_P : F_P + 3]
     goal = F[i, F_GOAL : F_GOAL + 3]
     att = F[i, F_ATT : F_ATT + 3]
@@ -845,10 +884,12 @@ def uav_fly(
     nwp = w1 - w0
     while True:
         p0, p1, p2 = p[0], p[1], p[2]
-        if _dist(p, F[i, c0 : c0 + 3]) > skin:
+        if _dist(p, F[i, c0 : c0 + 3]) > skin0:
             for a in range(3):
                 F[i, c0 + a] = p[a]
-            Z[i, Z_NC] = _near_into(CAND[i, 0], p, geo, influence + clearance + skin)
+            Z[i, Z_NC] = _near_grid_into(
+                CAND[i, 0], p, geo, influence + clearance + skin0, fpar, ipar, cstart, citems, mark
+            )
         nc = Z[i, Z_NC]
         dmin = np.inf
         dmin_static = np.inf
