@@ -1,0 +1,67 @@
+"""Record, or compare bit for bit, the trajectories of a fixed set of runs.
+
+Usage: ``python benchmarks/trajectories.py save FILE.npz`` on one version, then
+``python benchmarks/trajectories.py compare FILE.npz`` on another: prints how many runs
+differ (and which). For changes meant to alter speed only.
+
+The runs: the traditional, guided and improved planners on every scenario of 11 sets
+(root seed 0) with run seeds 0-2, and the built-in fleets ``crossing`` and
+``swarm-demo`` (their full duration) and ``swarm-large`` (20 s), seeds 0-1; each run
+is kept as its positions and velocities (fleets: positions) and its number of notes.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from apfplan.planners import plan, warm_up
+from apfplan.scenario_sets import SETS
+from apfplan.schema import load_scenario
+from apfplan.swarm import simulate
+
+SETS_USED = "paper,forest-20,forest-150,urban,trap,voxel,bug-trap,floors,window,forest-500,city"
+
+
+def record() -> dict[str, np.ndarray]:
+    """Every run's trajectory, by run name."""
+    out: dict[str, np.ndarray] = {}
+    for name in SETS_USED.split(","):
+        for j, sc in enumerate(SETS[name](0)):
+            for seed in range(3):
+                for planner in ("traditional", "guided", "improved"):
+                    r = plan(sc, planner, seed=seed)
+                    out[f"{name}/{j}/{seed}/{planner}"] = np.concatenate(
+                        [r.positions.ravel(), r.velocities.ravel(), [len(r.notes)]]
+                    )
+    for name in ("crossing", "swarm-demo", "swarm-large"):
+        for seed in range(2):
+            f = simulate(
+                load_scenario(name), seed=seed, duration=20.0 if name == "swarm-large" else None
+            )
+            out[f"fleet/{name}/{seed}"] = np.asarray(f.positions, dtype=np.float64).ravel()
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("action", choices=["save", "compare"])
+    ap.add_argument("file", help="the .npz record")
+    args = ap.parse_args()
+    warm_up()
+    runs = record()
+    if args.action == "save":
+        np.savez(args.file, **{k.replace("/", "|"): v for k, v in runs.items()})
+        print(f"saved {len(runs)} runs to {args.file}")
+        return
+    ref = {k.replace("|", "/"): v for k, v in np.load(args.file).items()}
+    differ = [k for k in runs if k not in ref or not np.array_equal(ref[k], runs[k])]
+    missing = [k for k in ref if k not in runs]
+    print(f"compared {len(runs)} runs: {len(differ)} differ, {len(missing)} missing")
+    for k in differ[:20]:
+        print("  differs:", k)
+
+
+if __name__ == "__main__":
+    main()
