@@ -517,8 +517,10 @@ def _cell(x, lo, h, n):
 @njit(cache=True)
 def build_grid(geo, lo, hi, cell, dims, clearance, pad):
     """Register each shape in the cells (``cell`` (3,) m wide, ``dims`` (3,) per axis,
-    from ``lo``) that its bounding sphere, inflated by ``clearance`` + ``pad`` (m),
-    overlaps.
+    from ``lo``) that its bounding box (centre +- half extents + rounding; a cylinder's
+    radius across x and y), grown by ``clearance`` + ``pad`` (m), overlaps: every point
+    within the clearance of the shape is in one of them. (The box is tighter than the
+    bounding sphere for long buildings and walls.)
 
     Returns ``(cstart, citems)``: the shapes of cell ``(ix * ny + iy) * nz + iz`` are
     ``citems[cstart[c] : cstart[c + 1]]``, in increasing order. Every shape is
@@ -530,9 +532,10 @@ def build_grid(geo, lo, hi, cell, dims, clearance, pad):
     box = np.empty((m, 6), dtype=np.int64)
     cstart = np.zeros(nx * ny * nz + 1, dtype=np.int64)
     for j in range(m):
-        r = geo[j, 7] + clearance + pad
         for k in range(3):
             c = geo[j, k]
+            h = geo[j, 3] if geo[j, 8] != 0.0 and k == 1 else geo[j, 3 + k]
+            r = min(h + geo[j, 6], geo[j, 7]) + clearance + pad
             if not (r < np.inf and abs(c) < np.inf):
                 box[j, 2 * k] = 0
                 box[j, 2 * k + 1] = dims[k] - 1
@@ -721,11 +724,11 @@ def _near_into(out, p, geo, radius):
 
 @njit(cache=True)
 def _near_grid_into(out, p, geo, radius, fpar, ipar, cstart, citems, mark):
-    """:func:`_near_into` through the edge-test grid: only the cells that the box of the
-    ball (``p``, ``radius``) overlaps are visited (a shape registered in a cell covers it
-    with its bounding sphere inflated by the clearance, so every shape whose bounding
-    sphere comes within ``radius`` of ``p`` is in one of them), each shape once
-    (``mark``: :func:`scratch`). The indices come out in increasing order, as a scan
+    """The shapes whose bounding sphere comes within ``radius`` of ``p`` and whose grown
+    bounding box (:func:`build_grid`) meets the box of that ball: the cells the latter
+    overlaps are visited, each shape once (``mark``: :func:`scratch`). Every shape that
+    comes within ``radius`` of ``p`` is among them (a point of it within ``radius`` lies
+    in a visited cell, where the shape is registered), in increasing order as a scan
     over all shapes gives them; returns their count."""
     m = geo.shape[0]
     mark[m] += 1

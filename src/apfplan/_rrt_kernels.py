@@ -15,9 +15,9 @@ A world is packed once (``rrt._packed``, with ``_kernels.build_grid``) into
 * ``cstart`` / ``citems``: the shapes registered in each grid cell (CSR layout).
 
 The grid only narrows which shapes an edge test looks at: each shape is registered in
-every cell its bounding sphere, inflated by the clearance (plus a pad far above
-rounding error), overlaps, and an edge visits every cell along it, so each shape the
-bounding-sphere test would pass is examined, with the same arithmetic as a scan over
+every cell its bounding box, grown by the clearance (plus a pad far above rounding
+error), overlaps, and an edge visits every cell along it, so each shape that can come
+within the clearance of the edge is examined, with the same arithmetic as a scan over
 all shapes. An edge is free when every examined shape is farther than the clearance, a
 verdict that does not depend on the order of examination: results are the same bits.
 """
