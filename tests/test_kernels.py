@@ -106,3 +106,30 @@ def test_segment_shape_lists_are_supersets(obs: list[Obstacle], seed: int) -> No
     step = rng.normal(size=3)
     p = q + rng.uniform(0, skin) * step / np.linalg.norm(step)  # within skin of q
     assert near(p, goal, margin) <= kept
+
+
+@given(
+    st.lists(obstacles(), min_size=1, max_size=40),
+    st.integers(0, 2**31),
+    st.floats(0.0, 3.0),
+)
+def test_grid_neighbour_list_holds_every_shape_within_the_radius(
+    obs: list[Obstacle], seed: int, radius: float
+) -> None:
+    """The roll-out's force list, read from the edge-test grid: every shape whose
+    surface comes within ``radius`` of the point is in it, in increasing order."""
+    from apfplan import _kernels as K
+    from apfplan.rrt import edge_grid
+    from apfplan.world import Bounds, World
+
+    w = World(Bounds((-4, -4, -4), (4, 4, 4)), tuple(obs), clearance=0.1)
+    fpar, ipar, cstart, citems = edge_grid(w)
+    mark, _ = K.scratch(len(w.shapes))
+    out = np.zeros(len(w.shapes), dtype=np.intp)
+    rng = np.random.default_rng(seed)
+    for p in rng.uniform(-4, 4, (5, 3)):
+        n = K._near_grid_into(out, p, w.geo, radius, fpar, ipar, cstart, citems, mark)
+        got = out[:n].tolist()
+        assert got == sorted(got)
+        sd, _ = NP.sd_grad_point(p, w.shapes)
+        assert set(np.flatnonzero(sd <= radius).tolist()) <= set(got)
