@@ -301,7 +301,7 @@ def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> Fl
 
     rho0 = _f(params.rho0)
     speed, dt = _f(params.speed), _f(params.dt)
-    lo, hi = world.bounds.lo, world.bounds.hi
+    lo, hi = world.bounds.min, world.bounds.max  # tuples: no array per call
     # one list in the layout's order (a plain list and one array: this runs every plan)
     values = [
         params.k_att,  # P_K_ATT
