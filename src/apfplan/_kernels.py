@@ -708,21 +708,6 @@ def goal_in_turn_circle(p, heading, goal, attractor, dmin, influence, speed, max
 
 
 @njit(cache=True)
-def _near_into(out, p, geo, radius):
-    """Write into ``out`` the indices of the shapes whose bounding sphere comes within
-    ``radius`` of ``p`` (as :func:`obstacles_near_point`); returns their count."""
-    n = 0
-    for j in range(geo.shape[0]):
-        e0 = p[0] - geo[j, 0]
-        e1 = p[1] - geo[j, 1]
-        e2 = p[2] - geo[j, 2]
-        if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - geo[j, 7] <= radius:
-            out[n] = j
-            n += 1
-    return n
-
-
-@njit(cache=True)
 def _near_grid_into(out, p, geo, radius, fpar, ipar, cstart, citems, mark):
     """The shapes whose bounding sphere comes within ``radius`` of ``p`` and whose grown
     bounding box (:func:`build_grid`) meets the box of that ball: the cells the latter
