@@ -182,16 +182,6 @@ def test_rrt_connect_takes_the_straight_line_when_it_is_free_and_fails_as_a_stat
 
 
 @pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
-def test_compiled_path_length_has_numpys_bits() -> None:
-    # the compiled twin repeats numpy's pairwise summation; strided and long paths too
-    rng = np.random.default_rng(3)
-    for n in [*range(2, 140), 257, 1000, 8193, 20001]:
-        x = rng.normal(size=(n, 3)) * rng.choice([1e-3, 1.0, 1e3]) + rng.normal(size=3) * 100
-        for p in (x, np.asfortranarray(x), np.repeat(x, 2, axis=0)[::2]):
-            assert path_length(p) == float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
-
-
-@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
 @pytest.mark.parametrize("far", [1.0, 1e4])
 def test_compiled_edge_test_near_the_clearance_agrees_with_the_world(far: float) -> None:
     # segments along a box face or past a cylinder at about the clearance, where the

@@ -24,8 +24,6 @@ verdict that does not depend on the order of examination: results are the same b
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -315,81 +313,3 @@ def connect(u, p0, pg, nodes, parents, state, step, spacing, geo, fpar, ipar, cs
             path = raw.copy()
     wps = cut_waypoints(path, spacing) if path.shape[0] >= 2 else path.copy()
     return FOUND, tn, tp, raw, path, wps
-
-
-@njit(cache=True)
-def _pairwise_leaf(x, lo, n):
-    if n < 8:
-        res = 0.0
-        for i in range(n):
-            res += x[lo + i]
-        return res
-    r0, r1, r2, r3 = x[lo], x[lo + 1], x[lo + 2], x[lo + 3]
-    r4, r5, r6, r7 = x[lo + 4], x[lo + 5], x[lo + 6], x[lo + 7]
-    i = 8
-    while i < n - n % 8:
-        r0 += x[lo + i]
-        r1 += x[lo + i + 1]
-        r2 += x[lo + i + 2]
-        r3 += x[lo + i + 3]
-        r4 += x[lo + i + 4]
-        r5 += x[lo + i + 5]
-        r6 += x[lo + i + 6]
-        r7 += x[lo + i + 7]
-        i += 8
-    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-    while i < n:
-        res += x[lo + i]
-        i += 1
-    return res
-
-
-@njit(cache=True)
-def _pairwise_sum(x, n):
-    """numpy's pairwise summation of ``x[:n]`` (``np.add.reduce`` on doubles): blocks of
-    up to 128 in eight running sums, halves (cut at a multiple of 8) added recursively;
-    the same additions in the same order. The recursion runs on an explicit stack."""
-    if n <= 128:
-        return _pairwise_leaf(x, 0, n)
-    los = np.empty(64, dtype=np.int64)
-    ns = np.empty(64, dtype=np.int64)
-    stage = np.empty(64, dtype=np.int64)
-    vals = np.empty(64)
-    top, nv = 0, 0
-    los[0], ns[0], stage[0] = 0, n, 0
-    while top >= 0:
-        lo, m = los[top], ns[top]
-        if m <= 128:
-            vals[nv] = _pairwise_leaf(x, lo, m)
-            nv += 1
-            top -= 1
-            continue
-        half = m // 2
-        half -= half % 8
-        if stage[top] == 0:
-            stage[top] = 1
-            top += 1
-            los[top], ns[top], stage[top] = lo, half, 0
-        elif stage[top] == 1:
-            stage[top] = 2
-            top += 1
-            los[top], ns[top], stage[top] = lo + half, m - half, 0
-        else:
-            vals[nv - 2] = vals[nv - 2] + vals[nv - 1]
-            nv -= 1
-            top -= 1
-    return vals[0]
-
-
-@njit(cache=True)
-def path_length(p):
-    """Length of the polyline ``p`` (N >= 2, 3), m, with the bits of
-    ``np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))``."""
-    n = p.shape[0] - 1
-    seg = np.empty(n)
-    for i in range(n):
-        d0 = p[i + 1, 0] - p[i, 0]
-        d1 = p[i + 1, 1] - p[i, 1]
-        d2 = p[i + 1, 2] - p[i, 2]
-        seg[i] = math.sqrt((d0 * d0 + d1 * d1) + d2 * d2)
-    return 0.0 + _pairwise_sum(seg, n)

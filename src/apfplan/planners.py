@@ -197,7 +197,9 @@ def preplan(
             for _ in range(params.rrt_tries)
         ]
         reached = [r for r in found if r.success]
-        return min(reached, key=lambda r: path_length(r.path)) if reached else found[0]
+        if len(reached) > 1:
+            return min(reached, key=lambda r: path_length(r.path))
+        return reached[0] if reached else found[0]
     return rrt(
         world,
         start,

@@ -459,10 +459,6 @@ def path_length(path: ArrayLike) -> float:
     p = np.asarray(path, dtype=np.float64)
     if len(p) <= 1:
         return 0.0
-    if backend.NAME == "numba" and p.ndim == 2 and p.shape[1] == 3:
-        from apfplan import _rrt_kernels as RK
-
-        return float(RK.path_length(p))  # the same bits, without numpy's call overheads
     return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
 
 
