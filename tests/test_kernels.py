@@ -100,7 +100,7 @@ def test_segment_shape_lists_are_supersets(obs: list[Obstacle], seed: int) -> No
     out = np.zeros(len(geo), dtype=np.intp)
 
     def near(a: np.ndarray, b: np.ndarray, m: float) -> set[int]:
-        return set(out[: K._near_segment_of(out, out, -1, a, b, geo, m)].tolist())
+        return set(out[: K._near_segment_into(out, a, b, geo, m)].tolist())
 
     kept = near(q, goal, margin + skin)
     step = rng.normal(size=3)

@@ -514,6 +514,19 @@ def _cell(x, lo, h, n):
     return 0
 
 
+@njit(cache=True, inline="always")
+def _cell_box(l0, l1, l2, h0, h1, h2, pad, fpar, ipar):
+    """First and last grid cell per axis (x0, x1, y0, y1, z0, z1) of the box from ``l``
+    to ``h`` (m) grown by ``pad``."""
+    x0 = _cell(l0 - pad, fpar[0], fpar[7], ipar[0])
+    x1 = _cell(h0 + pad, fpar[0], fpar[7], ipar[0])
+    y0 = _cell(l1 - pad, fpar[1], fpar[8], ipar[1])
+    y1 = _cell(h1 + pad, fpar[1], fpar[8], ipar[1])
+    z0 = _cell(l2 - pad, fpar[2], fpar[9], ipar[2])
+    z1 = _cell(h2 + pad, fpar[2], fpar[9], ipar[2])
+    return x0, x1, y0, y1, z0, z1
+
+
 @njit(cache=True)
 def build_grid(geo, lo, hi, cell, dims, clearance, pad):
     """Register each shape in the cells (``cell`` (3,) m wide, ``dims`` (3,) per axis,
@@ -616,12 +629,10 @@ def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
     for p in range(pieces):
         t = (p + 1) / pieces
         q0, q1, q2 = a0 + t * ab0, a1 + t * ab1, a2 + t * ab2
-        x0 = _cell(min(p0, q0) - pad, fpar[0], hx, nx)
-        x1 = _cell(max(p0, q0) + pad, fpar[0], hx, nx)
-        y0 = _cell(min(p1, q1) - pad, fpar[1], hy, ny)
-        y1 = _cell(max(p1, q1) + pad, fpar[1], hy, ny)
-        z0 = _cell(min(p2, q2) - pad, fpar[2], hz, nz)
-        z1 = _cell(max(p2, q2) + pad, fpar[2], hz, nz)
+        x0, x1, y0, y1, z0, z1 = _cell_box(
+            min(p0, q0), min(p1, q1), min(p2, q2), max(p0, q0), max(p1, q1), max(p2, q2),
+            pad, fpar, ipar,
+        )  # fmt: skip
         for ix in range(x0, x1 + 1):
             for iy in range(y0, y1 + 1):
                 c0 = (ix * ny + iy) * nz
@@ -718,15 +729,12 @@ def _near_grid_into(out, p, geo, radius, fpar, ipar, cstart, citems, mark):
     m = geo.shape[0]
     mark[m] += 1
     s = mark[m]
-    nx, ny, nz = ipar[0], ipar[1], ipar[2]
-    hx, hy, hz = fpar[7], fpar[8], fpar[9]
+    ny, nz = ipar[1], ipar[2]
     pad = fpar[10]
-    x0 = _cell(p[0] - radius - pad, fpar[0], hx, nx)
-    x1 = _cell(p[0] + radius + pad, fpar[0], hx, nx)
-    y0 = _cell(p[1] - radius - pad, fpar[1], hy, ny)
-    y1 = _cell(p[1] + radius + pad, fpar[1], hy, ny)
-    z0 = _cell(p[2] - radius - pad, fpar[2], hz, nz)
-    z1 = _cell(p[2] + radius + pad, fpar[2], hz, nz)
+    x0, x1, y0, y1, z0, z1 = _cell_box(
+        p[0] - radius, p[1] - radius, p[2] - radius, p[0] + radius, p[1] + radius,
+        p[2] + radius, pad, fpar, ipar,
+    )  # fmt: skip
     n = 0
     for ix in range(x0, x1 + 1):
         for iy in range(y0, y1 + 1):
@@ -749,16 +757,14 @@ def _near_grid_into(out, p, geo, radius, fpar, ipar, cstart, citems, mark):
 
 
 @njit(cache=True)
-def _near_segment_of(out, idx, n_idx, a, b, geo, margin):
-    """Write into ``out`` the shapes among ``idx[:n_idx]`` (all of them when ``n_idx`` <
-    0) whose bounding sphere comes within ``margin`` of segment a -> b (the prefilter of
-    the exact tests, :func:`_near`); returns their count."""
+def _near_segment_into(out, a, b, geo, margin):
+    """Write into ``out`` the shapes whose bounding sphere comes within ``margin`` of
+    segment a -> b (the prefilter of the exact tests, :func:`_near`); returns their
+    count."""
     ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
-    total = geo.shape[0] if n_idx < 0 else n_idx
     n = 0
-    for jj in range(total):
-        j = jj if n_idx < 0 else idx[jj]
+    for j in range(geo.shape[0]):
         if _near(a[0], a[1], a[2], ab0, ab1, ab2, den, geo, j, margin):
             out[n] = j
             n += 1
@@ -1007,8 +1013,8 @@ def uav_fly(
                     if _dist(pn, F[i, c1 : c1 + 3]) > skin:
                         for a in range(3):
                             F[i, c1 + a] = pn[a]
-                        Z[i, Z_NC + 1] = _near_segment_of(
-                            CAND[i, 1], CAND[i, 1], -1, pn, goal, geo, margin + skin
+                        Z[i, Z_NC + 1] = _near_segment_into(
+                            CAND[i, 1], pn, goal, geo, margin + skin
                         )
                     if _segment_clear(
                         pn, goal, geo, CAND[i, 1], Z[i, Z_NC + 1], margin, qpad, work
