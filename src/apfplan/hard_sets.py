@@ -89,9 +89,7 @@ def bug_trap(seed: int, size: float = 28.0, clearance: float = 0.1) -> Scenario:
 def _bug_trap_layout(
     seed: int, size: float, clearance: float
 ) -> tuple[list[Box], Point, Point, list[Point]]:
-    _check_seed(seed)
-    if not (size >= 24.0 and 0.0 <= clearance < 1.0):
-        raise ValueError("need size >= 24 m and 0 <= clearance < 1 m")
+    _check_room(seed, size, clearance)
     s = float(size)
     rng = np.random.default_rng(seed)
     c = s / 2 + rng.uniform(-1.0, 1.0, 3)  # chamber centre
@@ -241,9 +239,7 @@ def window_wall(seed: int, size: float = 30.0, clearance: float = 0.1) -> Scenar
 def _window_layout(
     seed: int, size: float, clearance: float
 ) -> tuple[list[Box], Point, Point, list[Point]]:
-    _check_seed(seed)
-    if not (size >= 24.0 and 0.0 <= clearance < 1.0):
-        raise ValueError("need size >= 24 m and 0 <= clearance < 1 m")
+    _check_room(seed, size, clearance)
     s = float(size)
     rng = np.random.default_rng(seed)
     xc = s / 2 + float(rng.uniform(-1.0, 1.0))
@@ -458,6 +454,13 @@ HARD_SETS: dict[str, Callable[[int], list[Scenario]]] = {
 def _check_seed(seed: int) -> None:
     if seed < 0:
         raise ValueError("seed must be >= 0")
+
+
+def _check_room(seed: int, size: float, clearance: float) -> None:
+    """The checks of the single-room layouts (bug trap, window wall)."""
+    _check_seed(seed)
+    if not (size >= 24.0 and 0.0 <= clearance < 1.0):
+        raise ValueError("need size >= 24 m and 0 <= clearance < 1 m")
 
 
 def _point(p: Sequence[float] | FloatArray) -> Point:
