@@ -305,28 +305,52 @@ def _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin):
 def _exact_clear(a, b, geo, j, margin, qpad, work):
     """True when shape ``j`` is farther than ``margin`` from segment a -> b (exact).
 
-    Shortcut: when the boxes bounding the segment and the shape (a cylinder's: its
-    radius across) are apart along an axis by more than ``margin`` + ``qpad`` (m), the
-    shape is clear. The exact distance says the same: its pieces are quadratics in the
-    segment parameter whose coefficients come from coordinates of at most ``S`` (the
-    scene's extent from the origin), evaluated with an error of some 1e-13 S^2 at most,
-    far below the ``qpad``^2 = 1e-10 (1 + S)^2 it would take to bring a shape that far
-    (for certain) within ``margin``. Callers pass ``qpad`` = inf when the segment's
-    start is out of the bounds (its coordinates may exceed ``S``).
+    Quick accepts, before the exact distance: the segment misses the shape's bounding
+    box (a cylinder's: its radius across) grown by ``R`` = ``margin`` + rounding +
+    ``qpad`` (m) on every side (slab test); for a cylinder, also when its part within
+    that box's height stays farther than radius + ``R`` from the axis. The grown box
+    (and the grown cylinder) contains every point within ``margin`` of the shape, so a
+    miss means clear; the exact distance says the same: its pieces are quadratics in
+    the segment parameter whose coefficients come from coordinates of at most ``S``
+    (the scene's extent from the origin), evaluated with an error of some 1e-13 S^2 at
+    most, far below the ``qpad``^2 = 1e-10 (1 + S)^2 it would take to bring a shape
+    that far (for certain) within ``margin``; the slab parameters err by some 1e-16
+    relative, a displacement far below ``qpad`` too. Callers pass ``qpad`` = inf when
+    the segment's start is out of the bounds (its coordinates may exceed ``S``).
     """
     c0, c1, c2 = geo[j, 0], geo[j, 1], geo[j, 2]
     radial = geo[j, 8] != 0.0
     e0, e2 = geo[j, 3], geo[j, 5]
     e1 = e0 if radial else geo[j, 4]
-    gap = max(
-        max(min(a[0], b[0]) - (c0 + e0), (c0 - e0) - max(a[0], b[0])),
-        max(
-            max(min(a[1], b[1]) - (c1 + e1), (c1 - e1) - max(a[1], b[1])),
-            max(min(a[2], b[2]) - (c2 + e2), (c2 - e2) - max(a[2], b[2])),
-        ),
-    )
-    if gap - geo[j, 6] > margin + qpad:
-        return True
+    grow = margin + geo[j, 6] + qpad
+    if grow < np.inf:
+        t0, t1 = 0.0, 1.0
+        for ax in range(3):
+            c = c0 if ax == 0 else (c1 if ax == 1 else c2)
+            e = e0 if ax == 0 else (e1 if ax == 1 else e2)
+            lo, hi = c - e - grow, c + e + grow
+            d = b[ax] - a[ax]
+            if d == 0.0:
+                if a[ax] < lo or a[ax] > hi:
+                    return True
+            else:
+                ta, tb = (lo - a[ax]) / d, (hi - a[ax]) / d
+                if ta > tb:
+                    ta, tb = tb, ta
+                t0, t1 = max(t0, ta), min(t1, tb)
+                if t0 > t1:
+                    return True
+        if radial:
+            # the part [t0, t1] inside the grown box: its least squared distance from the
+            # axis (a convex quadratic in t) against (radius + R)^2 (a nearly vertical
+            # segment goes to the exact test)
+            px, py = a[0] - c0, a[1] - c1
+            dx, dy = b[0] - a[0], b[1] - a[1]
+            qa = dx * dx + dy * dy
+            qb = 2.0 * (px * dx + py * dy)
+            qc = px * px + py * py
+            if qa > _EPS and _quad_min(qa, qb, qc, t0, t1) > (e0 + grow) * (e0 + grow):
+                return True
     if radial:
         return _cylinder_clear(a, b, geo[j, 0:3], e0, e2, geo[j, 6], margin, work)
     return _box_clear(a, b, geo[j, 0:3], geo[j, 3:6], geo[j, 6], margin, work)
@@ -609,7 +633,9 @@ def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
     last = mark[m + 1]
     if last >= 0:
         mark[last] = s
-        if _blocks(a, b, ab0, ab1, ab2, den, geo, last, margin, qpad, work):
+        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, last, margin) and _blocks_near(
+            a, b, geo, last, margin, qpad, work
+        ):
             return False
     nx, ny, nz = ipar[0], ipar[1], ipar[2]
     hx, hy, hz = fpar[7], fpar[8], fpar[9]
@@ -617,7 +643,11 @@ def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
     if not (inside and span <= nx + ny + nz):
         # a segment not in the bounds (or not finite): the grid may miss shapes
         for j in range(m):
-            if j != last and _blocks(a, b, ab0, ab1, ab2, den, geo, j, margin, qpad, work):
+            if (
+                j != last
+                and _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin)
+                and _blocks_near(a, b, geo, j, margin, qpad, work)
+            ):
                 mark[m + 1] = j
                 return False
         return True
@@ -641,7 +671,9 @@ def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
                     if mark[j] == s:
                         continue
                     mark[j] = s
-                    if _blocks(a, b, ab0, ab1, ab2, den, geo, j, margin, qpad, work):
+                    if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and _blocks_near(
+                        a, b, geo, j, margin, qpad, work
+                    ):
                         mark[m + 1] = j
                         return False
         p0, p1, p2 = q0, q1, q2
@@ -783,20 +815,24 @@ def _segment_clear(a, b, geo, idx, n_idx, margin, qpad, work):
     total = geo.shape[0] if n_idx < 0 else n_idx
     for jj in range(total):
         j = jj if n_idx < 0 else idx[jj]
-        if _blocks(a, b, ab0, ab1, ab2, den, geo, j, margin, qpad, work):
+        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and _blocks_near(
+            a, b, geo, j, margin, qpad, work
+        ):
             return False
     return True
 
 
-@njit(cache=True, inline="always")
-def _blocks(a, b, ab0, ab1, ab2, den, geo, j, margin, qpad, work):
-    """True when shape ``j`` comes within ``margin`` of segment a -> b (direction
-    ``ab``, ``den`` = |ab|^2): the bounding-sphere prefilter, then the exact test."""
-    if not _near(a[0], a[1], a[2], ab0, ab1, ab2, den, geo, j, margin):
-        return False
+@njit(cache=True)
+def _blocks_near(a, b, geo, j, margin, qpad, work):
+    """True when shape ``j``, whose bounding sphere :func:`_near` found within ``margin``
+    of segment a -> b, comes within ``margin`` of the segment itself (exact).
+
+    Callers run the prefilter ``_near`` in their own loop and call this only when it
+    passes: a call with array arguments costs some tens of ns whether or not it does
+    any work, far more than the prefilter (which rejects most shapes)."""
     if geo[j, 8] == 0.0:
         if geo[j, 3] == 0.0 and geo[j, 4] == 0.0 and geo[j, 5] == 0.0:
-            # a sphere: the bounding-sphere distance just computed is the exact one
+            # a sphere: the bounding-sphere distance the prefilter computed is the exact one
             return True
         if margin > 0.0 and _segment_meets_box(a, b, geo, j):
             return True  # through the box itself: distance 0
