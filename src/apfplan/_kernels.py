@@ -451,6 +451,13 @@ def _dist(a, b):
 
 
 @njit(cache=True, inline="always")
+def _dist_row(rows, r, b):
+    """|rows[r] - b| for a 3-vector ``b``: :func:`_dist` without a view of the row."""
+    e0, e1, e2 = rows[r, 0] - b[0], rows[r, 1] - b[1], rows[r, 2] - b[2]
+    return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+
+
+@njit(cache=True, inline="always")
 def _norm3(x):
     return math.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2])
 
@@ -908,24 +915,29 @@ def uav_fly(
     p = F[i, F_P : F_P + 3]
     goal = F[i, F_GOAL : F_GOAL + 3]
     att = F[i, F_ATT : F_ATT + 3]
-    c0 = F_CACHE
-    c1 = F_CACHE + 4
+    # every view made once, here: making one costs reference counting, per step
+    heading = F[i, F_H : F_H + 3]
+    pn = F[i, F_PN : F_PN + 3]
+    cache0 = F[i, F_CACHE : F_CACHE + 3]
+    cache1 = F[i, F_CACHE + 4 : F_CACHE + 7]
+    cand0 = CAND[i, 0]
+    cand1 = CAND[i, 1]
     w0, w1 = wp_off[i], wp_off[i + 1]
     nwp = w1 - w0
     while True:
         p0, p1, p2 = p[0], p[1], p[2]
-        if _dist(p, F[i, c0 : c0 + 3]) > skin0:
+        if _dist(p, cache0) > skin0:
             for a in range(3):
-                F[i, c0 + a] = p[a]
+                cache0[a] = p[a]
             Z[i, Z_NC] = _near_grid_into(
-                CAND[i, 0], p, geo, influence + clearance + skin0, fpar, ipar, cstart, citems, mark
+                cand0, p, geo, influence + clearance + skin0, fpar, ipar, cstart, citems, mark
             )
         nc = Z[i, Z_NC]
         dmin = np.inf
         dmin_static = np.inf
         r0 = r1 = r2 = 0.0
         for j in range(nc):
-            c = CAND[i, 0, j]
+            c = cand0[j]
             sd, g0, g1, g2 = _sd_grad_one(
                 p0, p1, p2, geo[c, 0], geo[c, 1], geo[c, 2],
                 geo[c, 3], geo[c, 4], geo[c, 5], geo[c, 6], geo[c, 8] != 0.0,
@@ -984,7 +996,6 @@ def uav_fly(
         f0 = f0 + F[i, F_EXTRA]
         f1 = f1 + F[i, F_EXTRA + 1]
         f2 = f2 + F[i, F_EXTRA + 2]
-        heading = F[i, F_H : F_H + 3]
         h0, h1, h2 = heading[0], heading[1], heading[2]
         if prm[P_HEADING] > 0.5:
             if not goal_in_turn_circle(
@@ -996,7 +1007,6 @@ def uav_fly(
             if fn > 1e-12:
                 h0, h1, h2 = f0 / fn, f1 / fn, f2 / fn
         F[i, F_HN], F[i, F_HN + 1], F[i, F_HN + 2] = h0, h1, h2
-        pn = F[i, F_PN : F_PN + 3]
         pn[0], pn[1], pn[2] = p0 + step_len * h0, p1 + step_len * h1, p2 + step_len * h2
         code = FLYING
         for j in range(3):
@@ -1006,7 +1016,7 @@ def uav_fly(
             code == FLYING
             and nc > 0
             and dmin_static <= step_len
-            and not _segment_clear(p, pn, geo, CAND[i, 0], nc, clearance, qpad, work)
+            and not _segment_clear(p, pn, geo, cand0, nc, clearance, qpad, work)
         ):
             code = COLLIDED
         k1 = k + 1
@@ -1024,7 +1034,7 @@ def uav_fly(
             wp = Z[i, Z_WP]
             last = Z[i, Z_LAST]
             if guided and following:
-                while wp < nwp - 1 and _dist(wps[w0 + wp], pn) < prm[P_REACH_WP]:
+                while wp < nwp - 1 and _dist_row(wps, w0 + wp, pn) < prm[P_REACH_WP]:
                     wp += 1
                     last = k1
                 look = int(prm[P_FOLLOW])
@@ -1046,14 +1056,14 @@ def uav_fly(
                     # segment from its point to the goal; from any point within `skin` of
                     # there, the segment to the goal is within `skin` of that one
                     margin = clearance + influence
-                    if _dist(pn, F[i, c1 : c1 + 3]) > skin:
+                    if _dist(pn, cache1) > skin:
                         for a in range(3):
-                            F[i, c1 + a] = pn[a]
+                            cache1[a] = pn[a]
                         Z[i, Z_NC + 1] = _near_segment_into(
-                            CAND[i, 1], pn, goal, geo, margin + skin
+                            cand1, pn, goal, geo, margin + skin
                         )
                     if _segment_clear(
-                        pn, goal, geo, CAND[i, 1], Z[i, Z_NC + 1], margin, qpad, work
+                        pn, goal, geo, cand1, Z[i, Z_NC + 1], margin, qpad, work
                     ):
                         following = False
                         for a in range(3):
@@ -1082,7 +1092,7 @@ def uav_fly(
                             best = 0
                             bestd = np.inf
                             for j in range(nwp):
-                                dd = _dist(wps[w0 + j], pn)
+                                dd = _dist_row(wps, w0 + j, pn)
                                 if dd < bestd:
                                     bestd = dd
                                     best = j
@@ -1096,7 +1106,7 @@ def uav_fly(
                         bottom = max(0, wp - reach)
                         for j in range(top, bottom - 1, -1):
                             if _segment_clear(
-                                pn, wps[w0 + j], geo, CAND[i, 0], -1, clearance, qpad, work
+                                pn, wps[w0 + j], geo, cand0, -1, clearance, qpad, work
                             ):
                                 wp = j
                                 break
