@@ -640,8 +640,9 @@ def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
     last = mark[m + 1]
     if last >= 0:
         mark[last] = s
-        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, last, margin) and _blocks_near(
-            a, b, geo, last, margin, qpad, work
+        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, last, margin) and (
+            _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, last, margin)
+            or not _exact_clear(a, b, geo, last, margin, qpad, work)
         ):
             return False
     nx, ny, nz = ipar[0], ipar[1], ipar[2]
@@ -653,7 +654,10 @@ def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
             if (
                 j != last
                 and _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin)
-                and _blocks_near(a, b, geo, j, margin, qpad, work)
+                and (
+                    _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin)
+                    or not _exact_clear(a, b, geo, j, margin, qpad, work)
+                )
             ):
                 mark[m + 1] = j
                 return False
@@ -678,8 +682,9 @@ def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
                     if mark[j] == s:
                         continue
                     mark[j] = s
-                    if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and _blocks_near(
-                        a, b, geo, j, margin, qpad, work
+                    if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and (
+                        _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin)
+                        or not _exact_clear(a, b, geo, j, margin, qpad, work)
                     ):
                         mark[m + 1] = j
                         return False
@@ -822,44 +827,43 @@ def _segment_clear(a, b, geo, idx, n_idx, margin, qpad, work):
     total = geo.shape[0] if n_idx < 0 else n_idx
     for jj in range(total):
         j = jj if n_idx < 0 else idx[jj]
-        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and _blocks_near(
-            a, b, geo, j, margin, qpad, work
+        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and (
+            _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin)
+            or not _exact_clear(a, b, geo, j, margin, qpad, work)
         ):
             return False
     return True
 
 
 @njit(cache=True)
-def _blocks_near(a, b, geo, j, margin, qpad, work):
-    """True when shape ``j``, whose bounding sphere :func:`_near` found within ``margin``
-    of segment a -> b, comes within ``margin`` of the segment itself (exact).
+def _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin):
+    """For a shape ``j`` that passed :func:`_near`: True when it certainly comes within
+    ``margin`` (> 0 for a box) of the segment from ``a`` along ``ab`` -- a sphere (the
+    prefilter's distance is its exact one) or a box the segment passes through (slab
+    test; distance 0). False: undecided, :func:`_exact_clear` decides.
 
-    Callers run the prefilter ``_near`` in their own loop and call this only when it
-    passes: a call with array arguments costs some tens of ns whether or not it does
-    any work, far more than the prefilter (which rejects most shapes)."""
-    if geo[j, 8] == 0.0:
-        if geo[j, 3] == 0.0 and geo[j, 4] == 0.0 and geo[j, 5] == 0.0:
-            # a sphere: the bounding-sphere distance the prefilter computed is the exact one
-            return True
-        if margin > 0.0 and _segment_meets_box(a, b, geo, j):
-            return True  # through the box itself: distance 0
-    return not _exact_clear(a, b, geo, j, margin, qpad, work)
-
-
-@njit(cache=True, inline="always")
-def _segment_meets_box(a, b, geo, j):
-    """True when segment a -> b meets the box of shape ``j`` before its rounding (slab
-    test), which puts it at distance 0 from the shape."""
+    The segment tests run ``_near``, then this, in their own loops with scalars, and
+    call the exact test (array arguments) only for the shapes these leave undecided: a
+    call with array arguments pays reference counting on each (some tens of ns in
+    all) whether or not it does any work, more than these tests, which decide most
+    shapes."""
+    if geo[j, 8] != 0.0:
+        return False
+    if geo[j, 3] == 0.0 and geo[j, 4] == 0.0 and geo[j, 5] == 0.0:
+        return True
+    if not margin > 0.0:
+        return False
     t0, t1 = 0.0, 1.0
     for ax in range(3):
         lo = geo[j, ax] - geo[j, 3 + ax]
         hi = geo[j, ax] + geo[j, 3 + ax]
-        d = b[ax] - a[ax]
+        a = a0 if ax == 0 else (a1 if ax == 1 else a2)
+        d = ab0 if ax == 0 else (ab1 if ax == 1 else ab2)
         if d == 0.0:
-            if a[ax] < lo or a[ax] > hi:
+            if a < lo or a > hi:
                 return False
         else:
-            ta, tb = (lo - a[ax]) / d, (hi - a[ax]) / d
+            ta, tb = (lo - a) / d, (hi - a) / d
             if ta > tb:
                 ta, tb = tb, ta
             t0, t1 = max(t0, ta), min(t1, tb)
@@ -1045,6 +1049,21 @@ def uav_fly(
                     # shapes along each segment
                     top = min(nwp - 1, wp + look)
                     for j in range(top, wp, -1):
+                        # the shape that blocked the last edge test, first and with scalars
+                        # (the edge test would examine it first too): most of these
+                        # segments pass through the obstacle the UAV is rounding
+                        blocker = mark[geo.shape[0] + 1]
+                        if blocker >= 0:
+                            ab0 = wps[w0 + j, 0] - pn[0]
+                            ab1 = wps[w0 + j, 1] - pn[1]
+                            ab2 = wps[w0 + j, 2] - pn[2]
+                            den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+                            if _near(
+                                pn[0], pn[1], pn[2], ab0, ab1, ab2, den, geo, blocker, clearance
+                            ) and _surely_blocks(
+                                pn[0], pn[1], pn[2], ab0, ab1, ab2, geo, blocker, clearance
+                            ):
+                                continue
                         if _edge_free(pn, wps[w0 + j], geo, fpar, ipar, cstart, citems, mark, work):
                             wp = j
                             last = k1
@@ -1059,12 +1078,8 @@ def uav_fly(
                     if _dist(pn, cache1) > skin:
                         for a in range(3):
                             cache1[a] = pn[a]
-                        Z[i, Z_NC + 1] = _near_segment_into(
-                            cand1, pn, goal, geo, margin + skin
-                        )
-                    if _segment_clear(
-                        pn, goal, geo, cand1, Z[i, Z_NC + 1], margin, qpad, work
-                    ):
+                        Z[i, Z_NC + 1] = _near_segment_into(cand1, pn, goal, geo, margin + skin)
+                    if _segment_clear(pn, goal, geo, cand1, Z[i, Z_NC + 1], margin, qpad, work):
                         following = False
                         for a in range(3):
                             att[a] = goal[a]
