@@ -1092,10 +1092,16 @@ def uav_fly(
                     following = False
                     for a in range(3):
                         att[a] = goal[a]
+            # the ring's slots of steps k1 and k1 - window: one integer division a step,
+            # not three (a 64-bit division costs tens of cycles)
             hs = F.shape[1] - F_HIST
-            F[i, F_HIST + k1 % hs] = _dist(att, pn)
+            slot = F_HIST + k1 % hs
+            F[i, slot] = _dist(att, pn)
             if k1 - last >= window:
-                progress = F[i, F_HIST + (k1 - window) % hs] - F[i, F_HIST + k1 % hs]
+                back = slot - window
+                while back < F_HIST:
+                    back += hs
+                progress = F[i, back] - F[i, slot]
                 if progress < prm[P_PROGRESS] * window * step_len:
                     if (not guided) or Z[i, Z_ESC] >= nwp + 3 or nwp == 0:
                         code = STUCK
@@ -1128,7 +1134,7 @@ def uav_fly(
                         for a in range(3):
                             att[a] = wps[w0 + wp, a]
                         last = k1
-                        F[i, F_HIST + k1 % hs] = _dist(att, pn)
+                        F[i, slot] = _dist(att, pn)
             Z[i, Z_FOLLOW] = 1 if following else 0
             Z[i, Z_WP] = wp
             Z[i, Z_LAST] = last
