@@ -836,6 +836,27 @@ def _segment_clear(a, b, geo, idx, n_idx, margin, qpad, work):
 
 
 @njit(cache=True)
+def _segment_clear_mtf(a, b, geo, idx, n_idx, margin, qpad, work):
+    """:func:`_segment_clear` over ``idx[:n_idx]`` that moves the shape it finds within
+    ``margin`` to the front of ``idx``: the goal-line test asks about a segment that
+    moves little between calls, so that shape tends to decide the next call at once.
+    The verdict does not depend on the order; the list's users must not either."""
+    a0, a1, a2 = a[0], a[1], a[2]
+    ab0, ab1, ab2 = b[0] - a0, b[1] - a1, b[2] - a2
+    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    for jj in range(n_idx):
+        j = idx[jj]
+        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and (
+            _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin)
+            or not _exact_clear(a, b, geo, j, margin, qpad, work)
+        ):
+            idx[jj] = idx[0]
+            idx[0] = j
+            return False
+    return True
+
+
+@njit(cache=True)
 def _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin):
     """For a shape ``j`` that passed :func:`_near`: True when it certainly comes within
     ``margin`` (> 0 for a box) of the segment from ``a`` along ``ab`` -- a sphere (the
@@ -1079,7 +1100,7 @@ def uav_fly(
                         for a in range(3):
                             cache1[a] = pn[a]
                         Z[i, Z_NC + 1] = _near_segment_into(cand1, pn, goal, geo, margin + skin)
-                    if _segment_clear(pn, goal, geo, cand1, Z[i, Z_NC + 1], margin, qpad, work):
+                    if _segment_clear_mtf(pn, goal, geo, cand1, Z[i, Z_NC + 1], margin, qpad, work):
                         following = False
                         for a in range(3):
                             att[a] = goal[a]
