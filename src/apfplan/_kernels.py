@@ -857,6 +857,25 @@ def _segment_clear_mtf(a, b, geo, idx, n_idx, margin, qpad, work):
 
 
 @njit(cache=True)
+def _last_blocker_blocks(a, b, geo, mark, margin):
+    """True when the shape that blocked the last edge test with this ``mark``
+    (:func:`scratch`) certainly comes within ``margin`` of segment a -> b too
+    (:func:`_near`, then :func:`_surely_blocks`); False: undecided.
+
+    Scalar tests, without the edge test's call: loops that test edge after edge
+    (string-pulling, shortcuts) often meet the same obstacle again, and :func:`_edge_free`
+    would give the same verdict, examining that shape first."""
+    blocker = mark[geo.shape[0] + 1]
+    if blocker < 0:
+        return False
+    ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    return _near(a[0], a[1], a[2], ab0, ab1, ab2, den, geo, blocker, margin) and _surely_blocks(
+        a[0], a[1], a[2], ab0, ab1, ab2, geo, blocker, margin
+    )
+
+
+@njit(cache=True)
 def _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin):
     """For a shape ``j`` that passed :func:`_near`: True when it certainly comes within
     ``margin`` (> 0 for a box) of the segment from ``a`` along ``ab`` -- a sphere (the
@@ -1070,21 +1089,10 @@ def uav_fly(
                     # shapes along each segment
                     top = min(nwp - 1, wp + look)
                     for j in range(top, wp, -1):
-                        # the shape that blocked the last edge test, first and with scalars
-                        # (the edge test would examine it first too): most of these
-                        # segments pass through the obstacle the UAV is rounding
-                        blocker = mark[geo.shape[0] + 1]
-                        if blocker >= 0:
-                            ab0 = wps[w0 + j, 0] - pn[0]
-                            ab1 = wps[w0 + j, 1] - pn[1]
-                            ab2 = wps[w0 + j, 2] - pn[2]
-                            den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
-                            if _near(
-                                pn[0], pn[1], pn[2], ab0, ab1, ab2, den, geo, blocker, clearance
-                            ) and _surely_blocks(
-                                pn[0], pn[1], pn[2], ab0, ab1, ab2, geo, blocker, clearance
-                            ):
-                                continue
+                        # the shape that blocked the last edge test first, with scalars:
+                        # most of these segments pass through the obstacle being rounded
+                        if _last_blocker_blocks(pn, wps[w0 + j], geo, mark, clearance):
+                            continue
                         if _edge_free(pn, wps[w0 + j], geo, fpar, ipar, cstart, citems, mark, work):
                             wp = j
                             last = k1
