@@ -133,3 +133,29 @@ def test_grid_neighbour_list_holds_every_shape_within_the_radius(
         assert got == sorted(got)
         sd, _ = NP.sd_grad_point(p, w.shapes)
         assert set(np.flatnonzero(sd <= radius).tolist()) <= set(got)
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
+@given(
+    st.lists(obstacles(), min_size=1, max_size=40),
+    st.integers(0, 2**31),
+    st.integers(2, 12),
+)
+def test_path_least_distance_on_the_grid_is_the_brute_force_one(
+    obs: list[Obstacle], seed: int, n: int
+) -> None:
+    """The metrics' least distance of a polyline, read from the grid, is the least of
+    every segment's exact distance to every shape."""
+    from apfplan import _kernels as K
+    from apfplan.rrt import edge_grid
+    from apfplan.world import Bounds, World
+
+    w = World(Bounds((-4, -4, -4), (4, 4, 4)), tuple(obs), clearance=0.1)
+    rng = np.random.default_rng(seed)
+    p = rng.uniform(-4, 4, (n, 3))
+    if rng.random() < 0.5:  # short steps, as a flight's
+        p = p[0] + np.cumsum(rng.normal(scale=0.2, size=(n, 3)), axis=0)
+    brute = float(np.min(w.segment_distances(p[:-1], p[1:], extra=1e3)))
+    assert K.path_min_distance(p, w.geo, *edge_grid(w)) == brute
+    # the certification reads it too: the verdict of every segment's exact test
+    assert w.path_free(p) == bool(np.all(w.segments_free(p[:-1], p[1:])))

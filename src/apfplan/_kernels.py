@@ -402,6 +402,48 @@ def segments_min_distance(a, b, center, half, rounding, radial, brad, margin):
 
 
 @njit(cache=True)
+def _segment_shape_distance(a, b, geo, j):
+    """Exact distance (m) from segment a -> b to the surface of shape ``j`` (0 if it meets
+    it): the box or cylinder distance, less the rounding."""
+    if geo[j, 8] != 0.0:
+        sq = _cylinder_sqdist(a, b, geo[j, 0:3], geo[j, 3], geo[j, 5])
+    else:
+        sq = _box_sqdist(a, b, geo[j, 0:3], geo[j, 3:6])
+    return max(math.sqrt(max(sq, 0.0)) - geo[j, 6], 0.0)
+
+
+@njit(cache=True)
+def path_min_distance(p, geo, fpar, ipar, cstart, citems):
+    """Exact least distance (m) from the polyline ``p`` (N >= 2, 3) to the shapes ``geo``
+    (``inf`` without shapes), on their grid (``rrt._packed``).
+
+    The first segment is measured against every shape; each later one only against the
+    shapes the grid finds within the least distance so far plus the segment's half length
+    of its midpoint (every shape closer to the segment than that least distance has a
+    point in that ball), so the cost follows the shapes near the path."""
+    m = geo.shape[0]
+    best = np.inf
+    if m == 0:
+        return best
+    for j in range(m):
+        best = min(best, _segment_shape_distance(p[0], p[1], geo, j))
+    mark, _ = scratch(m)
+    out = np.empty(m, dtype=np.int64)
+    c = np.empty(3)
+    for i in range(1, p.shape[0] - 1):
+        if best <= 0.0:
+            return 0.0
+        a, b = p[i], p[i + 1]
+        h = 0.5 * _dist(a, b)
+        for k in range(3):
+            c[k] = 0.5 * (a[k] + b[k])
+        n = _near_grid_into(out, c, geo, best + h, fpar, ipar, cstart, citems, mark)
+        for q in range(n):
+            best = min(best, _segment_shape_distance(a, b, geo, out[q]))
+    return best
+
+
+@njit(cache=True)
 def obstacles_near_point(p, center, brad, radius):
     """Indices of shapes whose bounding sphere comes within ``radius`` of ``p`` (brute force)."""
     m = center.shape[0]

@@ -228,6 +228,15 @@ class World:
         p = np.atleast_2d(np.asarray(path, dtype=np.float64))
         if len(p) == 1:
             return bool(self.points_free(p)[0])
+        if backend.NAME == "numba" and len(self.shapes) > 0:
+            # the same exact distances as segments_free, on the planners' grid (the cost
+            # follows the shapes near the path): free when the least exceeds the clearance
+            from apfplan import _kernels
+            from apfplan.rrt import edge_grid
+
+            inside = bool(np.all(self.bounds.contains(p)))
+            least = float(_kernels.path_min_distance(p, self.geo, *edge_grid(self)))
+            return inside and least > self.clearance
         return bool(np.all(self.segments_free(p[:-1], p[1:])))
 
     def _segment_candidates(
