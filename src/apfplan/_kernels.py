@@ -899,42 +899,62 @@ def _segment_clear_mtf(a, b, geo, idx, n_idx, margin, qpad, work):
 
 
 @njit(cache=True)
-def _last_blocker_blocks(a, b, geo, mark, margin):
-    """True when the shape that blocked the last edge test with this ``mark``
-    (:func:`scratch`) certainly comes within ``margin`` of segment a -> b too
-    (:func:`_near`, then :func:`_surely_blocks`); False: undecided.
+def _hint_blocks(a, b, geo, j, margin):
+    """True when shape ``j`` (-1: none) certainly comes within ``margin`` of segment
+    a -> b (:func:`_near`, then :func:`_surely_blocks`); False: undecided.
 
-    Scalar tests, without the edge test's call: loops that test edge after edge
-    (string-pulling, shortcuts) often meet the same obstacle again, and :func:`_edge_free`
-    would give the same verdict, examining that shape first."""
-    blocker = mark[geo.shape[0] + 1]
-    if blocker < 0:
+    For a shape that blocked a similar segment before (the last edge test's, kept in
+    :func:`scratch`'s ``mark``, or the one that hid a waypoint at the last string-pull):
+    loops that test edge after edge (string-pulling, shortcuts) often meet the same
+    obstacle again, and these scalar tests then decide without the edge test's call
+    (whose verdict would be the same)."""
+    if j < 0:
         return False
     ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
-    return _near(a[0], a[1], a[2], ab0, ab1, ab2, den, geo, blocker, margin) and _surely_blocks(
-        a[0], a[1], a[2], ab0, ab1, ab2, geo, blocker, margin
+    return _near(a[0], a[1], a[2], ab0, ab1, ab2, den, geo, j, margin) and _surely_blocks(
+        a[0], a[1], a[2], ab0, ab1, ab2, geo, j, margin
     )
 
 
 @njit(cache=True)
 def _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin):
     """For a shape ``j`` that passed :func:`_near`: True when it certainly comes within
-    ``margin`` (> 0 for a box) of the segment from ``a`` along ``ab`` -- a sphere (the
-    prefilter's distance is its exact one) or a box the segment passes through (slab
-    test; distance 0). False: undecided, :func:`_exact_clear` decides.
+    ``margin`` (> 0 for a box or cylinder) of the segment from ``a`` along ``ab`` -- a
+    sphere (the prefilter's distance is its exact one), or a box or cylinder the segment
+    passes through (slab test; for a cylinder, the part between the caps against the
+    radius: distance 0, up to rounding errors far below any clearance). False:
+    undecided, :func:`_exact_clear` decides.
 
     The segment tests run ``_near``, then this, in their own loops with scalars, and
     call the exact test (array arguments) only for the shapes these leave undecided: a
     call with array arguments pays reference counting on each (some tens of ns in
     all) whether or not it does any work, more than these tests, which decide most
     shapes."""
-    if geo[j, 8] != 0.0:
-        return False
-    if geo[j, 3] == 0.0 and geo[j, 4] == 0.0 and geo[j, 5] == 0.0:
+    radial = geo[j, 8] != 0.0
+    if not radial and geo[j, 3] == 0.0 and geo[j, 4] == 0.0 and geo[j, 5] == 0.0:
         return True
     if not margin > 0.0:
         return False
+    if radial:
+        # the part of the segment within the caps' planes, against the radius
+        lo, hi = geo[j, 2] - geo[j, 5], geo[j, 2] + geo[j, 5]
+        t0, t1 = 0.0, 1.0
+        if ab2 == 0.0:
+            if a2 < lo or a2 > hi:
+                return False
+        else:
+            ta, tb = (lo - a2) / ab2, (hi - a2) / ab2
+            if ta > tb:
+                ta, tb = tb, ta
+            t0, t1 = max(t0, ta), min(t1, tb)
+            if t0 > t1:
+                return False
+        px, py = a0 - geo[j, 0], a1 - geo[j, 1]
+        qa = ab0 * ab0 + ab1 * ab1
+        qb = 2.0 * (px * ab0 + py * ab1)
+        qc = px * px + py * py
+        return _quad_min(qa, qb, qc, t0, t1) <= geo[j, 3] * geo[j, 3]
     t0, t1 = 0.0, 1.0
     for ax in range(3):
         lo = geo[j, ax] - geo[j, 3 + ax]
@@ -956,7 +976,7 @@ def _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin):
 
 @njit(cache=True)
 def uav_fly(
-    i, k, k_end, commit, F, Z, CAND, wps, wp_off, geo, fpar, ipar, cstart, citems, mark,
+    i, k, k_end, commit, F, Z, CAND, wps, wblock, wp_off, geo, fpar, ipar, cstart, citems, mark,
     moving, ne, work, prm, positions, velocities,
 ):  # fmt: skip
     """Fly UAV ``i`` from step ``k``; the planner logic of every roll-out. Returns ``(code,
@@ -972,11 +992,12 @@ def uav_fly(
 
     ``F`` / ``Z`` / ``CAND``: the per-UAV state (layouts above, :func:`new_uav_state`);
     ``wps`` / ``wp_off``: every UAV's waypoints, UAV i's are ``wps[wp_off[i]:wp_off[i +
-    1]]``; ``geo``: the static shapes (``World.geo``); ``fpar`` ... ``citems``: their edge
-    test grid (``rrt._packed``), ``mark`` its scratch (:func:`scratch`, with ``work``:
-    16 floats); ``moving[:ne]`` (E, 4): distance
-    to the inflated surface and normal of the extra (moving) obstacles the UAV
-    perceives; ``prm``: parameters (``P_*``). The extra
+    1]]``; ``wblock`` (int, one per waypoint, -1 at first): the shape that hid each
+    waypoint at the last string-pull (a hint only, checked before use); ``geo``: the
+    static shapes (``World.geo``); ``fpar`` ... ``citems``: their edge test grid
+    (``rrt._packed``), ``mark`` its scratch (:func:`scratch`, with ``work``: 16
+    floats); ``moving[:ne]`` (E, 4): distance to the inflated surface and normal of the
+    extra (moving) obstacles the UAV perceives; ``prm``: parameters (``P_*``). The extra
     force (other UAVs) is read from ``F[i, F_EXTRA:]``.
 
     Per-UAV shape lists in ``CAND[i]`` (``Z[i, Z_NC + l]`` long, built around ``F[i,
@@ -1131,14 +1152,22 @@ def uav_fly(
                     # shapes along each segment
                     top = min(nwp - 1, wp + look)
                     for j in range(top, wp, -1):
-                        # the shape that blocked the last edge test first, with scalars:
-                        # most of these segments pass through the obstacle being rounded
-                        if _last_blocker_blocks(pn, wps[w0 + j], geo, mark, clearance):
+                        # first, with scalars, the shape that hid this waypoint at the last
+                        # pull and the one that blocked the last edge test: the sight
+                        # lines move little between pulls, and most pass through the
+                        # obstacle being rounded
+                        wj = w0 + j
+                        if _hint_blocks(pn, wps[wj], geo, wblock[wj], clearance):
                             continue
-                        if _edge_free(pn, wps[w0 + j], geo, fpar, ipar, cstart, citems, mark, work):
+                        last_blocker = mark[geo.shape[0] + 1]
+                        if _hint_blocks(pn, wps[wj], geo, last_blocker, clearance):
+                            wblock[wj] = last_blocker
+                            continue
+                        if _edge_free(pn, wps[wj], geo, fpar, ipar, cstart, citems, mark, work):
                             wp = j
                             last = k1
                             break
+                        wblock[wj] = mark[geo.shape[0] + 1]
                 for a in range(3):
                     att[a] = wps[w0 + wp, a]
                 if k1 % 5 == 0:
@@ -1150,7 +1179,11 @@ def uav_fly(
                         for a in range(3):
                             cache1[a] = pn[a]
                         Z[i, Z_NC + 1] = _near_segment_into(cand1, pn, goal, geo, margin + skin)
-                    if _segment_clear_mtf(pn, goal, geo, cand1, Z[i, Z_NC + 1], margin, qpad, work):
+                    # the list's front (the last blocker) first, with scalars
+                    n1 = Z[i, Z_NC + 1]
+                    if not (n1 > 0 and _hint_blocks(pn, goal, geo, cand1[0], margin)) and (
+                        _segment_clear_mtf(pn, goal, geo, cand1, n1, margin, qpad, work)
+                    ):
                         following = False
                         for a in range(3):
                             att[a] = goal[a]
@@ -1288,10 +1321,11 @@ def rollout(start, goal, waypoints, geo, fpar, ipar, cstart, citems, prm, max_st
     positions[0] = starts[0]
     moving = np.empty((0, 4))
     mark, work = scratch(geo.shape[0])
+    wblock = np.full(waypoints.shape[0], -1, dtype=np.int64)
     status, k = TIMEOUT, 0
     if max_steps > 0:
         code, k = uav_fly(
-            0, 0, max_steps, True, F, Z, CAND, waypoints, wp_off, geo, fpar, ipar, cstart,
+            0, 0, max_steps, True, F, Z, CAND, waypoints, wblock, wp_off, geo, fpar, ipar, cstart,
             citems, mark, moving, 0, work, prm, positions, velocities,
         )  # fmt: skip
         status = TIMEOUT if code == FLYING else code
@@ -1392,6 +1426,7 @@ def fleet_step(
     CAND,
     flying,
     wps,
+    wblock,
     wp_off,
     geo,
     fpar,
@@ -1420,7 +1455,8 @@ def fleet_step(
     Each UAV perceives the moving obstacles within the sensing range (their state at the
     start of the step, ``mc0``), feels the inter-UAV interval forces from its *beliefs*
     of the others (pulling along its RNG edges ``EDGES``, re-chosen when ``refresh``),
-    and runs :func:`uav_fly` for one step. Its step is then checked against every moving obstacle
+    and runs :func:`uav_fly` for one step (``wblock``: its string-pull hints, kept
+    across steps). Its step is then checked against every moving obstacle
     continuously (relative motion, exact segment test). ``F`` / ``Z`` / ``CAND``: the
     fleet's state (:func:`new_uav_state`); positions and headings are not updated here.
 
@@ -1486,7 +1522,7 @@ def fleet_step(
         for c in range(3):
             F[i, F_EXTRA + c] = extra[c]
         code, _ = uav_fly(
-            i, k, k + 1, False, F, Z, CAND, wps, wp_off, geo, fpar, ipar, cstart, citems,
+            i, k, k + 1, False, F, Z, CAND, wps, wblock, wp_off, geo, fpar, ipar, cstart, citems,
             mark, moving, ne, work, prm, none, none,
         )  # fmt: skip
         p_new = F[i, F_PN : F_PN + 3]

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from apfplan._kernels import _edge_free, _last_blocker_blocks, edge_free, scratch
+from apfplan._kernels import _edge_free, _hint_blocks, edge_free, scratch
 
 # _grow() outcome codes
 CONTINUE, CONNECTED, FULL = 0, 1, 2
@@ -129,7 +129,7 @@ def _greedy_shortcut(p, geo, fpar, ipar, cstart, citems, mark, work):
         j = n - 1
         while j > i + 1:
             # the last blocker first, with scalars (the edge test would examine it first)
-            if not _last_blocker_blocks(p[i], p[j], geo, mark, fpar[6]) and _edge_free(
+            if not _hint_blocks(p[i], p[j], geo, mark[geo.shape[0] + 1], fpar[6]) and _edge_free(
                 p[i], p[j], geo, fpar, ipar, cstart, citems, mark, work
             ):
                 break

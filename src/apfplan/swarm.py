@@ -224,6 +224,8 @@ def simulate(
     planning_time = time.perf_counter() - t0
     wp_off = np.concatenate([[0], np.cumsum([len(r.waypoints) for r in pre])]).astype(np.intp)
     wps = np.concatenate([r.waypoints.reshape(-1, 3) for r in pre]).reshape(-1, 3)
+    # per waypoint, the shape that hid it at the last string-pull (the kernel's hint)
+    wblock = np.full(len(wps), -1, dtype=np.int64)
 
     dt, speed = _f(params.dt), _f(params.speed)
     max_steps = int(_f(params.max_steps)) if duration is None else math.ceil(duration / dt - 1e-9)
@@ -283,7 +285,7 @@ def simulate(
             tables, stale = no_tables, 0.0
         mnext = advance(mstate, mmodel, world.bounds, moving_rng)
         codes, p_new, h_new, hit_moving = K.fleet_step(
-            k, F, Z, CAND, flying, wps, wp_off, world.geo, *grid, prm,
+            k, F, Z, CAND, flying, wps, wblock, wp_off, world.geo, *grid, prm,
             mstate.center, mnext.center, mstate.half, mstate.rounding,
             t, network is None, alive, *tables, stale, edges, k % topology_steps == 0, sep_vec,
         )  # fmt: skip
