@@ -159,3 +159,61 @@ def test_path_least_distance_on_the_grid_is_the_brute_force_one(
     assert K.path_min_distance(p, w.geo, *edge_grid(w)) == brute
     # the certification reads it too: the verdict of every segment's exact test
     assert w.path_free(p) == bool(np.all(w.segments_free(p[:-1], p[1:])))
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
+@given(
+    st.lists(obstacles(), min_size=1, max_size=6),
+    st.integers(0, 2**31),
+    st.floats(1e-3, 1.0),
+)
+def test_scalar_blocker_tests_only_say_blocked_when_the_exact_distance_agrees(
+    obs: list[Obstacle], seed: int, margin: float
+) -> None:
+    """``_surely_blocks`` (after the prefilter) and the hint test built on it decide
+    "blocked" only for a shape within ``margin`` of the segment; segments aimed through
+    the shapes' centres make them say so often."""
+    from apfplan import _kernels as K
+
+    shapes = pack(obs)
+    geo = _geo(obs)
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        a = rng.uniform(-3, 3, 3)
+        j = int(rng.integers(len(shapes)))
+        b = (
+            geo[j, :3] + rng.normal(scale=0.3, size=3)
+            if rng.random() < 0.7
+            else rng.uniform(-3, 3, 3)
+        )
+        ab = b - a
+        den = max(float(ab @ ab), 1e-300)
+        for k in range(len(shapes)):
+            exact = NP.segment_distance_pairs(a[None], b[None], shapes.take(np.array([k])))[0]
+            near = K._near(a[0], a[1], a[2], ab[0], ab[1], ab[2], den, geo, k, margin)
+            if near and K._surely_blocks(a[0], a[1], a[2], ab[0], ab[1], ab[2], geo, k, margin):
+                assert exact <= margin + 1e-9
+            assert K._hint_blocks(a, b, geo, k, margin) == bool(
+                near and K._surely_blocks(a[0], a[1], a[2], ab[0], ab[1], ab[2], geo, k, margin)
+            )
+        assert not K._hint_blocks(a, b, geo, -1, margin)
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
+def test_scalar_blocker_test_decides_segments_through_each_kind_of_shape() -> None:
+    from apfplan import _kernels as K
+    from apfplan.geometry import Box, Cylinder, Sphere
+
+    geo = _geo([Sphere((0, 0, 0), 1.0), Box((2, -1, -1), (4, 1, 1)), Cylinder((6, 0), 1, -1, 1)])
+    through = {0: (-2.0, 0.0), 1: (1.5, 4.5), 2: (4.5, 7.5)}  # x from -> to, at y = z = 0.1
+    for j, (x0, x1) in through.items():
+        a, ab = np.array([x0, 0.1, 0.1]), np.array([x1 - x0, 0.0, 0.0])
+        assert K._surely_blocks(*a, *ab, geo, j, 0.05)
+        assert (
+            not K._surely_blocks(*a, *ab, geo, j, 0.0) or j == 0
+        )  # a box or cylinder: margin 0 is undecided
+        assert K._hint_blocks(a, a + ab, geo, j, 0.05)
+    # passing beside the box and the cylinder (2 m off their axis) leaves them undecided
+    a, ab = np.array([1.5, 2.0, 0.0]), np.array([6.0, 0.0, 0.0])
+    assert not K._surely_blocks(*a, *ab, geo, 1, 0.05)
+    assert not K._surely_blocks(*a, *ab, geo, 2, 0.05)
