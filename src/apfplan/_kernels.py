@@ -301,6 +301,20 @@ def _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin):
     return not math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - geo[j, 7] > margin
 
 
+@njit(cache=True, inline="always")
+def _slab(a, d, lo, hi, t0, t1):
+    """The parameters ``[t0, t1]`` of the segment ``a + t d`` (one coordinate) clipped to
+    the slab ``lo <= x <= hi``; empty (``t0 > t1``) when it misses it."""
+    if d == 0.0:
+        if a < lo or a > hi:
+            return 1.0, 0.0
+        return t0, t1
+    ta, tb = (lo - a) / d, (hi - a) / d
+    if ta > tb:
+        ta, tb = tb, ta
+    return max(t0, ta), min(t1, tb)
+
+
 @njit(cache=True)
 def _exact_clear(a, b, geo, j, margin, qpad, work):
     """True when shape ``j`` is farther than ``margin`` from segment a -> b (exact).
@@ -328,18 +342,9 @@ def _exact_clear(a, b, geo, j, margin, qpad, work):
         for ax in range(3):
             c = c0 if ax == 0 else (c1 if ax == 1 else c2)
             e = e0 if ax == 0 else (e1 if ax == 1 else e2)
-            lo, hi = c - e - grow, c + e + grow
-            d = b[ax] - a[ax]
-            if d == 0.0:
-                if a[ax] < lo or a[ax] > hi:
-                    return True
-            else:
-                ta, tb = (lo - a[ax]) / d, (hi - a[ax]) / d
-                if ta > tb:
-                    ta, tb = tb, ta
-                t0, t1 = max(t0, ta), min(t1, tb)
-                if t0 > t1:
-                    return True
+            t0, t1 = _slab(a[ax], b[ax] - a[ax], c - e - grow, c + e + grow, t0, t1)
+            if t0 > t1:
+                return True
         if radial:
             # the part [t0, t1] inside the grown box: its least squared distance from the
             # axis (a convex quadratic in t) against (radius + R)^2 (a nearly vertical
@@ -938,18 +943,9 @@ def _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin):
         return False
     if radial:
         # the part of the segment within the caps' planes, against the radius
-        lo, hi = geo[j, 2] - geo[j, 5], geo[j, 2] + geo[j, 5]
-        t0, t1 = 0.0, 1.0
-        if ab2 == 0.0:
-            if a2 < lo or a2 > hi:
-                return False
-        else:
-            ta, tb = (lo - a2) / ab2, (hi - a2) / ab2
-            if ta > tb:
-                ta, tb = tb, ta
-            t0, t1 = max(t0, ta), min(t1, tb)
-            if t0 > t1:
-                return False
+        t0, t1 = _slab(a2, ab2, geo[j, 2] - geo[j, 5], geo[j, 2] + geo[j, 5], 0.0, 1.0)
+        if t0 > t1:
+            return False
         px, py = a0 - geo[j, 0], a1 - geo[j, 1]
         qa = ab0 * ab0 + ab1 * ab1
         qb = 2.0 * (px * ab0 + py * ab1)
@@ -957,20 +953,11 @@ def _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin):
         return _quad_min(qa, qb, qc, t0, t1) <= geo[j, 3] * geo[j, 3]
     t0, t1 = 0.0, 1.0
     for ax in range(3):
-        lo = geo[j, ax] - geo[j, 3 + ax]
-        hi = geo[j, ax] + geo[j, 3 + ax]
         a = a0 if ax == 0 else (a1 if ax == 1 else a2)
         d = ab0 if ax == 0 else (ab1 if ax == 1 else ab2)
-        if d == 0.0:
-            if a < lo or a > hi:
-                return False
-        else:
-            ta, tb = (lo - a) / d, (hi - a) / d
-            if ta > tb:
-                ta, tb = tb, ta
-            t0, t1 = max(t0, ta), min(t1, tb)
-            if t0 > t1:
-                return False
+        t0, t1 = _slab(a, d, geo[j, ax] - geo[j, 3 + ax], geo[j, ax] + geo[j, 3 + ax], t0, t1)
+        if t0 > t1:
+            return False
     return True
 
 
