@@ -101,3 +101,12 @@ def test_segment_through_cylinder_rim() -> None:
     t = np.linspace(0, 1, 200001)[:, None]
     a, b = np.array([2.0, 0.0, 3.0]), np.array([0.0, 1e-3, 4.0])
     assert d == pytest.approx(np.maximum(c.signed_distance(a + t * (b - a)), 0).min(), abs=1e-6)
+
+
+def test_rim_distance_at_a_double_root_of_the_quartic() -> None:
+    # a segment over the cap, passing the rim: the minimum sits where the rim quartic
+    # has a double root, which the eigenvalue solver returns as a complex pair (found by
+    # the sampling test above; a "real roots only" filter put the distance 6e-7 m high)
+    o = Cylinder(center=(0.0011699146753301193, 0.5), radius=0.25, z_min=-0.5, z_max=0.5)
+    a, b = np.array([[1.0, 0.0, 1.0]]), np.array([[0.0, 0.0, 1.0]])
+    assert abs(o.segment_distance(a, b)[0] - np.hypot(0.25, 0.5)) < 1e-12

@@ -230,8 +230,13 @@ def _segment_sqdist_box(a: FloatArray, b: FloatArray, s: ShapeArrays) -> FloatAr
 def _real_roots_quartic(coef: FloatArray) -> FloatArray:
     """Real parts of the roots (K, 4) of quartics ``coef`` (K, 5), highest degree first.
 
-    Roots of degenerate (lower-degree) polynomials are padded with NaN. Roots with a
-    noticeable imaginary part are returned as NaN as well.
+    Roots of degenerate (lower-degree) polynomials are padded with NaN. Every root's
+    real part is returned, complex ones included: the caller only uses them as
+    candidate points of a minimisation (a candidate too many costs nothing), and a
+    double real root -- where the minimum sits when the quartic touches zero -- comes
+    out of the eigenvalue solver as a complex pair with an imaginary part of some
+    sqrt(eps), which a "real only" filter dropped (an error of 6e-7 m in a rim distance,
+    found by tests/test_geometry.py).
     """
     k = coef.shape[0]
     roots = np.full((k, 4), np.nan)
@@ -243,13 +248,10 @@ def _real_roots_quartic(coef: FloatArray) -> FloatArray:
         comp = np.zeros((c.shape[0], 4, 4))
         comp[:, 0, :] = -c[:, 1:]
         comp[:, 1, 0] = comp[:, 2, 1] = comp[:, 3, 2] = 1.0
-        ev = np.linalg.eigvals(comp)
-        real = np.abs(ev.imag) <= 1e-7 * np.maximum(1.0, np.abs(ev.real))
-        roots[ok] = np.where(real, ev.real, np.nan)
+        roots[ok] = np.linalg.eigvals(comp).real
     # lower-degree fall-back (rare): treat as cubic/quadratic via np.roots
     for i in np.flatnonzero(~ok):
-        r = np.roots(np.trim_zeros(coef[i], "f")) if np.any(coef[i]) else np.array([])
-        r = r[np.abs(r.imag) <= 1e-7 * np.maximum(1.0, np.abs(r.real))].real
+        r = np.roots(np.trim_zeros(coef[i], "f")).real if np.any(coef[i]) else np.array([])
         roots[i, : len(r)] = r[:4]
     return roots
 
