@@ -2,16 +2,28 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 from apfplan.geometry import Box, Cylinder, Obstacle, Sphere
 
+# `make test` (and CI) draws the same examples on every run, so a run's verdict does not
+# depend on luck; `HYPOTHESIS_PROFILE=explore make test` searches ten times as many,
+# new ones each run (how the numpy rim-distance bug of d5e8cfc was found)
 settings.register_profile(
-    "default", deadline=None, suppress_health_check=[HealthCheck.too_slow], max_examples=60
+    "default",
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+    max_examples=60,
+    derandomize=True,
 )
-settings.load_profile("default")
+settings.register_profile(
+    "explore", deadline=None, suppress_health_check=[HealthCheck.too_slow], max_examples=600
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 coord = st.floats(-3.0, 3.0, allow_nan=False)
 size = st.floats(0.2, 2.0, allow_nan=False)
