@@ -407,13 +407,13 @@ def segments_min_distance(a, b, center, half, rounding, radial, brad, margin):
 
 
 @njit(cache=True)
-def _segment_shape_distance(a, b, geo, j):
+def _segment_shape_distance(a, b, geo, j, work):
     """Exact distance (m) from segment a -> b to the surface of shape ``j`` (0 if it meets
-    it): the box or cylinder distance, less the rounding."""
+    it): the box or cylinder distance, less the rounding; ``work``: 16 floats."""
     if geo[j, 8] != 0.0:
-        sq = _cylinder_sqdist(a, b, geo[j, 0:3], geo[j, 3], geo[j, 5])
+        sq = _cylinder_pieces(a, b, geo[j, 0:3], geo[j, 3], geo[j, 5], work, 0.0, 0.0, False)
     else:
-        sq = _box_sqdist(a, b, geo[j, 0:3], geo[j, 3:6])
+        sq = _box_pieces(a, b, geo[j, 0:3], geo[j, 3:6], work, 0.0, 0.0, False)
     return max(math.sqrt(max(sq, 0.0)) - geo[j, 6], 0.0)
 
 
@@ -430,9 +430,9 @@ def path_min_distance(p, geo, fpar, ipar, cstart, citems):
     best = np.inf
     if m == 0:
         return best
+    mark, work = scratch(m)
     for j in range(m):
-        best = min(best, _segment_shape_distance(p[0], p[1], geo, j))
-    mark, _ = scratch(m)
+        best = min(best, _segment_shape_distance(p[0], p[1], geo, j, work))
     out = np.empty(m, dtype=np.int64)
     c = np.empty(3)
     for i in range(1, p.shape[0] - 1):
@@ -444,7 +444,7 @@ def path_min_distance(p, geo, fpar, ipar, cstart, citems):
             c[k] = 0.5 * (a[k] + b[k])
         n = _near_grid_into(out, c, geo, best + h, fpar, ipar, cstart, citems, mark)
         for q in range(n):
-            best = min(best, _segment_shape_distance(a, b, geo, out[q]))
+            best = min(best, _segment_shape_distance(a, b, geo, out[q], work))
     return best
 
 
@@ -863,11 +863,16 @@ def _near_segment_into(out, a, b, geo, margin):
 
 
 @njit(cache=True)
-def _segment_clear(a, b, geo, idx, n_idx, margin, qpad, work):
+def _segment_clear(a, b, geo, idx, n_idx, margin, qpad, work, to_front=False):
     """True when segment a -> b stays farther than ``margin`` from every shape of
     ``idx[:n_idx]`` (of all shapes when ``n_idx`` < 0): the exact test, leaving at the
     first shape that close. ``a`` must be in the scene's bounds (``qpad``:
-    :func:`_exact_clear`); ``work``: 16 floats of scratch."""
+    :func:`_exact_clear`); ``work``: 16 floats of scratch.
+
+    ``to_front`` (with a list): that shape moves to the front of ``idx``. The goal-line
+    test asks about a segment that moves little between calls, so it tends to decide
+    the next call at once; the verdict does not depend on the order, and the list's
+    users must not either."""
     a0, a1, a2 = a[0], a[1], a[2]
     ab0, ab1, ab2 = b[0] - a0, b[1] - a1, b[2] - a2
     den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
@@ -878,27 +883,9 @@ def _segment_clear(a, b, geo, idx, n_idx, margin, qpad, work):
             _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin)
             or not _exact_clear(a, b, geo, j, margin, qpad, work)
         ):
-            return False
-    return True
-
-
-@njit(cache=True)
-def _segment_clear_mtf(a, b, geo, idx, n_idx, margin, qpad, work):
-    """:func:`_segment_clear` over ``idx[:n_idx]`` that moves the shape it finds within
-    ``margin`` to the front of ``idx``: the goal-line test asks about a segment that
-    moves little between calls, so that shape tends to decide the next call at once.
-    The verdict does not depend on the order; the list's users must not either."""
-    a0, a1, a2 = a[0], a[1], a[2]
-    ab0, ab1, ab2 = b[0] - a0, b[1] - a1, b[2] - a2
-    den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
-    for jj in range(n_idx):
-        j = idx[jj]
-        if _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin) and (
-            _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin)
-            or not _exact_clear(a, b, geo, j, margin, qpad, work)
-        ):
-            idx[jj] = idx[0]
-            idx[0] = j
+            if to_front and n_idx >= 0:
+                idx[jj] = idx[0]
+                idx[0] = j
             return False
     return True
 
@@ -1147,7 +1134,9 @@ def uav_fly(
                         if _hint_blocks(pn, wps[wj], geo, wblock[wj], clearance):
                             continue
                         last_blocker = mark[geo.shape[0] + 1]
-                        if _hint_blocks(pn, wps[wj], geo, last_blocker, clearance):
+                        if last_blocker != wblock[wj] and _hint_blocks(
+                            pn, wps[wj], geo, last_blocker, clearance
+                        ):
                             wblock[wj] = last_blocker
                             continue
                         if _edge_free(pn, wps[wj], geo, fpar, ipar, cstart, citems, mark, work):
@@ -1169,7 +1158,7 @@ def uav_fly(
                     # the list's front (the last blocker) first, with scalars
                     n1 = Z[i, Z_NC + 1]
                     if not (n1 > 0 and _hint_blocks(pn, goal, geo, cand1[0], margin)) and (
-                        _segment_clear_mtf(pn, goal, geo, cand1, n1, margin, qpad, work)
+                        _segment_clear(pn, goal, geo, cand1, n1, margin, qpad, work, True)
                     ):
                         following = False
                         for a in range(3):

@@ -234,9 +234,10 @@ class World:
             from apfplan import _kernels
             from apfplan.rrt import edge_grid
 
-            inside = bool(np.all(self.bounds.contains(p)))
+            if not np.all(self.bounds.contains(p)):
+                return False
             least = float(_kernels.path_min_distance(p, self.geo, *edge_grid(self)))
-            return inside and least > self.clearance
+            return least > self.clearance
         return bool(np.all(self.segments_free(p[:-1], p[1:])))
 
     def _segment_candidates(
