@@ -8,8 +8,9 @@ with the run seeds of that CSV, once with the defaults and once with the factors
 (``apfplan.bench.tune.overrides_for``: the same factors ``apfplan tune`` searches; e.g.
 ``rho0=0.55`` halves-ish the influence radius, with the turn radius following it).
 Prints a Markdown table of success, the median length over the reference, the median
-planning time (``plan()``'s clock, warm, serial) and the median of the runs' least
-distance to an obstacle (m; the clearance is the floor) for both.
+planning time (``plan()``'s clock, warm, serial), the median of the runs' least
+distance to an obstacle (m; the clearance is the floor) and how many runs needed the
+stuck retry with half the influence radius, for both.
 """
 
 from __future__ import annotations
@@ -54,12 +55,14 @@ def main() -> None:
     print(
         "| set | success (defaults) | success (factors) | length ratio (defaults) "
         "| length ratio (factors) | time (ms, defaults) | time (ms, factors) "
-        "| min distance (m, defaults) | min distance (m, factors) |"
+        "| min distance (m, defaults) | min distance (m, factors) "
+        "| stuck retries (defaults) | stuck retries (factors) |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in sets:
         out: dict[str, dict[str, list[float]]] = {
-            v: {"ok": [], "ratio": [], "time": [], "gap": []} for v in ("defaults", "factors")
+            v: {"ok": [], "ratio": [], "time": [], "gap": [], "retry": []}
+            for v in ("defaults", "factors")
         }
         for sc in SETS[name](0):
             prepare(sc.world)
@@ -69,6 +72,7 @@ def main() -> None:
                     r = plan(sc, "improved", seed=seed, **over)
                     out[variant]["ok"].append(float(r.reached))
                     out[variant]["time"].append(r.metrics.planning_time)
+                    out[variant]["retry"].append(float(any("stuck" in n for n in r.notes)))
                     if r.reached:
                         out[variant]["gap"].append(r.metrics.min_clearance)
                     if r.reached and (sc.name, seed) in refs:
@@ -80,7 +84,8 @@ def main() -> None:
             f"| {100 * statistics.mean(t['ok']):.0f} % "
             f"| {_median(d['ratio'], 1.0, '.3f')} | {_median(t['ratio'], 1.0, '.3f')} "
             f"| {_median(d['time'], 1e3, '.2f')} | {_median(t['time'], 1e3, '.2f')} "
-            f"| {_median(d['gap'], 1.0, '.2f')} | {_median(t['gap'], 1.0, '.2f')} |"
+            f"| {_median(d['gap'], 1.0, '.2f')} | {_median(t['gap'], 1.0, '.2f')} "
+            f"| {sum(d['retry']):.0f}/{len(d['retry'])} | {sum(t['retry']):.0f}/{len(t['retry'])} |"
         )
 
 
