@@ -1,6 +1,6 @@
 """The measurements behind docs/model.md's Readings 13-16 and the parameter table.
 
-Usage: ``python benchmarks/readings.py [--seeds N] [--fleets]``
+Usage: ``python benchmarks/readings.py [--seeds N] [--fleets] [--only TEXT]``
 
 For each planner option the improved planner is run with the option changed and
 without, on the first three scenarios of each benchmark set (root seed 0) with seeds
@@ -25,7 +25,7 @@ import yaml
 
 from apfplan import load_scenario, simulate
 from apfplan.bench.tune import default_candidate, evaluate, load_sets
-from apfplan.planners import plan, preplan, warm_up
+from apfplan.planners import PLANNERS, plan, preplan, warm_up
 from apfplan.scenario import Scenario
 from apfplan.scenario_sets import SETS
 
@@ -38,10 +38,23 @@ SETS_USED = (
 VARIANTS: tuple[tuple[str, dict[str, Any], dict[str, Any]], ...] = (
     ("follow_waypoints (Reading 13)", {"follow_waypoints": False}, {}),
     ("rrt_method (Reading 14)", {"rrt_method": "rrt"}, {}),
+    # rho0 as a multiple of the resolved scale L: the paper's single rho0 (= L) against
+    # the default L / 2
+    ("improved rho0 = L / 2 (Reading 17)", {"rho0_of_scale": 1.0}, {}),
     ("stuck_retries (Reading 16)", {"stuck_retries": 0}, {}),
     ("rrt_tries", {}, {"rrt_tries": 4}),
     ("fly_both", {}, {"fly_both": True}),
 )
+
+
+def expand(sc: Scenario, overrides: dict[str, Any], planner: str = "improved") -> dict[str, Any]:
+    """``overrides`` with ``rho0_of_scale: f`` replaced by ``rho0 = f L`` and ``scale = L``
+    (L the scenario's resolved scale), so the vehicle stays the default one."""
+    if "rho0_of_scale" not in overrides:
+        return overrides
+    rest = {k: v for k, v in overrides.items() if k != "rho0_of_scale"}
+    scale = float(PLANNERS[planner].resolve(sc.planner_params(**rest), sc.world).scale or 0.0)
+    return {**rest, "rho0": overrides["rho0_of_scale"] * scale, "scale": scale}
 
 
 def measure(scenarios: list[Scenario], seeds: int, overrides: dict[str, Any]) -> str:
@@ -50,7 +63,7 @@ def measure(scenarios: list[Scenario], seeds: int, overrides: dict[str, Any]) ->
     for sc in scenarios:
         straight = float(np.linalg.norm(sc.goal_array - sc.start_array))
         for seed in range(seeds):
-            r = plan(sc, "improved", seed=seed, **overrides)
+            r = plan(sc, "improved", seed=seed, **expand(sc, overrides))
             times.append(r.metrics.planning_time)
             if r.reached and sc.world.path_free(r.positions):
                 ok += 1
@@ -76,16 +89,29 @@ def preplan_time(name: str, method: str, repeats: int = 50) -> float:
 
 
 def fleets() -> None:
-    print("\n### fleets, follow_waypoints (10 seeds, 60 s)\n")
-    print("| scenario | follow_waypoints | arrivals (median) | min separation (m) |")
-    print("|---|---|---:|---:|")
+    print("\n### fleets (10 seeds, 60 s)\n")
+    print(
+        "| scenario | variant | arrivals (median) | min separation (m) "
+        "| violations (median) | collisions |"
+    )
+    print("|---|---|---:|---:|---:|---:|")
+    variants: tuple[tuple[str, dict[str, Any]], ...] = (
+        ("default", {}),
+        ("follow_waypoints", {"follow_waypoints": True}),
+        ("rho0 = L / 2", {"rho0_of_scale": 0.5}),
+    )
     for name in ("swarm-demo", "swarm-large"):
         sc = load_scenario(name)
-        for follow in (False, True):
-            runs = [simulate(sc, seed=s, duration=60.0, follow_waypoints=follow) for s in range(10)]
+        for label, over in variants:
+            o = expand(sc, over)
+            runs = [simulate(sc, seed=s, duration=60.0, **o) for s in range(10)]
             arrivals = statistics.median(r.metrics.reached for r in runs)
             separation = min(r.metrics.min_separation for r in runs)
-            print(f"| {name} | {follow} | {arrivals:g} | {separation:.2f} |")
+            violations = statistics.median(r.metrics.separation_violations for r in runs)
+            hits = sum(r.metrics.uav_collisions + r.metrics.obstacle_collisions for r in runs)
+            print(
+                f"| {name} | {label} | {arrivals:g} | {separation:.2f} | {violations:g} | {hits} |"
+            )
 
 
 def held_out(factors_file: Path) -> None:
@@ -110,6 +136,7 @@ def main() -> None:
     ap.add_argument("--fleets", action="store_true", help="also the fleet comparison")
     ap.add_argument("--factors", type=Path, default=None, help="factors.yaml of apfplan tune")
     ap.add_argument("--only-factors", action="store_true", help="skip the option tables")
+    ap.add_argument("--only", default="", help="only the option tables whose label has this")
     args = ap.parse_args()
     warm_up()
     if args.factors is not None:
@@ -118,6 +145,8 @@ def main() -> None:
         return
     sets = {name: SETS[name](0)[:3] for name in SETS_USED}
     for label, off, on in VARIANTS:
+        if args.only not in label:
+            continue
         print(f"\n### {label}: {off or 'default'} -> {on or 'default'}\n")
         print("| set | success | length / straight | time (ms) | -> success | length | time |")
         print("|---|---:|---:|---:|---:|---:|---:|")

@@ -171,15 +171,25 @@ def test_the_papers_single_tree_rrt_is_still_available() -> None:
 def test_a_stuck_run_is_flown_again_with_half_the_influence_radius() -> None:
     from apfplan.scenario_sets import SETS
 
-    sc = SETS["voxel"](0)[3]  # 1 m corridors against rho1 = 1 m: stuck at full radius
-    once = plan(sc, "improved", seed=0, stuck_retries=0)
-    again = plan(sc, "improved", seed=0)
+    sc = SETS["voxel"](0)[3]
+    # 1 m corridors against rho1 = 2 rho0 = 1 m (the zone of the traditional reach,
+    # twice the default since Reading 17): stuck at full radius
+    wide = {"rho0": 0.5, "scale": 0.5}
+    once = plan(sc, "improved", seed=0, stuck_retries=0, **wide)
+    again = plan(sc, "improved", seed=0, **wide)
     assert once.status is Status.STUCK
     assert again.reached and again.params.rho0 == once.params.rho0 / 2
     assert again.notes and "flown again" in again.notes[0]
     assert again.rrt is not None and once.rrt is not None
-    assert np.array_equal(again.rrt_path, once.rrt_path)  # the same pre-plan, re-cut
-    assert len(again.waypoints) > len(once.waypoints)
+    assert np.array_equal(again.rrt_path, once.rrt_path)  # the same pre-plan
+    # the same vehicle: only the fields narrow
+    for name in ("scale", "speed", "dt", "max_turn_rate", "waypoint_spacing", "k_rep"):
+        assert getattr(again.params, name) == getattr(once.params, name), name
+    assert np.array_equal(again.waypoints, once.waypoints)
+    # the default field is that narrower one, and needs no retry here
+    default = plan(sc, "improved", seed=0)
+    assert default.reached and not default.notes
+    assert default.params.rho0 == again.params.rho0
     check_invariants(again, sc)
 
 

@@ -766,7 +766,9 @@ P_ESCAPE = 15
 P_FOLLOW = 16
 #: the world: bounds lo (3) and hi (3), clearance, quick-test pad (``_exact_clear``)
 P_LO, P_HI, P_CLEAR, P_QPAD = 17, 20, 23, 24
-N_PARAMS = 25
+#: the vehicle's scale L: how far the bounds' faces repel
+P_SCALE = 25
+N_PARAMS = 26
 
 # Per-UAV float state ``F`` (n, F_HIST + window + 1): position, heading, attractor, the
 # step's end point and new heading (written by the step), goal, an extra force (other
@@ -982,6 +984,7 @@ def uav_fly(
     k_att, k_rep, rho0, floor = prm[P_K_ATT], prm[P_K_REP], prm[P_RHO0], prm[P_FLOOR]
     speed, dt, max_turn = prm[P_SPEED], prm[P_DT], prm[P_TURN]
     clearance, qpad = prm[P_CLEAR], prm[P_QPAD]
+    wall_reach = prm[P_SCALE]
     lo = prm[P_LO : P_LO + 3]
     hi = prm[P_HI : P_HI + 3]
     improved = prm[P_IMPROVED] > 0.5
@@ -1044,12 +1047,12 @@ def uav_fly(
             r1 += w * moving[j, 2]
             r2 += w * moving[j, 3]
         # the bounds' faces repel like obstacle surfaces (not part of eta)
-        wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, rho0, floor)
-        wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, rho0, floor)
-        wall1 = 0.0 + _rep_mag(p1 - lo[1], k_rep, rho0, floor)
-        wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, rho0, floor)
-        wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, rho0, floor)
-        wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, rho0, floor)
+        wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, wall_reach, floor)
+        wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, wall_reach, floor)
+        wall1 = 0.0 + _rep_mag(p1 - lo[1], k_rep, wall_reach, floor)
+        wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, wall_reach, floor)
+        wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, wall_reach, floor)
+        wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, wall_reach, floor)
         # component by component, in the numpy twin's order of operations
         sensed = nc + ne > 0
         if improved:

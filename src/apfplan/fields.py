@@ -142,15 +142,17 @@ def wall_force(
     lo: FloatArray,
     hi: FloatArray,
     k_rep: float,
-    rho0: float,
+    radius: float,
     floor: float,
 ) -> FloatArray:
     """Repulsion (3,) from the six faces of the flight bounds.
 
     The bounds are the flight volume (a geofence), not obstacles: each face repels only
-    within rho0 of it, with the traditional shape of eqs 3-4 at the UAV's distance to
-    the face, for every planner. That is enough to turn a UAV whose turning radius is
-    below rho0 (the default is rho0 / 2) and leaves small rooms mostly free of it.
+    within ``radius`` (m) of it, with the traditional shape of eqs 3-4 at the UAV's
+    distance to the face, for every planner. The planners pass the vehicle's scale L
+    (the traditional rho0): that is enough to turn a UAV whose turning radius is below
+    L (the default is L / 2) and leaves small rooms mostly free of it. ``floor`` (m)
+    caps the force as in eq 4.
 
     >>> wall_force(np.array([0.25, 5, 5]), np.zeros(3), np.full(3, 10.0),
     ...            3.0, 0.5, 0.025).tolist()
@@ -158,7 +160,7 @@ def wall_force(
     """
     out = np.zeros(3)
     for side, dist in ((1.0, p - lo), (-1.0, hi - p)):
-        out = out + side * repulsive_magnitude(dist, k_rep, rho0, floor)
+        out = out + side * repulsive_magnitude(dist, k_rep, radius, floor)
     return out
 
 

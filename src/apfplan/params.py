@@ -25,26 +25,32 @@ class PlannerParams:
     Attributes
     ----------
     k_att : attraction gain (paper: 5), 1/s^2 per metre of force unit.
-    k_rep : repulsion gain (paper: 3). None: 3 (rho0 / 0.5 m)^3 (E / 10 m), the paper's
-        value carried to other scales so that repulsion at rho0 keeps the same ratio to
-        the attraction across the map (repulsion ~ k_rep / rho0^3, attraction ~ k_att E).
-    rho0 : obstacle influence radius rho0, m (paper: 0.5). None: max(0.5, E/40) with E
-        the largest side of the bounds (distances are already to the inflated surface,
-        so the clearance does not enlarge it).
-    speed : constant UAV speed v, m/s. None: 2 rho0 per second.
-    dt : time step, s. None: rho0 / (10 v), so the field is sampled ten times across
-        the influence radius.
-    max_turn_rate : heading kinematics turn-rate limit, rad/s. None: 2 v / rho0
-        (turning radius rho0 / 2, inside the repulsion zone).
+    scale : the vehicle's length scale L, m: how far the fields reach, and what speed,
+        time step, turn rate, waypoint spacing and repulsion gain derive from. None:
+        ``rho0`` when that is given, else max(0.5, E/40) with E the largest side of the
+        bounds (distances are already to the inflated surface, so the clearance does
+        not enlarge it).
+    k_rep : repulsion gain (paper: 3). None: 3 (L / 0.5 m)^3 (E / 10 m), the paper's
+        value carried to other scales so that repulsion at the edge of the zone keeps
+        the same ratio to the attraction across the map (repulsion ~ k_rep / L^3,
+        attraction ~ k_att E).
+    rho0 : obstacle influence radius rho0, m (paper: 0.5). None: L times the planner's
+        factor: L for the traditional fields, L / 2 for the improved ones, whose limited
+        zone rho1 = 2 rho0 then reaches L too (docs/model.md, Reading 17).
+    speed : constant UAV speed v, m/s. None: 2 L per second.
+    dt : time step, s. None: L / (10 v), so the field is sampled ten times across the
+        fields' reach.
+    max_turn_rate : heading kinematics turn-rate limit, rad/s. None: 2 v / L (turning
+        radius L / 2, inside the repulsion zone).
     vehicle : kinematics, "gradient" or "heading"; None: the planner's default.
     goal_tolerance : reached when within this distance of the goal, m.
     max_steps : step budget before ``timeout``. None: 10 sqrt(3) E / (v dt).
-    stuck_window : path length over which progress is judged, m. None: 4 rho0.
+    stuck_window : path length over which progress is judged, m. None: 4 L.
     stuck_progress : a window is "no progress" when the distance to the attractor shrank
         by less than this fraction of the path flown in it.
     stuck_retries : guided planners: a run that ends ``stuck`` flies the same pre-plan
-        again with half the influence radius (speed, step, gains and waypoints derived
-        from it again), up to this many times (0: never).
+        again with half the influence radius (the same vehicle: ``scale`` and what
+        derives from it stay), up to this many times (0: never).
     escape_reach : on a shock, the farthest waypoint in plain sight within this many
         waypoints either side of the next one becomes the attractor. None: all of them
         (in a cup trap the visible one can be far back along the path).
@@ -60,7 +66,7 @@ class PlannerParams:
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
     rrt_method : pre-planner: "connect" (bidirectional RRT-Connect: two trees, from the
         start and from the goal) or "rrt" (the paper's Steps 1-8, one tree).
-    rrt_step : RRT extension step Delta, m. None: max(rho0, E / 5) (long steps: fewer
+    rrt_step : RRT extension step Delta, m. None: max(L, E / 5) (long steps: fewer
         nodes; OMPL's RRT default range is a fifth of the diagonal).
     rrt_goal_bias : probability of sampling the goal itself.
     rrt_goal_range : RRT stops when a new node is this close to the goal, m. None: rrt_step.
@@ -70,10 +76,11 @@ class PlannerParams:
         the shortest (refined) path is kept.
     rrt_refine : densify-and-shortcut rounds after the greedy shortcut (0: the greedy
         shortcut only), pulling the path taut (:func:`apfplan.rrt.shortcut_path`).
-    waypoint_spacing : spacing of the waypoints cut from the RRT path, m. None: 2 rho0.
+    waypoint_spacing : spacing of the waypoints cut from the RRT path, m. None: 2 L.
     """
 
     k_att: float = 5.0
+    scale: float | None = None
     k_rep: float | None = None
     rho0: float | None = None
     speed: float | None = None
@@ -150,36 +157,54 @@ class PlannerParams:
         merged = {**asdict(self), **values}
         return PlannerParams.from_mapping(merged)
 
-    def resolve(self, extent: float, clearance: float, default_vehicle: Vehicle) -> PlannerParams:
+    def resolve(
+        self,
+        extent: float,
+        clearance: float,
+        default_vehicle: Vehicle,
+        rho0_factor: float = 1.0,
+    ) -> PlannerParams:
         """Every ``None`` replaced by its derived default.
 
         ``extent`` is the largest side of the flight bounds (m), ``clearance`` the
-        scenario's free margin (m).
+        scenario's free margin (m), ``rho0_factor`` the default influence radius as a
+        fraction of the scale L (the improved planner: 0.5, so that its limited zone
+        rho1 = 2 rho0 reaches L; ``PLANNERS[name].rho0_factor``).
 
         >>> p = PlannerParams().resolve(10.0, 0.1, "heading")
-        >>> p.k_rep, p.rho0, p.speed, p.dt, p.rrt_step, p.waypoint_spacing
-        (3.0, 0.5, 1.0, 0.05, 2.0, 1.0)
+        >>> p.scale, p.k_rep, p.rho0, p.speed, p.dt, p.rrt_step, p.waypoint_spacing
+        (0.5, 3.0, 0.5, 1.0, 0.05, 2.0, 1.0)
+        >>> q = PlannerParams().resolve(40.0, 0.1, "heading", rho0_factor=0.5)
+        >>> q.scale, q.rho0, q.speed, q.max_turn_rate, q.waypoint_spacing  # same vehicle
+        (1.0, 0.5, 2.0, 4.0, 2.0)
         """
-        rho0 = self.rho0 if self.rho0 is not None else max(0.5, extent / 40.0)
-        k_rep = self.k_rep if self.k_rep is not None else 3.0 * (rho0 / 0.5) ** 3 * extent / 10.0
-        speed = self.speed if self.speed is not None else 2.0 * rho0
-        dt = self.dt if self.dt is not None else rho0 / (10.0 * speed)
-        rrt_step = self.rrt_step if self.rrt_step is not None else max(rho0, extent / 5.0)
+        if self.scale is not None:
+            scale = self.scale
+        elif self.rho0 is not None:
+            scale = self.rho0
+        else:
+            scale = max(0.5, extent / 40.0)
+        rho0 = self.rho0 if self.rho0 is not None else rho0_factor * scale
+        k_rep = self.k_rep if self.k_rep is not None else 3.0 * (scale / 0.5) ** 3 * extent / 10.0
+        speed = self.speed if self.speed is not None else 2.0 * scale
+        dt = self.dt if self.dt is not None else scale / (10.0 * speed)
+        rrt_step = self.rrt_step if self.rrt_step is not None else max(scale, extent / 5.0)
         step_len = speed * dt
         return replace(
             self,
+            scale=scale,
             k_rep=k_rep,
             rho0=rho0,
             speed=speed,
             dt=dt,
-            max_turn_rate=self.max_turn_rate or 2.0 * speed / rho0,
+            max_turn_rate=self.max_turn_rate or 2.0 * speed / scale,
             vehicle=self.vehicle or default_vehicle,
             max_steps=self.max_steps or math.ceil(10.0 * math.sqrt(3.0) * extent / step_len),
-            stuck_window=self.stuck_window or 4.0 * rho0,
+            stuck_window=self.stuck_window or 4.0 * scale,
             goal_shield=self.goal_shield or 2.0 * rho0,
             rrt_step=rrt_step,
             rrt_goal_range=self.rrt_goal_range or rrt_step,
-            waypoint_spacing=self.waypoint_spacing or 2.0 * rho0,
+            waypoint_spacing=self.waypoint_spacing or 2.0 * scale,
         )
 
     def to_dict(self) -> dict[str, Any]:

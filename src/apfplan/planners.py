@@ -39,7 +39,7 @@ from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
 from apfplan.result import PlanResult, RRTResult, Status
-from apfplan.rrt import cut_waypoints, edge_grid, path_length, rrt, rrt_connect
+from apfplan.rrt import edge_grid, path_length, rrt, rrt_connect
 from apfplan.rrt import prepare as prepare_preplan
 from apfplan.scenario import Scenario
 from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step
@@ -54,12 +54,21 @@ class Strategy:
     guided: bool
     improved_fields: bool
     default_vehicle: Vehicle
+    #: default rho0 over the scale L: the improved repulsion reaches rho1 = 2 rho0, so
+    #: half the scale makes both fields reach L (Reading 17)
+    rho0_factor: float = 1.0
+
+    def resolve(self, params: PlannerParams, world: World) -> PlannerParams:
+        """``params`` with every derived default filled in for this planner on ``world``."""
+        return params.resolve(
+            world.bounds.extent, world.clearance, self.default_vehicle, self.rho0_factor
+        )
 
 
 PLANNERS: dict[str, Strategy] = {
     "traditional": Strategy("traditional", False, False, "gradient"),
     "guided": Strategy("guided", True, False, "gradient"),
-    "improved": Strategy("improved", True, True, "heading"),
+    "improved": Strategy("improved", True, True, "heading", rho0_factor=0.5),
 }
 
 
@@ -87,9 +96,7 @@ def plan(
         raise ValueError(f"unknown planner '{planner}' (choose from {', '.join(PLANNERS)})")
     strategy = PLANNERS[planner]
     world = scenario.world
-    params = scenario.planner_params(**overrides).resolve(
-        world.bounds.extent, world.clearance, strategy.default_vehicle
-    )
+    params = strategy.resolve(scenario.planner_params(**overrides), world)
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     rng = np.random.default_rng(run_seed)
     prepare(world)
@@ -124,16 +131,17 @@ def plan(
     retries = 0
     while status is Status.STUCK and pre is not None and retries < params.stuck_retries:
         # a passage narrower than the influence zone: fly the same pre-plan again with
-        # half the influence radius (and what derives from it)
+        # half the influence radius and the same vehicle (scale, speed, turn rate,
+        # waypoints)
         retries += 1
-        halved = {"rho0": _f(params.rho0) / 2.0, "follow_waypoints": params.follow_waypoints}
-        smaller = scenario.planner_params(**{**overrides, **halved})
         notes.append(f"stuck with rho0 = {_f(params.rho0):g} m; flown again with half of it")
-        params = smaller.resolve(world.bounds.extent, world.clearance, strategy.default_vehicle)
-        pre = dataclasses.replace(
-            pre, waypoints=cut_waypoints(pre.path, _f(params.waypoint_spacing))
-        )
-        status, pos, vel = rollout(world, start, goal, pre.waypoints, params, strategy)
+        smaller = {
+            "rho0": _f(params.rho0) / 2.0,
+            "scale": params.scale,
+            "follow_waypoints": params.follow_waypoints,
+        }
+        params = strategy.resolve(scenario.planner_params(**{**overrides, **smaller}), world)
+        status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
     elapsed = time.perf_counter() - t0
     # the roll-out checks every step exactly; this re-check (not timed, like the
     # benchmark's certification of other planners) guards the guarantee itself
@@ -329,6 +337,7 @@ def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> Fl
         float(world.clearance),  # P_CLEAR
         # the pad of the exact tests' quick accept (``_kernels._exact_clear``)
         1e-5 * (1.0 + world.scene_size),  # P_QPAD
+        _f(params.scale),  # P_SCALE
     ]  # fmt: skip
     assert len(values) == K.N_PARAMS
     return np.array(values, dtype=np.float64)
@@ -402,7 +411,7 @@ def rollout_numpy(
             d = sd - clearance
         else:
             d, normals = np.zeros(0), np.zeros((0, 3))
-        walls = wall_force(p, lo, hi, _f(params.k_rep), rho0, floor)
+        walls = wall_force(p, lo, hi, _f(params.k_rep), _f(params.scale), floor)
         if strategy.improved_fields:
             force = improved_force(
                 p, attractor, goal, d, normals, params.k_att, _f(params.k_rep), rho0, floor,

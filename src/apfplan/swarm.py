@@ -202,8 +202,10 @@ def simulate(
     """
     world = scenario.world
     strategy = PLANNERS["improved"]
+    # fleets keep rho0 = L (not the single improved UAV's L / 2): the wider zone keeps
+    # the UAVs further apart (docs/model.md, Reading 17)
     params = scenario.planner_params(**overrides).resolve(
-        world.bounds.extent, world.clearance, strategy.default_vehicle
+        world.bounds.extent, world.clearance, strategy.default_vehicle, rho0_factor=1.0
     )
     if params.follow_waypoints is None:
         # fleets fly the paper's way by default (waypoints after a shock): following them

@@ -70,10 +70,7 @@ def check_planners(names: list[str]) -> None:
 def resolved_params(scenario: Scenario, overrides: dict[str, Any]) -> PlannerParams:
     """The improved planner's resolved parameters on ``scenario`` (also used by ``rrt``
     and for the vehicle's turn limit)."""
-    world = scenario.world
-    return scenario.planner_params(**overrides).resolve(
-        world.bounds.extent, world.clearance, PLANNERS["improved"].default_vehicle
-    )
+    return PLANNERS["improved"].resolve(scenario.planner_params(**overrides), scenario.world)
 
 
 def run(scenario: Scenario, planner: str, seed: int, options: RunOptions) -> Outcome:

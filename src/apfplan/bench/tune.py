@@ -17,15 +17,17 @@ candidate with every factor 1 is the untuned planner. Factors are searched in lo
 :func:`overrides_for` gives
 
 * ``k_att``, ``k_rep``, ``rho0``, ``speed``, ``waypoint_spacing`` -- factor times ``p``;
-* ``max_turn_rate`` -- factor times ``p.max_turn_rate * f_speed / f_rho0``: the turn
-  rate follows the tuned speed and influence radius, so its factor sets the turn radius
-  ``v / omega`` relative to ``rho0`` (default radius ``rho0 / 2``; factor ``f`` gives
-  ``rho0 / (2 f)``) whatever the speed factor. Multiplying the default turn rate alone
-  would let a fast candidate turn on a radius larger than the repulsion zone.
+* ``max_turn_rate`` -- factor times ``p.max_turn_rate * f_speed``: the turn rate
+  follows the tuned speed, so its factor sets the turn radius ``v / omega`` relative to
+  the vehicle's scale ``L`` (default radius ``L / 2``; factor ``f`` gives ``L / (2 f)``)
+  whatever the speed factor. Multiplying the default turn rate alone would let a fast
+  candidate turn on a radius larger than the repulsion zone.
 
-Everything else (``dt``, ``max_steps``, ``stuck_window``, ``goal_shield``, the RRT step)
-stays derived, now from the tuned ``rho0`` and ``speed``. Factors are positive and the
-defaults are, so every candidate is a valid :class:`~apfplan.params.PlannerParams`.
+The scale ``L`` itself is passed as resolved, so a tuned ``rho0`` changes the fields,
+not the vehicle (Reading 17). Everything else (``dt``, ``max_steps``, ``stuck_window``,
+the RRT step, ``goal_shield``) stays derived, from ``L``, the tuned ``speed`` and the
+tuned ``rho0``. Factors are positive and the defaults are, so every candidate is a
+valid :class:`~apfplan.params.PlannerParams`.
 
 Objective
 ---------
@@ -115,8 +117,8 @@ class SearchSpace:
     k_rep : repulsion gain factor (the gain's useful range is wider: default 1/4 to 4).
     rho0 : obstacle influence radius factor.
     speed : cruise speed factor.
-    max_turn_rate : turn-rate factor at the candidate's speed and ``rho0``: the turn
-        radius is ``rho0 / (2 factor)`` for the default planner block.
+    max_turn_rate : turn-rate factor at the candidate's speed: the turn radius is
+        ``L / (2 factor)`` for the default planner block (L the vehicle's scale).
     waypoint_spacing : RRT waypoint spacing factor.
     """
 
@@ -211,18 +213,20 @@ def overrides_for(scenario: Scenario, candidate: Mapping[str, float]) -> dict[st
     -------
     dict
         ``k_att`` (1/s^2), ``k_rep``, ``rho0`` (m), ``speed`` (m/s), ``max_turn_rate``
-        (rad/s) and ``waypoint_spacing`` (m), to pass on top of the scenario's block.
+        (rad/s) and ``waypoint_spacing`` (m), to pass on top of the scenario's block,
+        and the resolved ``scale`` (m), which keeps the vehicle.
 
     >>> from apfplan.schema import load_scenario
     >>> o = overrides_for(load_scenario("paper"), {"rho0": 2.0, "speed": 2.0})
-    >>> o["rho0"], o["speed"], o["max_turn_rate"]  # radius speed / rate stays rho0 / 2
-    (1.0, 2.0, 4.0)
+    >>> o["scale"], o["rho0"], o["speed"], o["max_turn_rate"]  # radius stays L / 2
+    (0.5, 1.0, 2.0, 8.0)
     """
     check_candidate(candidate)
     f = {n: float(candidate.get(n, 1.0)) for n in PARAMETERS}
     base = resolved_params(scenario, {})
-    turn = float(base.max_turn_rate or 0.0) * f["speed"] / f["rho0"]
+    turn = float(base.max_turn_rate or 0.0) * f["speed"]
     return {
+        "scale": float(base.scale or 0.0),
         "k_att": f["k_att"] * float(base.k_att),
         "k_rep": f["k_rep"] * float(base.k_rep or 0.0),
         "rho0": f["rho0"] * float(base.rho0 or 0.0),
