@@ -1,0 +1,69 @@
+"""Derived parameter defaults (docs/model.md, Defaults and Reading 17)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from apfplan import fields as F
+from apfplan.params import PlannerParams
+from apfplan.planners import PLANNERS
+from apfplan.world import Bounds, World
+
+#: what the vehicle is: the same for every planner's field
+VEHICLE = ("scale", "speed", "dt", "max_turn_rate", "waypoint_spacing", "k_rep", "stuck_window")
+
+extents = st.floats(2.0, 2000.0)
+clearances = st.floats(0.0, 1.0)
+
+
+@given(extents, clearances)
+def test_every_planner_flies_the_same_vehicle_and_its_fields_reach_the_scale(
+    extent: float, clearance: float
+) -> None:
+    resolved = {
+        name: s.resolve(PlannerParams(), _world(extent, clearance)) for name, s in PLANNERS.items()
+    }
+    base = resolved["traditional"]
+    scale = float(base.scale or 0.0)
+    assert scale == pytest.approx(max(0.5, extent / 40.0))
+    for p in resolved.values():
+        for name in VEHICLE:
+            assert getattr(p, name) == getattr(base, name), name
+    # traditional reach rho0 = L; improved reach rho1 = 2 rho0 = L
+    assert base.rho0 == scale
+    assert 2.0 * float(resolved["improved"].rho0 or 0.0) == pytest.approx(scale)
+    # both repulsions are on just inside L and off at L
+    imp = resolved["improved"]
+    k_rep, rho_i = float(base.k_rep or 0.0), float(imp.rho0 or 0.0)
+    inside, at = np.array([0.999 * scale]), np.array([scale])
+    assert F.repulsive_magnitude(inside, k_rep, scale, 0.0)[0] > 0
+    assert F.lam(inside, rho_i)[0] * F.repulsive_magnitude(inside, k_rep, 2 * rho_i, 0.0)[0] > 0
+    assert F.repulsive_magnitude(at, k_rep, scale, 0.0)[0] == 0.0
+    assert F.lam(at, rho_i)[0] * F.repulsive_magnitude(at, k_rep, 2 * rho_i, 0.0)[0] == 0.0
+
+
+@given(extents, st.floats(0.05, 50.0), st.one_of(st.none(), st.floats(0.05, 50.0)))
+def test_a_given_rho0_is_kept_and_sets_the_scale_unless_the_scale_is_given(
+    extent: float, rho0: float, scale: float | None
+) -> None:
+    for strategy in PLANNERS.values():
+        p = strategy.resolve(PlannerParams(rho0=rho0, scale=scale), _world(extent, 0.1))
+        assert p.rho0 == rho0
+        assert p.scale == (rho0 if scale is None else scale)
+        assert p.speed == pytest.approx(2.0 * float(p.scale or 0.0))
+
+
+def test_the_papers_scenario_keeps_its_fields() -> None:
+    from apfplan.schema import load_scenario
+
+    sc = load_scenario("paper")  # planner: {k_att: 5, k_rep: 3, rho0: 0.5}
+    for strategy in PLANNERS.values():
+        p = strategy.resolve(sc.planner_params(), sc.world)
+        assert (p.rho0, p.scale, p.k_rep, p.speed) == (0.5, 0.5, 3.0, 1.0)
+
+
+def _world(extent: float, clearance: float) -> World:
+    return World(Bounds((0.0, 0.0, 0.0), (extent, extent / 2, extent / 4)), (), clearance)
