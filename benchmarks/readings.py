@@ -1,4 +1,4 @@
-"""The measurements behind docs/model.md's Readings 13-16 and the parameter table.
+"""The measurements behind docs/model.md's Readings 13-18 and the parameter table.
 
 Usage: ``python benchmarks/readings.py [--seeds N] [--fleets] [--only TEXT]``
 
@@ -41,6 +41,7 @@ VARIANTS: tuple[tuple[str, dict[str, Any], dict[str, Any]], ...] = (
     # rho0 as a multiple of the resolved scale L: the paper's single rho0 (= L) against
     # the default L / 2
     ("improved rho0 = L / 2 (Reading 17)", {"rho0_of_scale": 1.0}, {}),
+    ("approach_repulsion (Reading 18)", {"approach_repulsion": False}, {}),
     ("stuck_retries (Reading 16)", {"stuck_retries": 0}, {}),
     ("rrt_tries", {}, {"rrt_tries": 4}),
     ("fly_both", {}, {"fly_both": True}),

@@ -143,3 +143,35 @@ def test_goal_shield_removes_repulsion_at_goal() -> None:
         1.0,
     )
     assert np.allclose(f, 0.0)
+
+
+unit = st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1)).filter(
+    lambda v: float(np.linalg.norm(v)) > 0.1
+)
+
+
+@given(st.floats(-0.5, 3.0), unit, unit)
+def test_approach_factor_is_full_head_on_and_none_along_a_far_surface(
+    d: float, n: tuple[float, float, float], u: tuple[float, float, float]
+) -> None:
+    normal = np.asarray(n) / np.linalg.norm(n)
+    heading = np.asarray(u) / np.linalg.norm(u)
+    a = float(F.approach_factor([d], [normal], heading, RHO0)[0])
+    assert 0.0 <= a <= 1.0
+    # head-on: full; along or away beyond rho0: none
+    assert float(F.approach_factor([d], [normal], -normal, RHO0)[0]) == pytest.approx(1.0)
+    if d >= RHO0 and heading @ normal >= 0:
+        assert a == 0.0
+    # the floor near the surface: at least 1 - d / rho0, full on or inside it
+    assert a >= min(1.0, 1.0 - d / RHO0) - 1e-12
+    # scaling the repulsion never makes it larger
+    full = F.improved_force(
+        np.zeros(3), np.ones(3), np.full(3, 9.0), np.array([d]), normal[None], K_ATT, K_REP,
+        RHO0, FLOOR, 1.0,
+    )  # fmt: skip
+    scaled = F.improved_force(
+        np.zeros(3), np.ones(3), np.full(3, 9.0), np.array([d]), normal[None], K_ATT, K_REP,
+        RHO0, FLOOR, 1.0, None, np.array([a]),
+    )  # fmt: skip
+    att = F.eta(d, RHO0) * K_ATT * np.ones(3)
+    assert np.linalg.norm(scaled - att) <= np.linalg.norm(full - att) + 1e-9

@@ -40,10 +40,13 @@ def test_point_and_segment_kernels_agree(obs: list[Obstacle], seed: int) -> None
 
 
 @pytest.mark.parametrize("name", ["paper", "forest-60"])
-@pytest.mark.parametrize("planner", list(PLANNERS))
-def test_compiled_rollout_matches_numpy(name: str, planner: str) -> None:
+@pytest.mark.parametrize(
+    ("planner", "approach"),
+    [("traditional", None), ("guided", None), ("improved", True), ("improved", False)],
+)
+def test_compiled_rollout_matches_numpy(name: str, planner: str, approach: bool | None) -> None:
     sc = load_scenario(name)
-    ref = plan(sc, planner, seed=1)
+    ref = plan(sc, planner, seed=1, approach_repulsion=approach)
     args = (sc.world, sc.start_array, sc.goal_array, ref.waypoints, ref.params, PLANNERS[planner])
     s1, p1, v1 = rollout(*args, compiled=True)
     s2, p2, v2 = rollout(*args, compiled=False)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -173,8 +175,9 @@ def test_a_stuck_run_is_flown_again_with_half_the_influence_radius() -> None:
 
     sc = SETS["voxel"](0)[3]
     # 1 m corridors against rho1 = 2 rho0 = 1 m (the zone of the traditional reach,
-    # twice the default since Reading 17): stuck at full radius
-    wide = {"rho0": 0.5, "scale": 0.5}
+    # twice the default since Reading 17) and the full repulsion (no Reading 18):
+    # stuck at full radius
+    wide = {"rho0": 0.5, "scale": 0.5, "approach_repulsion": False}
     once = plan(sc, "improved", seed=0, stuck_retries=0, **wide)
     again = plan(sc, "improved", seed=0, **wide)
     assert once.status is Status.STUCK
@@ -207,3 +210,29 @@ def test_fly_both_keeps_the_shorter_of_the_two_flights(seed: int) -> None:
     chosen = follow if follow.reached and follow.metrics.length == min(lengths) else direct
     assert np.array_equal(both.positions, chosen.positions)
     check_invariants(both, sc)
+
+
+def test_a_flight_that_crashes_with_the_approach_factor_is_flown_with_the_full_repulsion(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import apfplan.planners as P
+
+    sc = load_scenario("paper")
+    real = P.rollout
+
+    def crashing(*args: Any, **kwargs: Any) -> Any:
+        status, pos, vel = real(*args, **kwargs)
+        params, strategy = args[4], args[5]
+        if P.approach_active(params, strategy):
+            return Status.COLLIDED, pos[:3], vel[:3]
+        return status, pos, vel
+
+    monkeypatch.setattr(P, "rollout", crashing)
+    fell_back = P.plan(sc, "improved", seed=0)
+    full = P.plan(sc, "improved", seed=0, approach_repulsion=False)
+    assert fell_back.reached and fell_back.params.approach_repulsion is False
+    assert any("full repulsion" in n for n in fell_back.notes)
+    assert np.array_equal(fell_back.positions, full.positions)
+    # the traditional fields never use the factor, so nothing falls back there
+    assert not P.plan(sc, "guided", seed=0).notes
+    check_invariants(fell_back, sc)

@@ -491,6 +491,14 @@ def _rep_mag(d, k_rep, radius, floor):
 
 
 @njit(cache=True, inline="always")
+def _approach(d, n0, n1, n2, u0, u1, u2, rho0):
+    """Reading 18's factor (``fields.approach_factor``) of one shape: normal ``n``,
+    heading ``u``, distance ``d``."""
+    facing = -(n0 * u0 + n1 * u1 + n2 * u2)
+    return min(1.0, max(max(facing, 1.0 - d / rho0), 0.0))
+
+
+@njit(cache=True, inline="always")
 def _dist(a, b):
     """|a - b| for 3-vectors, without allocating a temporary."""
     e0, e1, e2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
@@ -768,7 +776,9 @@ P_FOLLOW = 16
 P_LO, P_HI, P_CLEAR, P_QPAD = 17, 20, 23, 24
 #: the vehicle's scale L: how far the bounds' faces repel
 P_SCALE = 25
-N_PARAMS = 26
+#: 1: the improved repulsion of static shapes scaled by the approach factor (Reading 18)
+P_APPROACH = 26
+N_PARAMS = 27
 
 # Per-UAV float state ``F`` (n, F_HIST + window + 1): position, heading, attractor, the
 # step's end point and new heading (written by the step), goal, an extra force (other
@@ -985,6 +995,7 @@ def uav_fly(
     speed, dt, max_turn = prm[P_SPEED], prm[P_DT], prm[P_TURN]
     clearance, qpad = prm[P_CLEAR], prm[P_QPAD]
     wall_reach = prm[P_SCALE]
+    by_approach = prm[P_IMPROVED] > 0.5 and prm[P_APPROACH] > 0.5
     lo = prm[P_LO : P_LO + 3]
     hi = prm[P_HI : P_HI + 3]
     improved = prm[P_IMPROVED] > 0.5
@@ -1020,6 +1031,7 @@ def uav_fly(
         dmin = np.inf
         dmin_static = np.inf
         r0 = r1 = r2 = 0.0
+        u0, u1, u2 = heading[0], heading[1], heading[2]
         for j in range(nc):
             c = cand0[j]
             sd, g0, g1, g2 = _sd_grad_one(
@@ -1031,6 +1043,8 @@ def uav_fly(
             dmin_static = min(dmin_static, dj)
             if improved:
                 w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
+                if by_approach:
+                    w = w * _approach(dj, g0, g1, g2, u0, u1, u2, rho0)
             else:
                 w = _rep_mag(dj, k_rep, rho0, floor)
             r0 += w * g0

@@ -125,6 +125,28 @@ def improved_repulsive_magnitude(
     return lam(d, rho0) * repulsive_magnitude(d, k_rep, 2.0 * rho0, floor)
 
 
+def approach_factor(
+    d: ArrayLike, normals: ArrayLike, heading: ArrayLike, rho0: float
+) -> FloatArray:
+    """Scale of each obstacle's improved repulsion by how the UAV approaches it (K,).
+
+    ``a = min(1, max(-u . n, 1 - d / rho0, 0))`` with ``u`` the UAV's unit heading,
+    ``n`` the obstacle's outward normal at the UAV (K, 3) and ``d`` (K,) its distance to
+    the inflated surface, m: full repulsion head-on, none along or away from a surface
+    ``rho0`` or farther, and a floor growing to full at the surface, so a UAV flying
+    along a wall is still pushed off it before it touches (docs/model.md, Reading 18).
+    A coefficient like eta and lambda: not differentiated.
+
+    >>> approach_factor([1.0, 1.0, 0.25], [[-1.0, 0, 0], [0, 1.0, 0], [0, 1.0, 0]],
+    ...                 [1.0, 0, 0], 0.5).tolist()
+    [1.0, 0.0, 0.5]
+    """
+    d = np.asarray(d, dtype=np.float64)
+    facing = -(np.asarray(normals, dtype=np.float64) @ np.asarray(heading, dtype=np.float64))
+    near = 1.0 - d / rho0
+    return np.minimum(1.0, np.maximum(np.maximum(facing, near), 0.0))
+
+
 def goal_shield(d_g: ArrayLike, radius: float) -> FloatArray:
     """Repulsion scale near the goal: min(1, d_g / radius)^2 (Ge & Cui style).
 
@@ -203,13 +225,15 @@ def improved_force(
     floor: float,
     shield: float,
     walls: FloatArray | None = None,
+    approach: FloatArray | None = None,
 ) -> FloatArray:
     """Resultant improved force at ``p`` (3,): eta-scaled attraction plus limited repulsion.
 
     F = eta(d_min) k_att (X_a - X_u)  (from U_att = 1/2 k_att eta d_g^2, eq 7, with eta a
-    coefficient) + goal_shield(d_goal) * sum_i lambda(d_i) |F_rep,i| n_i  (eqs 9-10).
+    coefficient) + goal_shield(d_goal) * sum_i a_i lambda(d_i) |F_rep,i| n_i  (eqs 9-10).
     ``d_min`` is the distance to the nearest inflated surface; ``walls`` (the bounds'
-    faces, :func:`wall_force`) are shielded like obstacles but do not enter eta.
+    faces, :func:`wall_force`) are shielded like obstacles but do not enter eta;
+    ``approach`` (K,): the factors ``a_i`` of :func:`approach_factor` (None: all 1).
 
     >>> improved_force(np.zeros(3), np.array([2.0, 0, 0]), np.array([2.0, 0, 0]),
     ...                np.array([5.0]), np.array([[0.0, 1, 0]]),
@@ -218,7 +242,10 @@ def improved_force(
     """
     e = float(eta(np.min(d), rho0)) if len(d) else 1.0
     f = (e * k_att) * (attractor - p)
-    rep = improved_repulsive_magnitude(d, k_rep, rho0, floor) @ normals if len(d) else None
+    rep = None
+    if len(d):
+        mag = improved_repulsive_magnitude(d, k_rep, rho0, floor)
+        rep = (mag if approach is None else mag * approach) @ normals
     if walls is not None:
         rep = walls if rep is None else rep + walls
     if rep is not None:

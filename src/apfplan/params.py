@@ -61,6 +61,11 @@ class PlannerParams:
     fly_both : guided planners: fly the pre-plan both ways (following the waypoints from
         take-off, and goal first) and keep the shorter reached flight; about twice the
         roll-out time.
+    approach_repulsion : improved fields: scale each static obstacle's repulsion by how
+        the UAV approaches it (full head-on, none flying along or away from it beyond
+        rho0; :func:`apfplan.fields.approach_factor`). A flight that collides or leaves
+        the bounds with it is flown again without it. None: on for one UAV, off for
+        fleets (docs/model.md, Reading 18).
     force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
     goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
@@ -95,6 +100,7 @@ class PlannerParams:
     escape_reach: int | None = None
     follow_waypoints: bool | None = None
     fly_both: bool = False
+    approach_repulsion: bool | None = None
     force_floor: float = 0.05
     goal_shield: float | None = None
     rrt_method: RRTMethod = "connect"
@@ -112,7 +118,7 @@ class PlannerParams:
             value = getattr(self, f.name)
             if value is None:
                 continue
-            if f.name in ("follow_waypoints", "fly_both"):
+            if f.name in ("follow_waypoints", "fly_both", "approach_repulsion"):
                 if not isinstance(value, bool):
                     raise ParameterError(f.name, "must be true or false")
                 continue

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from apfplan import backend
-from apfplan.fields import improved_force, traditional_force, wall_force
+from apfplan.fields import approach_factor, improved_force, traditional_force, wall_force
 from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
@@ -113,21 +113,22 @@ def plan(
         norm = float(np.linalg.norm(heading))
         heading = heading / norm if norm > 0 else np.array([1.0, 0.0, 0.0])
         status, pos, vel = Status.NO_PREPLAN, start[None].copy(), _f(params.speed) * heading[None]
-    else:
-        status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
     notes: list[str] = []
+    if pre is None or pre.success:
+        status, pos, vel, params = _fly(world, start, goal, waypoints, params, strategy, notes)
     if params.fly_both and strategy.guided and pre is not None and pre.success:
         # the other way too: following the waypoints from take-off, or goal first
         other = dataclasses.replace(
             params, follow_waypoints=not follows_from_start(params, strategy)
         )
-        status2, pos2, vel2 = rollout(world, start, goal, waypoints, other, strategy)
+        notes2: list[str] = []
+        status2, pos2, vel2, other = _fly(world, start, goal, waypoints, other, strategy, notes2)
         if status2 is Status.REACHED and (
             status is not Status.REACHED or path_length(pos2) < path_length(pos)
         ):
             status, pos, vel, params = status2, pos2, vel2, other
             mode = "following the waypoints" if other.follow_waypoints else "goal first"
-            notes.append(f"fly_both: {mode} was shorter")
+            notes.extend([*notes2, f"fly_both: {mode} was shorter"])
     retries = 0
     while status is Status.STUCK and pre is not None and retries < params.stuck_retries:
         # a passage narrower than the influence zone: fly the same pre-plan again with
@@ -139,9 +140,10 @@ def plan(
             "rho0": _f(params.rho0) / 2.0,
             "scale": params.scale,
             "follow_waypoints": params.follow_waypoints,
+            "approach_repulsion": params.approach_repulsion,
         }
         params = strategy.resolve(scenario.planner_params(**{**overrides, **smaller}), world)
-        status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
+        status, pos, vel, params = _fly(world, start, goal, waypoints, params, strategy, notes)
     elapsed = time.perf_counter() - t0
     # the roll-out checks every step exactly; this re-check (not timed, like the
     # benchmark's certification of other planners) guards the guarantee itself
@@ -169,6 +171,33 @@ def plan(
         notes=tuple(notes),
         scenario_source=scenario.source_ref,
     )
+
+
+def _fly(
+    world: World,
+    start: FloatArray,
+    goal: FloatArray,
+    waypoints: FloatArray,
+    params: PlannerParams,
+    strategy: Strategy,
+    notes: list[str],
+) -> tuple[Status, FloatArray, FloatArray, PlannerParams]:
+    """One roll-out, flown again with the full repulsion when the approach factor's
+    flight collides or leaves the bounds (Reading 18); returns the parameters flown."""
+    status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
+    if status in (Status.COLLIDED, Status.OUT_OF_BOUNDS) and approach_active(params, strategy):
+        notes.append(f"{status.value} with approach_repulsion; flown again with the full repulsion")
+        params = dataclasses.replace(params, approach_repulsion=False)
+        status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
+    return status, pos, vel, params
+
+
+def approach_active(params: PlannerParams, strategy: Strategy) -> bool:
+    """Whether the improved repulsion is scaled by the approach factor (Reading 18;
+    ``approach_repulsion`` None: on for the improved fields)."""
+    if not strategy.improved_fields:
+        return False
+    return params.approach_repulsion is None or params.approach_repulsion
 
 
 def prepare(world: World) -> None:
@@ -338,6 +367,7 @@ def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> Fl
         # the pad of the exact tests' quick accept (``_kernels._exact_clear``)
         1e-5 * (1.0 + world.scene_size),  # P_QPAD
         _f(params.scale),  # P_SCALE
+        float(approach_active(params, strategy)),  # P_APPROACH
     ]  # fmt: skip
     assert len(values) == K.N_PARAMS
     return np.array(values, dtype=np.float64)
@@ -373,6 +403,7 @@ def rollout_numpy(
     window = max(2, math.ceil(_f(params.stuck_window) / step_len))
     reach_wp = 0.5 * _f(params.waypoint_spacing)
     use_heading = params.vehicle == "heading"
+    by_approach = approach_active(params, strategy)
     max_turn = _f(params.max_turn_rate)
     sd_grad_point = backend.NumpyBackend.sd_grad_point
     lo, hi = world.bounds.lo, world.bounds.hi
@@ -413,9 +444,10 @@ def rollout_numpy(
             d, normals = np.zeros(0), np.zeros((0, 3))
         walls = wall_force(p, lo, hi, _f(params.k_rep), _f(params.scale), floor)
         if strategy.improved_fields:
+            approach = approach_factor(d, normals, heading, rho0) if by_approach else None
             force = improved_force(
                 p, attractor, goal, d, normals, params.k_att, _f(params.k_rep), rho0, floor,
-                shield, walls,
+                shield, walls, approach,
             )  # fmt: skip
         else:
             force = traditional_force(

@@ -211,6 +211,9 @@ def simulate(
         # fleets fly the paper's way by default (waypoints after a shock): following them
         # from take-off lowered swarm-large's median arrivals (benchmarks/readings.py)
         params = dataclasses.replace(params, follow_waypoints=False)
+    if params.approach_repulsion is None:
+        # and with the full repulsion: a fleet has no fallback flight (Reading 18)
+        params = dataclasses.replace(params, approach_repulsion=False)
     sep = resolve_separation(scenario.separation, params, world.bounds.extent, world.clearance)
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     fleet = scenario.fleet
