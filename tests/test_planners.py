@@ -162,6 +162,43 @@ def test_rrt_tries_keeps_the_shortest_pre_plan() -> None:
     assert four.rrt is not None and four.rrt.iterations > 0
 
 
+@pytest.mark.parametrize("detour", [0.0, 0.05, 0.3])
+def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float) -> None:
+    from apfplan.planners import PLANNERS as STRATEGIES
+    from apfplan.planners import preplan
+    from apfplan.rrt import path_length, rrt_connect
+    from apfplan.scenario_sets import urban
+
+    sc = urban(1)
+    params = STRATEGIES["improved"].resolve(
+        sc.planner_params(rrt_tries=5, rrt_detour=detour), sc.world
+    )
+    start, goal = sc.start_array, sc.goal_array
+    used = np.random.default_rng(3)
+    got = preplan(sc.world, start, goal, params, used)
+    # the same by hand: trees one by one from one generator, stop once short enough
+    rng = np.random.default_rng(3)
+    limit = (1 + detour) * float(np.linalg.norm(goal - start))
+    lengths = []
+    for _ in range(5):
+        r = rrt_connect(
+            sc.world, start, goal, rng, step=float(params.rrt_step or 0),
+            max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,
+            refine=params.rrt_refine,
+        )  # fmt: skip
+        assert r.success
+        lengths.append(path_length(r.path))
+        if min(lengths) <= limit:
+            break
+    assert path_length(got.path) == min(lengths)
+    # as many trees: the generator is left where the last one left it
+    assert used.random() == rng.random()
+    if detour == 0.0:
+        assert len(lengths) == 5  # no route here is straight
+    if detour == 0.3:
+        assert len(lengths) < 5  # a route within 30 % came before the last tree
+
+
 def test_the_papers_single_tree_rrt_is_still_available() -> None:
     sc = load_scenario("paper")
     r = plan(sc, "improved", seed=0, rrt_method="rrt")

@@ -79,6 +79,10 @@ class PlannerParams:
     rrt_batch : samples extended per vectorised batch.
     rrt_tries : RRT-Connect pre-plans grown one after the other from the run's generator;
         the shortest (refined) path is kept.
+    rrt_detour : with ``rrt_tries`` > 1, another pre-plan is grown only while the shortest
+        so far is longer than (1 + rrt_detour) times the straight start-goal distance
+        (0: until one is straight, i.e. all of them): more trees where the route
+        detours, none where it is nearly straight.
     rrt_refine : densify-and-shortcut rounds after the greedy shortcut (0: the greedy
         shortcut only), pulling the path taut (:func:`apfplan.rrt.shortcut_path`).
     waypoint_spacing : spacing of the waypoints cut from the RRT path, m. None: 2 L.
@@ -111,6 +115,7 @@ class PlannerParams:
     rrt_batch: int = 16
     rrt_refine: int = 3
     rrt_tries: int = 1
+    rrt_detour: float = 0.0
     waypoint_spacing: float | None = None
 
     def __post_init__(self) -> None:
@@ -253,6 +258,7 @@ _RANGES: dict[str, tuple[float, bool]] = {
     "k_rep": (0.0, False),
     "rrt_goal_bias": (0.0, False),
     "rrt_refine": (0.0, False),
+    "rrt_detour": (0.0, False),
     "stuck_retries": (0.0, False),
     "stuck_progress": (0.0, False),
 }

@@ -219,9 +219,14 @@ def preplan(
 ) -> RRTResult:
     """The RRT pre-plan (shortcut, cut into waypoints) with the resolved ``params``."""
     if params.rrt_method == "connect":
-        # rrt_tries independent trees from the same generator: keep the shortest path
-        found = [
-            rrt_connect(
+        # up to rrt_tries trees from the same generator, one after the other, another one
+        # only while the shortest path so far detours by more than rrt_detour: keep the
+        # shortest (the first of equals)
+        limit = (1.0 + params.rrt_detour) * float(np.linalg.norm(goal - start))
+        best: RRTResult | None = None
+        best_length = math.inf
+        for _ in range(params.rrt_tries):
+            found = rrt_connect(
                 world,
                 start,
                 goal,
@@ -231,12 +236,18 @@ def preplan(
                 spacing=params.waypoint_spacing,
                 refine=params.rrt_refine,
             )
-            for _ in range(params.rrt_tries)
-        ]
-        reached = [r for r in found if r.success]
-        if len(reached) > 1:
-            return min(reached, key=lambda r: path_length(r.path))
-        return reached[0] if reached else found[0]
+            if params.rrt_tries == 1:
+                return found
+            if found.success:
+                length = path_length(found.path)
+                if best is None or not best.success or length < best_length:
+                    best, best_length = found, length
+                if best_length <= limit:
+                    break
+            elif best is None:
+                best = found
+        assert best is not None
+        return best
     return rrt(
         world,
         start,
