@@ -17,6 +17,18 @@ from numba import njit
 
 _EPS = 1e-12
 
+# Leaf kernels: functions that take arrays but neither allocate nor return one. numba
+# increfs every array argument (and every view made) on entry and decrefs it on exit
+# (NRT reference counting, atomic instructions), even for a call that returns on its
+# first line; these calls run per shape and per edge, where that cost outweighed their
+# arithmetic. ``_nrt=False`` compiles them without it: safe, since the caller holds
+# every array for the call's duration and nothing is allocated (numba refuses an
+# allocation without NRT). ``_nrt`` is a numba-internal option: should a numba release
+# drop it, compilation fails loudly, and the fix is to make ``_leaf`` a plain
+# ``njit(cache=True)`` (same results, only slower). Callees that do not set ``_nrt``
+# inherit the caller's setting, so a leaf must call only leaves or scalar functions.
+_leaf = njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # not in numba's stubs
+
 
 @njit(cache=True)
 def sd_grad_point(p, center, half, rounding, radial):
@@ -95,7 +107,7 @@ def _quad_min(qa, qb, qc, t0, t1):
     return best
 
 
-@njit(cache=True)
+@_leaf
 def _sort_small(x, n):
     for i in range(1, n):
         v = x[i]
@@ -276,13 +288,13 @@ def _clear(sq, rounding, margin):
     return max(math.sqrt(max(sq, 0.0)) - rounding, 0.0) > margin
 
 
-@njit(cache=True)
+@_leaf
 def _box_clear(a, b, c, h, rounding, margin, work):
     """The verdict of the squared distance from segment a->b to the box (c, h)."""
     return _clear(_box_pieces(a, b, c, h, work, rounding, margin, True), rounding, margin)
 
 
-@njit(cache=True)
+@_leaf
 def _cylinder_clear(a, b, c, radius, hz, rounding, margin, work):
     """The verdict of the squared distance from segment a->b to the vertical cylinder
     (c, radius, hz)."""
@@ -290,7 +302,7 @@ def _cylinder_clear(a, b, c, radius, hz, rounding, margin, work):
     return _clear(val, rounding, margin)
 
 
-@njit(cache=True)
+@_leaf
 def _near(a0, a1, a2, ab0, ab1, ab2, den, geo, j, margin):
     """True when the bounding sphere of shape ``j`` comes within ``margin`` of the
     segment from ``a`` along ``ab`` (``den`` = |ab|^2): the prefilter of
@@ -315,7 +327,7 @@ def _slab(a, d, lo, hi, t0, t1):
     return max(t0, ta), min(t1, tb)
 
 
-@njit(cache=True)
+@_leaf
 def _exact_clear(a, b, geo, j, margin, qpad, work):
     """True when shape ``j`` is farther than ``margin`` from segment a -> b (exact).
 
@@ -406,7 +418,7 @@ def segments_min_distance(a, b, center, half, rounding, radial, brad, margin):
     return out
 
 
-@njit(cache=True)
+@_leaf
 def _segment_shape_distance(a, b, geo, j, work):
     """Exact distance (m) from segment a -> b to the surface of shape ``j`` (0 if it meets
     it): the box or cylinder distance, less the rounding; ``work``: 16 floats."""
@@ -661,7 +673,7 @@ def scratch(m):
     return mark, np.empty(16)
 
 
-@njit(cache=True)
+@_leaf
 def _edge_free(a, b, geo, fpar, ipar, cstart, citems, mark, work):
     """True when segment a -> b stays in the bounds (``a`` is inside) and farther than
     the clearance from every shape (exact); ``mark``, ``work``: :func:`scratch`.
@@ -809,7 +821,7 @@ def goal_in_turn_circle(p, heading, goal, attractor, dmin, influence, speed, max
     return True
 
 
-@njit(cache=True)
+@_leaf
 def _near_grid_into(out, p, geo, radius, fpar, ipar, cstart, citems, mark):
     """The shapes whose bounding sphere comes within ``radius`` of ``p`` and whose grown
     bounding box (:func:`build_grid`) meets the box of that ball: the cells the latter
@@ -847,7 +859,7 @@ def _near_grid_into(out, p, geo, radius, fpar, ipar, cstart, citems, mark):
     return n
 
 
-@njit(cache=True)
+@_leaf
 def _near_segment_into(out, a, b, geo, margin):
     """Write into ``out`` the shapes whose bounding sphere comes within ``margin`` of
     segment a -> b (the prefilter of the exact tests, :func:`_near`); returns their
@@ -862,7 +874,7 @@ def _near_segment_into(out, a, b, geo, margin):
     return n
 
 
-@njit(cache=True)
+@_leaf
 def _segment_clear(a, b, geo, idx, n_idx, margin, qpad, work, to_front=False):
     """True when segment a -> b stays farther than ``margin`` from every shape of
     ``idx[:n_idx]`` (of all shapes when ``n_idx`` < 0): the exact test, leaving at the
@@ -890,7 +902,7 @@ def _segment_clear(a, b, geo, idx, n_idx, margin, qpad, work, to_front=False):
     return True
 
 
-@njit(cache=True)
+@_leaf
 def _hint_blocks(a, b, geo, j, margin):
     """True when shape ``j`` (-1: none) certainly comes within ``margin`` of segment
     a -> b (:func:`_near`, then :func:`_surely_blocks`); False: undecided.
@@ -909,7 +921,7 @@ def _hint_blocks(a, b, geo, j, margin):
     )
 
 
-@njit(cache=True)
+@_leaf
 def _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin):
     """For a shape ``j`` that passed :func:`_near`: True when it certainly comes within
     ``margin`` (> 0 for a box or cylinder) of the segment from ``a`` along ``ab`` -- a
