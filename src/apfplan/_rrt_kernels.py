@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from apfplan._kernels import _edge_free, _hint_blocks, edge_free, scratch
+from apfplan._kernels import _edge_free, _hint_blocks, _leaf, edge_free, scratch
 
 # _grow() outcome codes
 CONTINUE, CONNECTED, FULL = 0, 1, 2
@@ -38,7 +38,7 @@ S_STAGE, S_N0, S_N1, S_TURN, S_LINK0, S_LINK1, S_DRAWN, S_MAX, S_SHORTCUT, S_REF
 STATE_SIZE = 10
 
 
-@njit(cache=True)
+@_leaf
 def _nearest(nodes, n, q):
     best = np.inf
     out = 0
@@ -53,7 +53,7 @@ def _nearest(nodes, n, q):
     return out
 
 
-@njit(cache=True)
+@_leaf
 def _steer(a, q, step, out):
     """Write into ``out`` the point one ``step`` from ``a`` towards ``q`` (``q`` itself
     if closer); True when that is ``q``."""
@@ -67,8 +67,8 @@ def _steer(a, q, step, out):
     return False
 
 
-@njit(cache=True)
-def _grow(samples, nodes, parents, state, step, geo, fpar, ipar, cstart, citems, mark, work):
+@_leaf
+def _grow(samples, nodes, parents, state, step, geo, fpar, ipar, cstart, citems, mark, work, pts):
     """Process ``samples`` (S, 3) with RRT-Connect; the trees persist across calls.
 
     ``nodes`` (2, C, 3) / ``parents`` (2, C) hold tree 0 (rooted at the start) and tree 1
@@ -77,11 +77,12 @@ def _grow(samples, nodes, parents, state, step, geo, fpar, ipar, cstart, citems,
     sample; if the edge is free, CONNECT the other tree towards the new node in steps
     until blocked or joined; then swap. Returns ``(code, used)``: code CONNECTED
     (``state[S_LINK0]``, ``state[S_LINK1]``: the nodes of trees 0 and 1 that meet), FULL
-    (node arrays exhausted) or CONTINUE; ``used`` samples consumed.
+    (node arrays exhausted) or CONTINUE; ``used`` samples consumed. ``pts`` (2, 3):
+    scratch for the new points (a leaf kernel, ``_kernels._leaf``, allocates nothing).
     """
     cap = nodes.shape[1]
-    new = np.empty(3)
-    nxt = np.empty(3)
+    new = pts[0]
+    nxt = pts[1]
     for s in range(samples.shape[0]):
         a = state[S_TURN]
         b = 1 - a
@@ -92,7 +93,8 @@ def _grow(samples, nodes, parents, state, step, geo, fpar, ipar, cstart, citems,
         if _edge_free(nodes[a, near], new, geo, fpar, ipar, cstart, citems, mark, work):
             if na >= cap:
                 return FULL, s + 1
-            nodes[a, na] = new
+            for c in range(3):
+                nodes[a, na, c] = new[c]
             parents[a, na] = near
             state[S_N0 + a] = na + 1
             cur = _nearest(nodes[b], state[S_N0 + b], new)
@@ -103,7 +105,8 @@ def _grow(samples, nodes, parents, state, step, geo, fpar, ipar, cstart, citems,
                 nb = state[S_N0 + b]
                 if nb >= cap:
                     return FULL, s + 1
-                nodes[b, nb] = nxt
+                for c in range(3):
+                    nodes[b, nb, c] = nxt[c]
                 parents[b, nb] = cur
                 state[S_N0 + b] = nb + 1
                 cur = nb
@@ -116,6 +119,22 @@ def _grow(samples, nodes, parents, state, step, geo, fpar, ipar, cstart, citems,
     return CONTINUE, samples.shape[0]
 
 
+@_leaf
+def _farthest_free(p, i, geo, fpar, ipar, cstart, citems, mark, work):
+    """The farthest vertex after ``i`` that vertex ``i`` sees with a free edge (``i + 1``
+    when none farther does): the greedy shortcut's inner loop, a leaf kernel
+    (``_kernels._leaf``)."""
+    j = p.shape[0] - 1
+    while j > i + 1:
+        # the last blocker first, with scalars (the edge test would examine it first)
+        if not _hint_blocks(p[i], p[j], geo, mark[geo.shape[0] + 1], fpar[6]) and _edge_free(
+            p[i], p[j], geo, fpar, ipar, cstart, citems, mark, work
+        ):
+            break
+        j -= 1
+    return j
+
+
 @njit(cache=True)
 def _greedy_shortcut(p, geo, fpar, ipar, cstart, citems, mark, work):
     """Indices kept by the greedy shortcut: from each kept vertex, the farthest later
@@ -126,14 +145,7 @@ def _greedy_shortcut(p, geo, fpar, ipar, cstart, citems, mark, work):
     k = 1
     i = 0
     while i < n - 1:
-        j = n - 1
-        while j > i + 1:
-            # the last blocker first, with scalars (the edge test would examine it first)
-            if not _hint_blocks(p[i], p[j], geo, mark[geo.shape[0] + 1], fpar[6]) and _edge_free(
-                p[i], p[j], geo, fpar, ipar, cstart, citems, mark, work
-            ):
-                break
-            j -= 1
+        j = _farthest_free(p, i, geo, fpar, ipar, cstart, citems, mark, work)
         keep[k] = j
         k += 1
         i = j
@@ -278,8 +290,9 @@ def connect(u, p0, pg, nodes, parents, state, step, spacing, geo, fpar, ipar, cs
             # as Generator.uniform(lo, hi) computes it from the same draws
             samples[i, k] = fpar[k] + (fpar[3 + k] - fpar[k]) * u[i, k]
     code, used = _grow(
-        samples, nodes, parents, state, step, geo, fpar, ipar, cstart, citems, mark, work
-    )
+        samples, nodes, parents, state, step, geo, fpar, ipar, cstart, citems, mark, work,
+        np.empty((2, 3)),
+    )  # fmt: skip
     state[S_DRAWN] += used
     if code == CONTINUE and state[S_DRAWN] < state[S_MAX]:
         return NEED, empty, np.empty(0, dtype=np.intp), empty, empty, empty
