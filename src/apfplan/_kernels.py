@@ -27,6 +27,7 @@ _EPS = 1e-12
 # drop it, compilation fails loudly, and the fix is to make ``_leaf`` a plain
 # ``njit(cache=True)`` (same results, only slower). Callees that do not set ``_nrt``
 # inherit the caller's setting, so a leaf must call only leaves or scalar functions.
+# (uav_fly qualifies too: it calls only leaves and inlined scalar helpers.)
 _leaf = njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # not in numba's stubs
 
 
@@ -960,7 +961,7 @@ def _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin):
     return True
 
 
-@njit(cache=True)
+@_leaf
 def uav_fly(
     i, k, k_end, commit, F, Z, CAND, wps, wblock, wp_off, geo, fpar, ipar, cstart, citems, mark,
     moving, ne, work, prm, positions, velocities,
