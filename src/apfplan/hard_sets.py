@@ -15,11 +15,11 @@ has a free start and goal.
   the fixed-size scaling family :data:`CITY_SCALING` (250 to 2,000 buildings).
 * :data:`HARD_SETS` -- the named sets (merged into ``scenario_sets.SETS``).
 
-Openings (window, tunnel) are drawn 4 to 5 m wide. The planners' default influence
-radius is ``rho0 = max(0.5, E / 40)`` (E the largest side of the bounds: 0.7 to 0.75 m
-for the 28 to 30 m rooms here) and the improved planner feels obstacles within
-``2 rho0``, so an opening of side ``w`` leaves a lane clear of all repulsion when
-``w > 2 (clearance + 2 rho0)``, about 3.2 m. :func:`witness_path` gives a
+Openings (window, tunnel) are drawn 4 to 5 m wide. The planners' fields reach the
+vehicle's scale ``L = max(0.5, E / 40)`` (E the largest side of the bounds: 0.7 to
+0.75 m for the 28 to 30 m rooms here; the improved planner's ``rho1 = 2 rho0 = L``), so
+an opening of side ``w`` leaves a lane clear of all repulsion when
+``w > 2 (clearance + L)``, about 1.7 m. :func:`witness_path` gives a
 collision-free route built with each trap, floor, wall or city scenario.
 
 This module does not import :mod:`apfplan.scenario_sets`, which imports it.
