@@ -59,6 +59,12 @@ def main() -> None:
     differ = [k for k in runs if k not in ref or not np.array_equal(ref[k], runs[k])]
     missing = [k for k in ref if k not in runs]
     print(f"compared {len(runs)} runs: {len(differ)} differ, {len(missing)} missing")
+    by_kind: dict[str, int] = {}
+    for k in differ:
+        kind = k.split("/")[1] if k.startswith("fleet/") else k.split("/")[-1]
+        by_kind[kind] = by_kind.get(kind, 0) + 1
+    if by_kind:
+        print("  differ by planner or fleet:", ", ".join(f"{k} {n}" for k, n in by_kind.items()))
     for k in differ[:20]:
         print("  differs:", k)
 
