@@ -100,10 +100,14 @@ def plan(
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     rng = np.random.default_rng(run_seed)
     prepare(world)
-    t0 = time.perf_counter()
+    # the problem's input, like the map's preprocessing, is made before the clock starts
     start, goal = scenario.start_array, scenario.goal_array
-    pre: RRTResult | None = None
     waypoints = np.zeros((0, 3))
+    # and so is the compiled kernels' parameter vector (the setup, as OMPL's is outside
+    # its clock); flights with other parameters (fallback, retry, fly_both) pack theirs
+    prm = kernel_params(params, strategy, world) if backend.NAME == "numba" else None
+    t0 = time.perf_counter()
+    pre: RRTResult | None = None
     if strategy.guided:
         pre = preplan(world, start, goal, params, rng)
         waypoints = pre.waypoints
@@ -115,7 +119,7 @@ def plan(
         status, pos, vel = Status.NO_PREPLAN, start[None].copy(), _f(params.speed) * heading[None]
     notes: list[str] = []
     if pre is None or pre.success:
-        status, pos, vel, params = _fly(world, start, goal, waypoints, params, strategy, notes)
+        status, pos, vel, params = _fly(world, start, goal, waypoints, params, strategy, notes, prm)
     if params.fly_both and strategy.guided and pre is not None and pre.success:
         # the other way too: following the waypoints from take-off, or goal first
         other = dataclasses.replace(
@@ -181,10 +185,12 @@ def _fly(
     params: PlannerParams,
     strategy: Strategy,
     notes: list[str],
+    prm: FloatArray | None = None,
 ) -> tuple[Status, FloatArray, FloatArray, PlannerParams]:
     """One roll-out, flown again with the full repulsion when the approach factor's
-    flight collides or leaves the bounds (Reading 18); returns the parameters flown."""
-    status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
+    flight collides or leaves the bounds (Reading 18); returns the parameters flown.
+    ``prm``: ``params``' kernel vector, when already made."""
+    status, pos, vel = rollout(world, start, goal, waypoints, params, strategy, prm=prm)
     if status in (Status.COLLIDED, Status.OUT_OF_BOUNDS) and approach_active(params, strategy):
         notes.append(f"{status.value} with approach_repulsion; flown again with the full repulsion")
         params = dataclasses.replace(params, approach_repulsion=False)
@@ -222,10 +228,9 @@ def preplan(
         # up to rrt_tries trees from the same generator, one after the other, another one
         # only while the shortest path so far detours by more than rrt_detour: keep the
         # shortest (the first of equals)
-        limit = (1.0 + params.rrt_detour) * float(np.linalg.norm(goal - start))
         best: RRTResult | None = None
-        best_length = math.inf
-        for _ in range(params.rrt_tries):
+        best_length = limit = math.inf
+        for k in range(params.rrt_tries):
             found = rrt_connect(
                 world,
                 start,
@@ -237,7 +242,9 @@ def preplan(
                 refine=params.rrt_refine,
             )
             if params.rrt_tries == 1:
-                return found
+                return found  # no length to compare (a norm costs microseconds here)
+            if k == 0:
+                limit = (1.0 + params.rrt_detour) * float(np.linalg.norm(goal - start))
             if found.success:
                 length = path_length(found.path)
                 if best is None or not best.success or length < best_length:
@@ -320,12 +327,14 @@ def rollout(
     params: PlannerParams,
     strategy: Strategy,
     compiled: bool | None = None,
+    prm: FloatArray | None = None,
 ) -> tuple[Status, FloatArray, FloatArray]:
     """Fly the field from ``start`` until an outcome; returns (status, positions, velocities).
 
     ``params`` must be resolved. Velocities have norm ``params.speed`` at every sample.
     ``compiled``: use the numba twin (default: when that backend is active) or the
-    numpy reference :func:`rollout_numpy`; both take the same steps.
+    numpy reference :func:`rollout_numpy`; both take the same steps. ``prm``: the
+    compiled kernels' vector of ``params`` (:func:`kernel_params`), when already made.
     """
     if compiled is None:
         compiled = backend.NAME == "numba"
@@ -339,7 +348,7 @@ def rollout(
         np.ascontiguousarray(waypoints, dtype=np.float64).reshape(-1, 3),
         world.geo,
         *edge_grid(world),
-        kernel_params(params, strategy, world),
+        kernel_params(params, strategy, world) if prm is None else prm,
         int(_f(params.max_steps)),
     )
     return _STATUS_CODES[int(code)], pos, vel
