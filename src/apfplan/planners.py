@@ -12,12 +12,14 @@ ahead of the nearest one (or, already following waypoints, to the next one), fol
 waypoints while they are reached, and return to the goal as soon as the straight line to
 it is clear of every obstacle's influence zone (so no repulsion acts along it).
 
-Beyond the paper (``docs/model.md``, Readings 13-16): the pre-plan is a compiled
+Beyond the paper (``docs/model.md``, Readings 13-18): the pre-plan is a compiled
 RRT-Connect by default (``rrt_method``); the improved planner follows the waypoints
 from take-off, string-pulled (``follow_waypoints``); a constant-speed UAV flies straight
-while its goal is inside its turning circle (goal capture); and a guided run that ends
+while its goal is inside its turning circle (goal capture); a guided run that ends
 ``stuck`` flies the same pre-plan again with half the influence radius
-(``stuck_retries``).
+(``stuck_retries``); the improved field reaches as far as the traditional one, the
+vehicle's scale ``L`` (Reading 17); and its repulsion acts on the approach
+(``approach_repulsion``, with a full-repulsion flight when that one crashes, Reading 18).
 
 A run ends with a :class:`~apfplan.result.Status`; a ``reached`` trajectory has passed
 the exact segment check with the clearance on every step.
