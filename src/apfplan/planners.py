@@ -61,10 +61,14 @@ class Strategy:
     rho0_factor: float = 1.0
 
     def resolve(self, params: PlannerParams, world: World) -> PlannerParams:
-        """``params`` with every derived default filled in for this planner on ``world``."""
-        return params.resolve(
+        """``params`` with every derived default filled in for this planner on ``world``
+        (``approach_repulsion``: on for the improved fields, off for the others)."""
+        out = params.resolve(
             world.bounds.extent, world.clearance, self.default_vehicle, self.rho0_factor
         )
+        if out.approach_repulsion is None:
+            out = dataclasses.replace(out, approach_repulsion=self.improved_fields)
+        return out
 
 
 PLANNERS: dict[str, Strategy] = {
