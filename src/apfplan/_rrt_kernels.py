@@ -152,12 +152,13 @@ def _greedy_shortcut(p, geo, fpar, ipar, cstart, citems, mark, work):
     return keep[:k].copy()
 
 
-@njit(cache=True)
-def _length(p):
+@_leaf
+def polyline_length(p):
+    """Length of the polyline ``p`` (N, 3), m (summed in order)."""
     total = 0.0
     for i in range(p.shape[0] - 1):
-        d = p[i + 1] - p[i]
-        total += np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        d0, d1, d2 = p[i + 1, 0] - p[i, 0], p[i + 1, 1] - p[i, 1], p[i + 1, 2] - p[i, 2]
+        total += np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     return total
 
 
@@ -191,7 +192,7 @@ def _shortcut(p, refine, spacing, geo, fpar, ipar, cstart, citems, mark, work):
             break
         dense = densify(q, spacing)
         r = dense[_greedy_shortcut(dense, geo, fpar, ipar, cstart, citems, mark, work)]
-        lr, lq = _length(r), _length(q)
+        lr, lq = polyline_length(r), polyline_length(q)
         if lr > (1.0 - 1e-3) * lq:
             if lr < lq:
                 q = r

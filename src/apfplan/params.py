@@ -77,12 +77,12 @@ class PlannerParams:
     rrt_goal_range : RRT stops when a new node is this close to the goal, m. None: rrt_step.
     rrt_max_iter : RRT iteration budget (samples drawn).
     rrt_batch : samples extended per vectorised batch.
-    rrt_tries : RRT-Connect pre-plans grown one after the other from the run's generator;
-        the shortest (refined) path is kept.
-    rrt_detour : with ``rrt_tries`` > 1, another pre-plan is grown only while the shortest
-        so far is longer than (1 + rrt_detour) times the straight start-goal distance
-        (0: until one is straight, i.e. all of them): more trees where the route
-        detours, none where it is nearly straight.
+    rrt_tries : at most this many RRT-Connect pre-plans, grown one after the other from
+        the run's generator; the shortest (refined) path is kept. 1: a single tree.
+    rrt_detour : another pre-plan is grown only while the shortest so far is longer than
+        (1 + rrt_detour) times the straight start-goal distance (0: until one is
+        straight, i.e. all ``rrt_tries`` of them): a second tree where the route
+        detours, none where it is nearly straight (docs/model.md, Defaults).
     rrt_refine : densify-and-shortcut rounds after the greedy shortcut (0: the greedy
         shortcut only), pulling the path taut (:func:`apfplan.rrt.shortcut_path`).
     waypoint_spacing : spacing of the waypoints cut from the RRT path, m. None: 2 L.
@@ -114,8 +114,8 @@ class PlannerParams:
     rrt_max_iter: int = 5000
     rrt_batch: int = 16
     rrt_refine: int = 3
-    rrt_tries: int = 1
-    rrt_detour: float = 0.0
+    rrt_tries: int = 2
+    rrt_detour: float = 0.1
     waypoint_spacing: float | None = None
 
     def __post_init__(self) -> None:

@@ -248,11 +248,11 @@ def preplan(
                 refine=params.rrt_refine,
             )
             if params.rrt_tries == 1:
-                return found  # no length to compare (a norm costs microseconds here)
+                return found  # no length to compare
             if k == 0:
-                limit = (1.0 + params.rrt_detour) * float(np.linalg.norm(goal - start))
+                limit = (1.0 + params.rrt_detour) * math.dist(start, goal)
             if found.success:
-                length = path_length(found.path)
+                length = _polyline_length(found.path)
                 if best is None or not best.success or length < best_length:
                     best, best_length = found, length
                 if best_length <= limit:
@@ -274,6 +274,16 @@ def preplan(
         spacing=params.waypoint_spacing,
         refine=params.rrt_refine,
     )
+
+
+def _polyline_length(path: FloatArray) -> float:
+    """Length of a polyline (N, 3), m: compiled on the numba backend (numpy's
+    :func:`~apfplan.rrt.path_length` costs microseconds a call, once per tree here)."""
+    if backend.NAME == "numba":
+        from apfplan import _rrt_kernels as RK
+
+        return float(RK.polyline_length(np.ascontiguousarray(path, dtype=np.float64)))
+    return path_length(path)
 
 
 def warm_up() -> None:
