@@ -1,6 +1,7 @@
 """Length and time of the improved planner with its derived defaults scaled by factors.
 
-Usage: ``python benchmarks/factor_lengths.py RUNS.csv [--sets a,b] [--factors k=v,...]``
+Usage: ``python benchmarks/factor_lengths.py RUNS.csv [--sets a,b] [--factors k=v,...]
+[--params k=v,...]``
 
 ``RUNS.csv`` is an ``apfplan bench`` run (its ``reference_m`` column gives each scenario
 and seed's reference length). For every set, the improved planner plans each scenario
@@ -10,7 +11,9 @@ with the run seeds of that CSV, once with the defaults and once with the factors
 Prints a Markdown table of success, the median length over the reference, the median
 planning time (``plan()``'s clock, warm, serial), the median of the runs' least
 distance to an obstacle (m; the clearance is the floor) and how many runs needed the
-stuck retry with half the influence radius, for both.
+stuck retry with half the influence radius, for both. ``--params`` (planner parameters,
+name=value, e.g. ``rrt_tries=1``) are set on top of the factors' overrides, so
+``--factors "" --params rrt_tries=1`` compares the defaults with one option changed.
 """
 
 from __future__ import annotations
@@ -19,6 +22,8 @@ import argparse
 import csv
 import statistics
 from collections import defaultdict
+
+import yaml
 
 from apfplan.bench.tune import overrides_for
 from apfplan.planners import plan, prepare, warm_up
@@ -34,8 +39,12 @@ def main() -> None:
         default="k_att=1.6,k_rep=0.5,rho0=0.55,max_turn_rate=1.35,waypoint_spacing=1.2",
         help="factors of the derived defaults, name=value,...",
     )
+    ap.add_argument("--params", default="", help="planner parameters on top, name=value,...")
     args = ap.parse_args()
-    factors = {k: float(v) for k, v in (kv.split("=") for kv in args.factors.split(","))}
+    factors = {k: float(v) for k, v in (kv.split("=") for kv in args.factors.split(",") if kv)}
+    params = {
+        k: yaml.safe_load(v) for k, v in (kv.split("=") for kv in args.params.split(",") if kv)
+    }
     refs: dict[tuple[str, int], float] = {}
     seeds: dict[str, set[int]] = defaultdict(set)
     sets: list[str] = []
@@ -51,12 +60,12 @@ def main() -> None:
     if args.sets:
         sets = args.sets.split(",")
     warm_up()
-    print(f"factors: {factors}")
+    print(f"factors: {factors}; parameters: {params}")
     print(
-        "| set | success (defaults) | success (factors) | length ratio (defaults) "
-        "| length ratio (factors) | time (ms, defaults) | time (ms, factors) "
-        "| min distance (m, defaults) | min distance (m, factors) "
-        "| stuck retries (defaults) | stuck retries (factors) |"
+        "| set | success (defaults) | success (variant) | length ratio (defaults) "
+        "| length ratio (variant) | time (ms, defaults) | time (ms, variant) "
+        "| min distance (m, defaults) | min distance (m, variant) "
+        "| stuck retries (defaults) | stuck retries (variant) |"
     )
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in sets:
@@ -66,7 +75,7 @@ def main() -> None:
         }
         for sc in SETS[name](0):
             prepare(sc.world)
-            tuned = overrides_for(sc, factors)
+            tuned = {**(overrides_for(sc, factors) if factors else {}), **params}
             for seed in sorted(seeds.get(sc.name, ())):
                 for variant, over in (("defaults", {}), ("factors", tuned)):
                     r = plan(sc, "improved", seed=seed, **over)
