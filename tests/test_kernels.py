@@ -109,6 +109,13 @@ def test_segment_shape_lists_are_supersets(obs: list[Obstacle], seed: int) -> No
     step = rng.normal(size=3)
     p = q + rng.uniform(0, skin) * step / np.linalg.norm(step)  # within skin of q
     assert near(p, goal, margin) <= kept
+    # the scan (squared distances, no division) keeps every shape the exact tests'
+    # prefilter keeps
+    ab = p - goal
+    den = max(float(ab @ ab), 1e-300)
+    for m in (margin, margin + skin):
+        exact = {j for j in range(len(geo)) if K._near(*goal, *(p - goal), den, geo, j, m)}
+        assert exact <= near(goal, p, m)
 
 
 @given(

@@ -875,13 +875,20 @@ def _near_grid_into(out, p, geo, radius, fpar, ipar, cstart, citems, mark):
 @_leaf
 def _near_segment_into(out, a, b, geo, margin):
     """Write into ``out`` the shapes whose bounding sphere comes within ``margin`` of
-    segment a -> b (the prefilter of the exact tests, :func:`_near`); returns their
-    count."""
+    segment a -> b; returns their count. A superset of what the prefilter of the exact
+    tests (:func:`_near`) keeps, in index order: the same test in squared distances,
+    with a relative slack far above their rounding, without its division and square
+    root (this scan runs over every shape each time the goal-line list is rebuilt)."""
     ab0, ab1, ab2 = b[0] - a[0], b[1] - a[1], b[2] - a[2]
     den = max(ab0 * ab0 + ab1 * ab1 + ab2 * ab2, 1e-300)
+    inv = 1.0 / den
     n = 0
     for j in range(geo.shape[0]):
-        if _near(a[0], a[1], a[2], ab0, ab1, ab2, den, geo, j, margin):
+        ac0, ac1, ac2 = geo[j, 0] - a[0], geo[j, 1] - a[1], geo[j, 2] - a[2]
+        t = min(max((ac0 * ab0 + ac1 * ab1 + ac2 * ab2) * inv, 0.0), 1.0)
+        e0, e1, e2 = ac0 - t * ab0, ac1 - t * ab1, ac2 - t * ab2
+        reach = geo[j, 7] + margin
+        if e0 * e0 + e1 * e1 + e2 * e2 <= reach * reach * (1.0 + 1e-9) + 1e-300:
             out[n] = j
             n += 1
     return n
