@@ -1015,7 +1015,8 @@ def uav_fly(
     speed, dt, max_turn = prm[P_SPEED], prm[P_DT], prm[P_TURN]
     clearance, qpad = prm[P_CLEAR], prm[P_QPAD]
     wall_reach = prm[P_SCALE]
-    by_approach = prm[P_IMPROVED] > 0.5 and prm[P_APPROACH] > 0.5
+    # read in the improved branch only (kernel_params sets it for improved fields only)
+    by_approach = prm[P_APPROACH] > 0.5
     lo = prm[P_LO : P_LO + 3]
     hi = prm[P_HI : P_HI + 3]
     improved = prm[P_IMPROVED] > 0.5
@@ -1114,7 +1115,7 @@ def uav_fly(
         f0 = f0 + F[i, F_EXTRA]
         f1 = f1 + F[i, F_EXTRA + 1]
         f2 = f2 + F[i, F_EXTRA + 2]
-        h0, h1, h2 = heading[0], heading[1], heading[2]
+        h0, h1, h2 = u0, u1, u2
         if prm[P_HEADING] > 0.5:
             if not goal_in_turn_circle(
                 p, heading, goal, att, dmin, influence, speed, max_turn, lo, hi

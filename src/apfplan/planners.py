@@ -231,13 +231,9 @@ def preplan(
 ) -> RRTResult:
     """The RRT pre-plan (shortcut, cut into waypoints) with the resolved ``params``."""
     if params.rrt_method == "connect":
-        # up to rrt_tries trees from the same generator, one after the other, another one
-        # only while the shortest path so far detours by more than rrt_detour: keep the
-        # shortest (the first of equals)
-        best: RRTResult | None = None
-        best_length = limit = math.inf
-        for k in range(params.rrt_tries):
-            found = rrt_connect(
+
+        def grow() -> RRTResult:
+            return rrt_connect(
                 world,
                 start,
                 goal,
@@ -247,10 +243,17 @@ def preplan(
                 spacing=params.waypoint_spacing,
                 refine=params.rrt_refine,
             )
-            if params.rrt_tries == 1:
-                return found  # no length to compare
-            if k == 0:
-                limit = (1.0 + params.rrt_detour) * math.dist(start, goal)
+
+        if params.rrt_tries == 1:
+            return grow()  # no length to compare
+        # up to rrt_tries trees from the same generator, one after the other, another one
+        # only while the shortest path so far detours by more than rrt_detour: keep the
+        # shortest (the first of equals)
+        limit = (1.0 + params.rrt_detour) * math.dist(start, goal)
+        best: RRTResult | None = None
+        best_length = math.inf
+        for _ in range(params.rrt_tries):
+            found = grow()
             if found.success:
                 length = _polyline_length(found.path)
                 if best is None or not best.success or length < best_length:
