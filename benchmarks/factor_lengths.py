@@ -11,8 +11,10 @@ with the run seeds of that CSV, once with the defaults and once with the factors
 Prints a Markdown table of success, the median length over the reference, the median
 planning time (``plan()``'s clock, warm, serial), the median of the runs' least
 distance to an obstacle (m; the clearance is the floor) and how many runs needed the
-stuck retry with half the influence radius, for both. ``--params`` (planner parameters,
-name=value, e.g. ``rrt_tries=1``) are set on top of the factors' overrides, so
+stuck retry with half the influence radius and how many were flown again with the full
+repulsion after the approach factor's flight crashed (Reading 18), for both.
+``--params`` (planner parameters, name=value, e.g. ``rrt_tries=1``) are set on top of
+the factors' overrides, so
 ``--factors "" --params rrt_tries=1`` compares the defaults with one option changed.
 """
 
@@ -65,12 +67,13 @@ def main() -> None:
         "| set | success (defaults) | success (variant) | length ratio (defaults) "
         "| length ratio (variant) | time (ms, defaults) | time (ms, variant) "
         "| min distance (m, defaults) | min distance (m, variant) "
-        "| stuck retries (defaults) | stuck retries (variant) |"
+        "| stuck retries (defaults) | stuck retries (variant) "
+        "| approach fallbacks (defaults) | approach fallbacks (variant) |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in sets:
         out: dict[str, dict[str, list[float]]] = {
-            v: {"ok": [], "ratio": [], "time": [], "gap": [], "retry": []}
+            v: {"ok": [], "ratio": [], "time": [], "gap": [], "retry": [], "fallback": []}
             for v in ("defaults", "factors")
         }
         for sc in SETS[name](0):
@@ -82,6 +85,9 @@ def main() -> None:
                     out[variant]["ok"].append(float(r.reached))
                     out[variant]["time"].append(r.metrics.planning_time)
                     out[variant]["retry"].append(float(any("stuck" in n for n in r.notes)))
+                    out[variant]["fallback"].append(
+                        float(any("full repulsion" in n for n in r.notes))
+                    )
                     if r.reached:
                         out[variant]["gap"].append(r.metrics.min_clearance)
                     if r.reached and (sc.name, seed) in refs:
@@ -94,8 +100,13 @@ def main() -> None:
             f"| {_median(d['ratio'], 1.0, '.3f')} | {_median(t['ratio'], 1.0, '.3f')} "
             f"| {_median(d['time'], 1e3, '.2f')} | {_median(t['time'], 1e3, '.2f')} "
             f"| {_median(d['gap'], 1.0, '.2f')} | {_median(t['gap'], 1.0, '.2f')} "
-            f"| {sum(d['retry']):.0f}/{len(d['retry'])} | {sum(t['retry']):.0f}/{len(t['retry'])} |"
+            f"| {_count(d['retry'])} | {_count(t['retry'])} "
+            f"| {_count(d['fallback'])} | {_count(t['fallback'])} |"
         )
+
+
+def _count(flags: list[float]) -> str:
+    return f"{sum(flags):.0f}/{len(flags)}"
 
 
 def _median(xs: list[float], scale: float, fmt: str) -> str:
