@@ -233,6 +233,19 @@ def test_a_stuck_run_is_flown_again_with_half_the_influence_radius() -> None:
     check_invariants(again, sc)
 
 
+def test_a_uav_that_misses_its_goal_homes_on_it_instead_of_orbiting() -> None:
+    """Reading 19, the one stuck run of the city scaling family before it: the goal is
+    30 m from two faces; the UAV passed it 0.9 m off and circled it 25 m out (twice
+    the 12.5 m turning radius) in both flights, the proportional turn too weak to meet
+    it. Homing at the full rate, with the margin, reaches it in the first flight."""
+    from apfplan.scenario_sets import SETS
+
+    sc = next(s for s in SETS["city-scaling"](0) if s.name == "city-250-s0")
+    r = plan(sc, "improved", seed=3596990799)
+    assert r.reached and not r.notes
+    check_invariants(r, sc)
+
+
 @pytest.mark.parametrize("seed", range(2))
 def test_fly_both_keeps_the_shorter_of_the_two_flights(seed: int) -> None:
     from apfplan.generators import forest as make_forest

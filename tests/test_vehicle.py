@@ -5,10 +5,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apfplan.vehicle import gradient_step, heading_step
+from apfplan.vehicle import gradient_step, heading_step, homing
 
 vec = st.tuples(*[st.floats(-100, 100)] * 3).map(np.array)
 
@@ -59,10 +60,22 @@ unit3 = st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(
 point3 = st.lists(st.floats(-5, 5), min_size=3, max_size=3)
 
 
-@given(unit3, point3, st.floats(0.2, 5.0), st.floats(0.5, 8.0), st.floats(0.0, 50.0))
+@given(
+    unit3,
+    point3,
+    st.floats(0.2, 5.0),
+    st.floats(0.5, 8.0),
+    st.floats(0.0, 50.0),
+    st.sampled_from([0.0, 0.0, 0.1, 1.0]),
+)
 @settings(max_examples=200, deadline=None)
 def test_goal_in_turn_circle_means_inside_the_full_rate_circle(
-    heading: list[float], goal: list[float], speed: float, turn: float, dmin: float
+    heading: list[float],
+    goal: list[float],
+    speed: float,
+    turn: float,
+    dmin: float,
+    margin: float,
 ) -> None:
     from apfplan import _kernels as K
     from apfplan.vehicle import goal_in_turn_circle
@@ -70,7 +83,7 @@ def test_goal_in_turn_circle_means_inside_the_full_rate_circle(
     h = np.asarray(heading) / np.linalg.norm(heading)
     p, g = np.zeros(3), np.asarray(goal, dtype=np.float64)
     lo, hi = np.full(3, -100.0), np.full(3, 100.0)
-    args = (p, h, g, g, dmin, 1.0, speed, turn, lo, hi)
+    args = (p, h, g, g, dmin, 1.0, speed, turn, lo, hi, margin)
     inside = goal_in_turn_circle(*args)
     assert inside == K.goal_in_turn_circle(*args)  # numpy and compiled twins agree
     if not dmin > 1.0:
@@ -80,8 +93,74 @@ def test_goal_in_turn_circle_means_inside_the_full_rate_circle(
     perp = rel - (rel @ h) * h
     if float(np.linalg.norm(perp)) > 1e-9:
         centre = p + radius * perp / np.linalg.norm(perp)
-        expect = float(np.linalg.norm(g - centre)) < radius and dmin > 1.0
-        if abs(float(np.linalg.norm(g - centre)) - radius) > 1e-9:
-            assert inside == expect
+        gap = float(np.linalg.norm(g - centre)) - (radius + margin)
+        if abs(gap) > 1e-9:
+            assert inside == (gap < 0.0 and dmin > 1.0)
     # aiming elsewhere (following a waypoint) never triggers it
-    assert not goal_in_turn_circle(p, h, g, g + 1.0, dmin, 1.0, speed, turn, lo, hi)
+    assert not goal_in_turn_circle(p, h, g, g + 1.0, dmin, 1.0, speed, turn, lo, hi, margin)
+
+
+@given(vec, vec, st.floats(0.1, 10), st.floats(0.01, 0.5), st.floats(0.1, 10))
+def test_full_rate_turns_by_the_limit_or_onto_the_force(
+    h: np.ndarray, f: np.ndarray, v: float, dt: float, rate: float
+) -> None:
+    """Reading 19: with ``full_rate`` the heading turns by exactly min(rate dt, the angle
+    to the force), whatever the force's size."""
+    u = unit(h)
+    fn = float(np.linalg.norm(f))
+    if fn < 1e-3:
+        return
+    a_f = math.acos(max(-1.0, min(1.0, float(u @ f) / fn)))
+    if a_f < 1e-4 or a_f > math.pi - 1e-4:
+        return  # aligned or opposed: the deterministic cases of the test above
+    p1, u1 = heading_step(np.zeros(3), u, f, v, dt, rate, True)
+    assert math.isclose(np.linalg.norm(u1), 1.0, abs_tol=1e-12)
+    assert math.isclose(np.linalg.norm(p1), v * dt, rel_tol=1e-12)
+    angle = math.acos(max(-1.0, min(1.0, float(u @ u1))))
+    assert math.isclose(angle, min(rate * dt, a_f), abs_tol=1e-6)
+    # the turn stays in the plane of the heading and the force
+    assert abs(float(np.cross(u, f) @ u1)) <= 1e-9 * fn
+
+
+def _first_capture(r0: float, homing_on: bool) -> int | None:
+    """Fly the planners' terminal law in a spring attraction k (g - p): straight while
+    the goal is in the turning circle (Reading 15, with Reading 19's margin of a step
+    while flying out), else the heading turn (at the full rate when homing). The start
+    is ``r0`` (m) from the goal, heading normal to it. Returns the first step whose
+    segment passes within the default goal tolerance (0.2 m), or None in 2,000."""
+    from apfplan.vehicle import goal_in_turn_circle
+
+    v, k, dt, rate = 2.0, 5.0, 0.05, 4.0  # the defaults' vehicle for L = 1 m
+    goal, lo, hi = np.zeros(3), np.full(3, -50.0), np.full(3, 50.0)
+    p, u = np.array([r0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    out = False
+    for step in range(2000):
+        q = p
+        margin = v * dt if out and homing_on else 0.0
+        out = goal_in_turn_circle(p, u, goal, goal, np.inf, 1.0, v, rate, lo, hi, margin)
+        if out:
+            p = p + v * dt * u
+        else:
+            p, u = heading_step(p, u, k * (goal - p), v, dt, rate, homing_on)
+        s = p - q
+        t = min(max(float((goal - q) @ s) / float(s @ s), 0.0), 1.0)
+        if float(np.linalg.norm(q + t * s - goal)) <= 0.2:
+            return step
+    return None
+
+
+@pytest.mark.parametrize("r0", [0.3, 0.5, 0.7, 0.89, 1.0])
+def test_proportional_turn_orbits_the_goal_and_homing_meets_it(r0: float) -> None:
+    """Reading 19: with the proportional turn |F_perp| / v (and Reading 15 alone) a UAV
+    passing its goal within two turning radii (1 m here) orbits it for good; homing at
+    the full rate with the margin meets it within 2 s of flight."""
+    assert _first_capture(r0, homing_on=False) is None
+    hit = _first_capture(r0, homing_on=True)
+    assert hit is not None and hit < 40
+
+
+def test_homing_needs_the_goal_as_attractor_and_free_space() -> None:
+    g = np.array([1.0, 2.0, 3.0])
+    assert homing(g.copy(), g, math.inf, 0.5)
+    assert not homing(g + 1e-9, g, math.inf, 0.5)
+    assert not homing(g.copy(), g, 0.5, 0.5)  # an obstacle at the influence radius

@@ -540,7 +540,7 @@ def _perpendicular(u0, u1, u2):
 
 
 @njit(cache=True, inline="always")
-def _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn):
+def _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn, full_rate):
     # scalar arithmetic, no arrays: the same operations, element by element, as
     # vehicle.heading_step; returns the new unit heading
     along = f0 * h0 + f1 * h1 + f2 * h2
@@ -556,7 +556,7 @@ def _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn):
     else:
         e0, e1, e2 = p0 / n_perp, p1 / n_perp, p2 / n_perp
         target = math.atan2(n_perp, along)
-        rate = max_turn if along < 0.0 else min(n_perp / speed, max_turn)
+        rate = max_turn if along < 0.0 or full_rate else min(n_perp / speed, max_turn)
     theta = min(rate * dt, target)
     c, s = math.cos(theta), math.sin(theta)
     u0, u1, u2 = c * h0 + s * e0, c * h1 + s * e1, c * h2 + s * e2
@@ -800,23 +800,28 @@ N_PARAMS = 27
 F_P, F_H, F_ATT, F_PN, F_HN, F_GOAL, F_EXTRA, F_CACHE = 0, 3, 6, 9, 12, 15, 18, 21
 F_HIST = F_CACHE + 8
 # Per-UAV int state ``Z`` (n, N_Z): following the waypoints (0/1), waypoint index, step
-# of the last attractor switch, escapes so far, lengths of the two shape lists
+# of the last attractor switch, escapes so far, lengths of the two shape lists, flying
+# straight out of the turning circle (0/1, Reading 19)
 Z_FOLLOW, Z_WP, Z_LAST, Z_ESC, Z_NC = 0, 1, 2, 3, 4
-N_Z = 6
+Z_OUT = 6
+N_Z = 7
 
 # status codes (-1: still flying)
 FLYING, REACHED, STUCK, COLLIDED, OUT_OF_BOUNDS, TIMEOUT, NO_PREPLAN = -1, 0, 1, 2, 3, 4, 5
 
 
 @njit(cache=True, inline="always")
-def goal_in_turn_circle(p, heading, goal, attractor, dmin, influence, speed, max_turn, lo, hi):
+def goal_in_turn_circle(
+    p, heading, goal, attractor, dmin, influence, speed, max_turn, lo, hi, margin
+):
     """True when a constant-speed UAV aiming at its goal should fly straight this step.
 
-    The goal lies inside the turning circle on its own side (radius ``v / max_turn``):
-    turning towards it at full rate only orbits it. Flying straight takes it out of the
-    circle, after which the turn towards it meets it. Applies only with the goal as the
-    attractor, no obstacle within the influence radius, and two turning radii of
-    straight flight left inside the bounds (each at least ``influence`` from a face).
+    The goal lies inside the turning circle on its own side (radius ``v / max_turn``),
+    or within ``margin`` (m) outside it: turning towards it at full rate only orbits it.
+    Flying straight takes it out of the circle, after which the turn towards it meets
+    it. Applies only with the goal as the attractor, no obstacle within the influence
+    radius, and two turning radii of straight flight left inside the bounds (each at
+    least ``influence`` from a face).
     """
     if _dist(attractor, goal) > 0.0 or not dmin > influence:
         return False
@@ -825,7 +830,8 @@ def goal_in_turn_circle(p, heading, goal, attractor, dmin, influence, speed, max
     along = g0 * heading[0] + g1 * heading[1] + g2 * heading[2]
     gg = g0 * g0 + g1 * g1 + g2 * g2
     perp = math.sqrt(max(gg - along * along, 0.0))
-    if not gg < 2.0 * radius * perp:
+    # |goal - centre| < radius + margin, the centre a radius off the heading, goal side
+    if not gg < 2.0 * radius * perp + (2.0 * radius + margin) * margin:
         return False
     for a in range(3):
         x = p[a] + 2.0 * radius * heading[a]
@@ -1117,10 +1123,18 @@ def uav_fly(
         f2 = f2 + F[i, F_EXTRA + 2]
         h0, h1, h2 = u0, u1, u2
         if prm[P_HEADING] > 0.5:
-            if not goal_in_turn_circle(
-                p, heading, goal, att, dmin, influence, speed, max_turn, lo, hi
+            # Reading 19: once flying out of the turning circle, out until the goal is a
+            # step outside it, so the turn that follows meets the goal
+            margin = step_len if Z[i, Z_OUT] != 0 else 0.0
+            if goal_in_turn_circle(
+                p, heading, goal, att, dmin, influence, speed, max_turn, lo, hi, margin
             ):
-                h0, h1, h2 = _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn)
+                Z[i, Z_OUT] = 1
+            else:
+                Z[i, Z_OUT] = 0
+                # and homing on the goal in free space turns at the full rate
+                homing = _dist(att, goal) == 0.0 and dmin > influence
+                h0, h1, h2 = _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn, homing)
         else:
             fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
             if fn > 1e-12:

@@ -44,7 +44,7 @@ from apfplan.result import PlanResult, RRTResult, Status
 from apfplan.rrt import edge_grid, path_length, rrt, rrt_connect
 from apfplan.rrt import prepare as prepare_preplan
 from apfplan.scenario import Scenario
-from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step
+from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step, homing
 from apfplan.world import World
 
 
@@ -468,6 +468,7 @@ def rollout_numpy(
     att_dist[0] = float(np.linalg.norm(attractor - p))
     last_switch = 0
     escapes = 0
+    flying_out = False
     max_escapes = len(waypoints) + 3
     status = Status.TIMEOUT
     first_velocity: FloatArray | None = None
@@ -494,12 +495,16 @@ def rollout_numpy(
             )
         if use_heading:
             dmin = float(np.min(d)) if len(d) else math.inf
-            if goal_in_turn_circle(
-                p, heading, goal, attractor, dmin, influence, v, max_turn, lo, hi
-            ):
+            # Reading 19: out of the turning circle until the goal is a step outside it
+            margin = step_len if flying_out else 0.0
+            flying_out = goal_in_turn_circle(
+                p, heading, goal, attractor, dmin, influence, v, max_turn, lo, hi, margin
+            )
+            if flying_out:
                 p_new = p + (v * dt) * heading
             else:
-                p_new, heading = heading_step(p, heading, force, v, dt, max_turn)
+                full = homing(attractor, goal, dmin, influence)  # Reading 19
+                p_new, heading = heading_step(p, heading, force, v, dt, max_turn, full)
         else:
             p_new, heading = gradient_step(p, heading, force, v, dt)
         if first_velocity is None:

@@ -57,6 +57,7 @@ def heading_step(
     speed: float,
     dt: float,
     max_turn_rate: float,
+    full_rate: bool = False,
 ) -> tuple[FloatArray, FloatArray]:
     """One ``heading`` step: turn by the force's normal component, then fly ``speed * dt``.
 
@@ -64,7 +65,9 @@ def heading_step(
     capped at ``max_turn_rate`` (rad/s) and never past the force direction. A force
     with a backward component cannot be absorbed at constant speed, so it turns at the
     full rate; an exactly opposed force turns towards :func:`perpendicular`, so the
-    collinear trap gives a deterministic turn, never NaN.
+    collinear trap gives a deterministic turn, never NaN. ``full_rate``: turn at
+    ``max_turn_rate`` (still never past the force direction) whatever the force's size
+    (homing on the goal, :func:`homing`).
 
     >>> p, u = heading_step(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]),
     ...                     1.0, 0.1, math.pi)
@@ -84,7 +87,7 @@ def heading_step(
     else:
         e_perp = f_perp / n_perp
         target = math.atan2(n_perp, along)
-        rate = max_turn_rate if along < 0.0 else min(n_perp / speed, max_turn_rate)
+        rate = max_turn_rate if along < 0.0 or full_rate else min(n_perp / speed, max_turn_rate)
     theta = min(rate * dt, target)
     u = _unit(math.cos(theta) * heading + math.sin(theta) * e_perp)
     return p + (speed * dt) * u, u
@@ -101,13 +104,16 @@ def goal_in_turn_circle(
     max_turn_rate: float,
     lo: FloatArray,
     hi: FloatArray,
+    margin: float = 0.0,
 ) -> bool:
     """True when a constant-speed UAV aiming at its goal should fly straight this step.
 
     The goal lies inside the turning circle on its own side (radius ``speed /
-    max_turn_rate``, m): turning towards it at full rate only orbits it (a
-    constant-speed vehicle cannot reach a point inside its turning circle). Flying
-    straight takes it out of the circle, after which the turn towards it meets it.
+    max_turn_rate``, m), or within ``margin`` (m) outside it: turning towards it at
+    full rate only orbits it (a constant-speed vehicle cannot reach a point inside its
+    turning circle). Flying straight takes it out of the circle, after which the turn
+    towards it meets it; the planners pass one step's length as ``margin`` while the
+    UAV flies out, so that turn starts clear of the circle (docs/model.md, Reading 19).
     Applies only with the goal as the attractor, no obstacle within ``influence`` (m)
     and two turning radii of straight flight left inside the bounds ``lo``/``hi``, each
     at least ``influence`` from a face. The numpy twin of ``_kernels.goal_in_turn_circle``.
@@ -129,7 +135,25 @@ def goal_in_turn_circle(
     along = float(g @ heading)
     gg = float(g @ g)
     perp = math.sqrt(max(gg - along * along, 0.0))
-    if not gg < 2.0 * radius * perp:
+    # |goal - centre| < radius + margin, the centre a radius off the heading, goal side
+    if not gg < 2.0 * radius * perp + (2.0 * radius + margin) * margin:
         return False
     ahead = p + 2.0 * radius * heading
     return bool(np.all(ahead >= lo + influence) and np.all(ahead <= hi - influence))
+
+
+def homing(attractor: FloatArray, goal: FloatArray, dmin: float, influence: float) -> bool:
+    """True when the heading kinematics home on the goal: the goal is the attractor and
+    no obstacle lies within ``influence`` (m; ``dmin``, m, the nearest one's distance).
+
+    Homing turns at the full rate (:func:`heading_step`'s ``full_rate``): the
+    proportional rate ``|F_perp| / v`` of a spring attraction ``k r`` balances the
+    centripetal ``v^2 / r`` on a circle of radius ``v / sqrt(k)`` around the goal, an
+    orbit outside the turning circle that the UAV never leaves (docs/model.md, Reading
+    19). The numpy twin of the kernels' test.
+
+    >>> g = np.array([1.0, 2.0, 3.0])
+    >>> homing(g.copy(), g, np.inf, 0.5), homing(g + 1.0, g, np.inf, 0.5), homing(g, g, 0.2, 0.5)
+    (True, False, False)
+    """
+    return float(np.linalg.norm(attractor - goal)) == 0.0 and dmin > influence
