@@ -8,7 +8,7 @@ from conftest import obstacles
 from hypothesis import given
 from hypothesis import strategies as st
 
-from apfplan import backend
+from apfplan import Status, backend
 from apfplan.geometry import Obstacle, pack
 from apfplan.planners import PLANNERS, plan, rollout
 from apfplan.schema import load_scenario
@@ -51,6 +51,35 @@ def test_compiled_rollout_matches_numpy(name: str, planner: str, approach: bool 
     s1, p1, v1 = rollout(*args, compiled=True)
     s2, p2, v2 = rollout(*args, compiled=False)
     assert s1 == s2
+    assert p1.shape == p2.shape
+    assert np.allclose(p1, p2, atol=1e-9) and np.allclose(v1, v2, atol=1e-9)
+
+
+@pytest.mark.parametrize("homing", [True, False])
+def test_compiled_rollout_matches_numpy_around_a_missed_goal(homing: bool) -> None:
+    """Reading 19's turn and margin in both twins, on the city run whose UAV misses its
+    goal (``tests/test_planners.py``): with ``goal_homing`` it homes on it, without it
+    it orbits until the shock test stops it."""
+    from apfplan.scenario_sets import SETS
+
+    sc = next(s for s in SETS["city-scaling"](0) if s.name == "city-250-s0")
+    ref = plan(sc, "improved", seed=3596990799, goal_homing=homing, stuck_retries=0)
+    assert ref.status is (Status.REACHED if homing else Status.STUCK)
+    args = (
+        sc.world,
+        sc.start_array,
+        sc.goal_array,
+        ref.waypoints,
+        ref.params,
+        PLANNERS["improved"],
+    )
+    s1, p1, v1 = rollout(*args, compiled=True)
+    s2, p2, v2 = rollout(*args, compiled=False)
+    assert s1 == s2 == ref.status
+    if not homing:
+        # an orbit of some 1,800 steps: the twins' rounding (1e-9 m by step 770) grows
+        # along it, so the shock test stops them some steps apart; compare the start
+        p1, p2, v1, v2 = p1[:700], p2[:700], v1[:700], v2[:700]
     assert p1.shape == p2.shape
     assert np.allclose(p1, p2, atol=1e-9) and np.allclose(v1, v2, atol=1e-9)
 

@@ -244,6 +244,9 @@ def test_a_uav_that_misses_its_goal_homes_on_it_instead_of_orbiting() -> None:
     r = plan(sc, "improved", seed=3596990799)
     assert r.reached and not r.notes
     check_invariants(r, sc)
+    # the switch restores the proportional turn: stuck, and stuck again in the retry
+    old = plan(sc, "improved", seed=3596990799, goal_homing=False)
+    assert old.status is Status.STUCK and old.notes
 
 
 @pytest.mark.parametrize("seed", range(2))

@@ -791,7 +791,9 @@ P_LO, P_HI, P_CLEAR, P_QPAD = 17, 20, 23, 24
 P_SCALE = 25
 #: 1: the improved repulsion of static shapes scaled by the approach factor (Reading 18)
 P_APPROACH = 26
-N_PARAMS = 27
+#: 1: homing on the goal at the full rate, with the turning circle's margin (Reading 19)
+P_HOMING = 27
+N_PARAMS = 28
 
 # Per-UAV float state ``F`` (n, F_HIST + window + 1): position, heading, attractor, the
 # step's end point and new heading (written by the step), goal, an extra force (other
@@ -1026,6 +1028,7 @@ def uav_fly(
     lo = prm[P_LO : P_LO + 3]
     hi = prm[P_HI : P_HI + 3]
     improved = prm[P_IMPROVED] > 0.5
+    homing_on = prm[P_HOMING] > 0.5
     guided = prm[P_GUIDED] > 0.5
     window = int(prm[P_WINDOW])
     step_len = speed * dt
@@ -1125,7 +1128,7 @@ def uav_fly(
         if prm[P_HEADING] > 0.5:
             # Reading 19: once flying out of the turning circle, out until the goal is a
             # step outside it, so the turn that follows meets the goal
-            margin = step_len if Z[i, Z_OUT] != 0 else 0.0
+            margin = step_len if homing_on and Z[i, Z_OUT] != 0 else 0.0
             if goal_in_turn_circle(
                 p, heading, goal, att, dmin, influence, speed, max_turn, lo, hi, margin
             ):
@@ -1133,7 +1136,7 @@ def uav_fly(
             else:
                 Z[i, Z_OUT] = 0
                 # and homing on the goal in free space turns at the full rate
-                homing = _dist(att, goal) == 0.0 and dmin > influence
+                homing = homing_on and _dist(att, goal) == 0.0 and dmin > influence
                 h0, h1, h2 = _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn, homing)
         else:
             fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)

@@ -66,6 +66,11 @@ class PlannerParams:
         rho0; :func:`apfplan.fields.approach_factor`). A flight that collides or leaves
         the bounds with it is flown again without it. None: on for one UAV, off for
         fleets (docs/model.md, Reading 18).
+    goal_homing : heading kinematics: with the goal as the attractor and no obstacle
+        within the influence radius, turn at the full rate (not the proportional
+        ``|F_perp| / v``), and fly out of the turning circle until the goal is a step
+        outside it (docs/model.md, Reading 19). False: the proportional turn everywhere,
+        which can orbit a goal it passed within two turning radii.
     force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
     goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
@@ -105,6 +110,7 @@ class PlannerParams:
     follow_waypoints: bool | None = None
     fly_both: bool = False
     approach_repulsion: bool | None = None
+    goal_homing: bool = True
     force_floor: float = 0.05
     goal_shield: float | None = None
     rrt_method: RRTMethod = "connect"
@@ -123,7 +129,7 @@ class PlannerParams:
             value = getattr(self, f.name)
             if value is None:
                 continue
-            if f.name in ("follow_waypoints", "fly_both", "approach_repulsion"):
+            if f.name in ("follow_waypoints", "fly_both", "approach_repulsion", "goal_homing"):
                 if not isinstance(value, bool):
                     raise ParameterError(f.name, "must be true or false")
                 continue

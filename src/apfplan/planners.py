@@ -407,6 +407,7 @@ def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> Fl
         1e-5 * (1.0 + world.scene_size),  # P_QPAD
         _f(params.scale),  # P_SCALE
         float(approach_active(params, strategy)),  # P_APPROACH
+        float(params.goal_homing),  # P_HOMING
     ]  # fmt: skip
     assert len(values) == K.N_PARAMS
     return np.array(values, dtype=np.float64)
@@ -496,14 +497,14 @@ def rollout_numpy(
         if use_heading:
             dmin = float(np.min(d)) if len(d) else math.inf
             # Reading 19: out of the turning circle until the goal is a step outside it
-            margin = step_len if flying_out else 0.0
+            margin = step_len if flying_out and params.goal_homing else 0.0
             flying_out = goal_in_turn_circle(
                 p, heading, goal, attractor, dmin, influence, v, max_turn, lo, hi, margin
             )
             if flying_out:
                 p_new = p + (v * dt) * heading
             else:
-                full = homing(attractor, goal, dmin, influence)  # Reading 19
+                full = params.goal_homing and homing(attractor, goal, dmin, influence)
                 p_new, heading = heading_step(p, heading, force, v, dt, max_turn, full)
         else:
             p_new, heading = gradient_step(p, heading, force, v, dt)
