@@ -289,3 +289,43 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_with_the_full_r
     # the traditional fields never use the factor, so nothing falls back there
     assert not P.plan(sc, "guided", seed=0).notes
     check_invariants(fell_back, sc)
+
+
+def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
+    """After ``warm_up`` no exact query of a map, small or above the k-d tree's
+    threshold, compiles anything: the benchmark's OMPL checkers call them inside OMPL's
+    clock (a first call after a fresh install took 0.8 s). In a fresh interpreter, so
+    this session's earlier compilations do not count."""
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent(
+        """
+        import numpy as np
+        from numba.core.registry import CPUDispatcher
+        from apfplan import _kernels, _rrt_kernels
+        from apfplan.generators import forest
+        from apfplan.planners import warm_up
+
+        def compiled():
+            mods = (_kernels, _rrt_kernels)
+            return sum(len(f.signatures) for m in mods for f in vars(m).values()
+                       if isinstance(f, CPUDispatcher))
+
+        warm_up()
+        before = compiled()
+        for n in (300, 2100):
+            w = forest(n, 0, radius_range=(0.05, 0.1)).world
+            ends = np.array([[1.0, 1.0, 1.0], [19.0, 19.0, 19.0]])
+            w.signed_distance(ends)
+            w.segment_distances(ends[:1], ends[1:])
+            w.segments_free(ends[:1], ends[1:])
+            w.path_free(ends)
+        print(compiled() - before)
+        """
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=True, timeout=600
+    )
+    assert out.stdout.strip().splitlines()[-1] == "0", out.stdout + out.stderr

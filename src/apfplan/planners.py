@@ -319,6 +319,20 @@ def warm_up() -> None:
         comms=Comms(rate_hz=10, latency_s=0.1, loss=0.1),
     )  # fmt: skip
     simulate(fleet, seed=0, duration=0.5)
+    # and the world's own exact queries, which the benchmark's OMPL checkers call
+    # (signed distance, segment distances), below and above the k-d tree's threshold:
+    # a first call compiles them, on a fresh machine a second or more inside OMPL's clock
+    from apfplan.world import World
+
+    ends = np.array([[0.2, 0.2, 0.2], [3.8, 3.8, 3.8]])
+    lattice = np.linspace(0.3, 3.7, 13)  # 13^3 = 2197 spheres: a k-d tree on numba
+    crowd = tuple(Sphere((x, y, z), 0.02) for x in lattice for y in lattice for z in lattice)
+    for world in (World(tiny.bounds, obstacles, 0.05), World(tiny.bounds, crowd, 0.05)):
+        world.signed_distance(ends)
+        world.points_free(ends)
+        world.segment_distances(ends[:1], ends[1:])
+        world.segments_free(ends[:1], ends[1:])
+        world.path_free(ends)
 
 
 def _f(x: float | int | None) -> float:
