@@ -1,4 +1,4 @@
-"""The measurements behind docs/model.md's Readings 13-18 and the parameter table.
+"""The measurements behind docs/model.md's Readings 13-19 and the parameter table.
 
 Usage: ``python benchmarks/readings.py [--seeds N] [--fleets] [--only TEXT]``
 
@@ -7,7 +7,8 @@ without, on the first three scenarios of each benchmark set (root seed 0) with s
 0..N-1, and the script prints, per set, the certified success, the median path length
 over the straight start-goal distance (certified runs) and the median planning time.
 ``--fleets`` adds arrivals and minimum separation of ``swarm-demo`` and ``swarm-large``
-(10 seeds, 60 s) with and without ``follow_waypoints``. ``--factors FILE`` (a
+(10 seeds, 60 s) with the defaults and with ``follow_waypoints``, ``rho0 = L / 2`` or
+``goal_homing: false``. ``--factors FILE`` (a
 ``factors.yaml`` written by ``apfplan tune``) scores those factors against the
 defaults on sets the tuning did not see, with the tuner's own objective.
 """
@@ -43,6 +44,7 @@ VARIANTS: tuple[tuple[str, dict[str, Any], dict[str, Any]], ...] = (
     ("improved rho0 = L / 2 (Reading 17)", {"rho0_of_scale": 1.0}, {}),
     ("approach_repulsion (Reading 18)", {"approach_repulsion": False}, {}),
     ("stuck_retries (Reading 16)", {"stuck_retries": 0}, {}),
+    ("goal_homing (Reading 19)", {"goal_homing": False}, {}),
     ("rrt_tries", {}, {"rrt_tries": 4}),
     ("fly_both", {}, {"fly_both": True}),
 )
@@ -100,6 +102,7 @@ def fleets() -> None:
         ("default", {}),
         ("follow_waypoints", {"follow_waypoints": True}),
         ("rho0 = L / 2", {"rho0_of_scale": 0.5}),
+        ("goal_homing: false", {"goal_homing": False}),
     )
     for name in ("swarm-demo", "swarm-large"):
         sc = load_scenario(name)
