@@ -147,10 +147,10 @@ def homing(attractor: FloatArray, goal: FloatArray, dmin: float, influence: floa
     no obstacle lies within ``influence`` (m; ``dmin``, m, the nearest one's distance).
 
     Homing turns at the full rate (:func:`heading_step`'s ``full_rate``): the
-    proportional rate ``|F_perp| / v`` of a spring attraction ``k r`` balances the
-    centripetal ``v^2 / r`` on a circle of radius ``v / sqrt(k)`` around the goal, an
-    orbit outside the turning circle that the UAV never leaves (docs/model.md, Reading
-    19). The numpy twin of the kernels' test.
+    proportional rate ``|F_perp| / v`` of a spring attraction ``k r`` only balances the
+    centripetal ``v^2 / r`` at ``r = v / sqrt(k)``, so a UAV that passes its goal
+    closer than that cannot turn onto it and circles it (docs/model.md, Reading 19).
+    The numpy twin of the kernels' test.
 
     >>> g = np.array([1.0, 2.0, 3.0])
     >>> homing(g.copy(), g, np.inf, 0.5), homing(g + 1.0, g, np.inf, 0.5), homing(g, g, 0.2, 0.5)
