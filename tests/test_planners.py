@@ -292,10 +292,11 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_with_the_full_r
 
 
 def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
-    """After ``warm_up`` no exact query of a map, small or above the k-d tree's
-    threshold, compiles anything: the benchmark's OMPL checkers call them inside OMPL's
-    clock (a first call after a fresh install took 0.8 s). In a fresh interpreter, so
-    this session's earlier compilations do not count."""
+    """After ``warm_up`` no plan (with the paper's single-tree RRT too) and no exact
+    query of a map, small or above the k-d tree's threshold, compiles anything: plans
+    and the benchmark's OMPL checkers call them inside a clock (a first query after a
+    fresh install took 0.8 s, a first single-tree plan 29 ms). In a fresh interpreter,
+    so this session's earlier compilations do not count."""
     import subprocess
     import sys
     import textwrap
@@ -315,6 +316,11 @@ def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
 
         warm_up()
         before = compiled()
+        from apfplan.schema import load_scenario
+        from apfplan.planners import plan
+        paper = load_scenario("paper")
+        for options in ({}, {"rrt_method": "rrt"}, {"fly_both": True}):
+            plan(paper, "improved", seed=0, **options)
         for n in (300, 2100):
             w = forest(n, 0, radius_range=(0.05, 0.1)).world
             ends = np.array([[1.0, 1.0, 1.0], [19.0, 19.0, 19.0]])

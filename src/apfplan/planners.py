@@ -308,6 +308,7 @@ def warm_up() -> None:
     )
     for name in PLANNERS:
         plan(tiny, name, seed=0)
+    plan(tiny, "improved", seed=0, rrt_method="rrt")  # the paper's single tree
     from apfplan.fleet import Comms, MovingObstacleSpec, Separation, UAVSpec
     from apfplan.swarm import simulate
 
