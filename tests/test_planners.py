@@ -321,6 +321,11 @@ def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
         paper = load_scenario("paper")
         for options in ({}, {"rrt_method": "rrt"}, {"fly_both": True}):
             plan(paper, "improved", seed=0, **options)
+        import dataclasses
+        from apfplan import simulate
+        # a free straight line (no tree), and fleets
+        plan(dataclasses.replace(paper, start=(1.0, 9.0, 1.0), goal=(9.0, 9.0, 1.0)), "improved")
+        simulate(load_scenario("crossing"), seed=0, duration=1.0)
         for n in (300, 2100):
             w = forest(n, 0, radius_range=(0.05, 0.1)).world
             ends = np.array([[1.0, 1.0, 1.0], [19.0, 19.0, 19.0]])

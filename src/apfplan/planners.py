@@ -309,6 +309,8 @@ def warm_up() -> None:
     for name in PLANNERS:
         plan(tiny, name, seed=0)
     plan(tiny, "improved", seed=0, rrt_method="rrt")  # the paper's single tree
+    # a free straight line: the pre-plan without a tree
+    plan(dataclasses.replace(tiny, start=(0.5, 3.5, 0.5), goal=(3.5, 3.5, 0.5)), "improved")
     from apfplan.fleet import Comms, MovingObstacleSpec, Separation, UAVSpec
     from apfplan.swarm import simulate
 
