@@ -30,6 +30,11 @@ from apfplan.scenario_sets import SETS
 DEFAULT_SETS = "paper,forest-150,urban,trap,voxel,bug-trap,floors,window,forest-1000,city"
 
 
+def med(xs: list[float]) -> str:
+    """The median to three decimals, or "-" without values."""
+    return f"{statistics.median(xs):.3f}" if xs else "-"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--sets", default=DEFAULT_SETS, help="comma-separated sets")
@@ -77,10 +82,6 @@ def main() -> None:
                     pre.append(path_length(r.rrt.path) / ref_length)
                 if r.reached:
                     own.append(r.metrics.length / ref_length)
-
-        def med(xs: list[float]) -> str:
-            return f"{statistics.median(xs):.3f}" if xs else "-"
-
         print(
             f"| {name} | {med(flown_ref)} | {med(pre)} | {med(own)} | {reached}/{len(scenarios)} |"
         )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 from conftest import obstacles
@@ -39,6 +41,13 @@ def test_point_and_segment_kernels_agree(obs: list[Obstacle], seed: int) -> None
     assert set(NB.near_point(p, shapes, brad, 0.5)) == set(NP.near_point(p, shapes, brad, 0.5))
 
 
+def _both_twins(sc: Any, ref: Any) -> tuple[Any, Any]:
+    """The compiled and the numpy roll-out of ``ref``'s waypoints and parameters."""
+    args = (sc.world, sc.start_array, sc.goal_array, ref.waypoints, ref.params)
+    strategy = PLANNERS[ref.planner]
+    return rollout(*args, strategy, compiled=True), rollout(*args, strategy, compiled=False)
+
+
 @pytest.mark.parametrize("name", ["paper", "forest-60"])
 @pytest.mark.parametrize(
     ("planner", "approach"),
@@ -47,9 +56,7 @@ def test_point_and_segment_kernels_agree(obs: list[Obstacle], seed: int) -> None
 def test_compiled_rollout_matches_numpy(name: str, planner: str, approach: bool | None) -> None:
     sc = load_scenario(name)
     ref = plan(sc, planner, seed=1, approach_repulsion=approach)
-    args = (sc.world, sc.start_array, sc.goal_array, ref.waypoints, ref.params, PLANNERS[planner])
-    s1, p1, v1 = rollout(*args, compiled=True)
-    s2, p2, v2 = rollout(*args, compiled=False)
+    (s1, p1, v1), (s2, p2, v2) = _both_twins(sc, ref)
     assert s1 == s2
     assert p1.shape == p2.shape
     assert np.allclose(p1, p2, atol=1e-9) and np.allclose(v1, v2, atol=1e-9)
@@ -65,16 +72,7 @@ def test_compiled_rollout_matches_numpy_around_a_missed_goal(homing: bool) -> No
     sc = next(s for s in SETS["city-scaling"](0) if s.name == "city-250-s0")
     ref = plan(sc, "improved", seed=3596990799, goal_homing=homing, stuck_retries=0)
     assert ref.status is (Status.REACHED if homing else Status.STUCK)
-    args = (
-        sc.world,
-        sc.start_array,
-        sc.goal_array,
-        ref.waypoints,
-        ref.params,
-        PLANNERS["improved"],
-    )
-    s1, p1, v1 = rollout(*args, compiled=True)
-    s2, p2, v2 = rollout(*args, compiled=False)
+    (s1, p1, v1), (s2, p2, v2) = _both_twins(sc, ref)
     assert s1 == s2 == ref.status
     if not homing:
         # an orbit of some 1,800 steps: the twins' rounding (1e-9 m by step 770) grows

@@ -256,7 +256,7 @@ def preplan(
             found = grow()
             if found.success:
                 length = _polyline_length(found.path)
-                if best is None or not best.success or length < best_length:
+                if length < best_length:  # inf until a tree succeeds
                     best, best_length = found, length
                 if best_length <= limit:
                     break
@@ -331,10 +331,8 @@ def warm_up() -> None:
     lattice = np.linspace(0.3, 3.7, 13)  # 13^3 = 2197 spheres: a k-d tree on numba
     crowd = tuple(Sphere((x, y, z), 0.02) for x in lattice for y in lattice for z in lattice)
     for world in (World(tiny.bounds, obstacles, 0.05), World(tiny.bounds, crowd, 0.05)):
-        world.signed_distance(ends)
-        world.points_free(ends)
-        world.segment_distances(ends[:1], ends[1:])
-        world.segments_free(ends[:1], ends[1:])
+        world.points_free(ends)  # signed_distance
+        world.segments_free(ends[:1], ends[1:])  # segment_distances
         world.path_free(ends)
 
 
