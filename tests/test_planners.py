@@ -235,9 +235,9 @@ def test_a_stuck_run_is_flown_again_with_half_the_influence_radius() -> None:
 
 def test_a_uav_that_misses_its_goal_homes_on_it_instead_of_orbiting() -> None:
     """Reading 19, the one stuck run of the city scaling family before it: the goal is
-    30 m from two faces; the UAV passed it 0.9 m off and circled it 25 m out (twice
-    the 12.5 m turning radius) in both flights, the proportional turn too weak to meet
-    it. Homing at the full rate, with the margin, reaches it in the first flight."""
+    30 m from two faces; the UAV passed it and circled it in both flights, the
+    proportional turn too weak to meet it. Homing at the full rate, with the margin,
+    reaches it in the first flight."""
     from apfplan.scenario_sets import SETS
 
     sc = next(s for s in SETS["city-scaling"](0) if s.name == "city-250-s0")
@@ -294,8 +294,7 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_with_the_full_r
 def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
     """After ``warm_up`` no plan (with the paper's single-tree RRT too) and no exact
     query of a map, small or above the k-d tree's threshold, compiles anything: plans
-    and the benchmark's OMPL checkers call them inside a clock (a first query after a
-    fresh install took 0.8 s, a first single-tree plan 29 ms). In a fresh interpreter,
+    and the benchmark's OMPL checkers call them inside a clock. In a fresh interpreter,
     so this session's earlier compilations do not count."""
     import subprocess
     import sys
