@@ -151,27 +151,29 @@ def test_guided_keeps_the_papers_waypoint_use() -> None:
 
 
 def test_rrt_tries_keeps_the_shortest_pre_plan() -> None:
+    from apfplan.rrt import path_length, taut_length
     from apfplan.scenario_sets import urban
 
     sc = urban(1)
     one = plan(sc, "improved", seed=0, rrt_tries=1)
     four = plan(sc, "improved", seed=0, rrt_tries=4)
-    from apfplan.rrt import path_length
-
+    # shortest as refined (rrt_taut 0), or pulled taut (rrt_taut > 0)
     assert path_length(four.rrt_path) <= path_length(one.rrt_path) + 1e-9
     assert four.rrt is not None and four.rrt.iterations > 0
+    by_taut = plan(sc, "improved", seed=0, rrt_tries=4, rrt_taut=2)
+    assert taut_length(sc.world, by_taut.rrt_path, 2) <= taut_length(sc.world, one.rrt_path, 2)
 
 
-@pytest.mark.parametrize("detour", [0.0, 0.05, 0.3])
-def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float) -> None:
+@pytest.mark.parametrize(("detour", "taut"), [(0.0, 2), (0.05, 0), (0.05, 2), (0.3, 2)])
+def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float, taut: int) -> None:
     from apfplan.planners import PLANNERS as STRATEGIES
     from apfplan.planners import preplan
-    from apfplan.rrt import path_length, rrt_connect
+    from apfplan.rrt import path_length, rrt_connect, taut_length
     from apfplan.scenario_sets import urban
 
     sc = urban(1)
     params = STRATEGIES["improved"].resolve(
-        sc.planner_params(rrt_tries=5, rrt_detour=detour), sc.world
+        sc.planner_params(rrt_tries=5, rrt_detour=detour, rrt_taut=taut), sc.world
     )
     start, goal = sc.start_array, sc.goal_array
     used = np.random.default_rng(3)
@@ -179,6 +181,10 @@ def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float) -> None
     # the same by hand: trees one by one from one generator, stop once short enough
     rng = np.random.default_rng(3)
     limit = (1 + detour) * float(np.linalg.norm(goal - start))
+
+    def gauge(path: np.ndarray) -> float:
+        return taut_length(sc.world, path, taut) if taut else path_length(path)
+
     lengths = []
     for _ in range(5):
         r = rrt_connect(
@@ -187,10 +193,10 @@ def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float) -> None
             refine=params.rrt_refine,
         )  # fmt: skip
         assert r.success
-        lengths.append(path_length(r.path))
+        lengths.append(gauge(r.path))
         if min(lengths) <= limit:
             break
-    assert path_length(got.path) == min(lengths)
+    assert gauge(got.path) == min(lengths)
     # as many trees: the generator is left where the last one left it
     assert used.random() == rng.random()
     if detour == 0.0:

@@ -218,3 +218,52 @@ def test_compiled_edge_test_near_the_clearance_agrees_with_the_world(far: float)
     got = [RK._edge_free(a[k], b[k], *packed, mark, work) for k in range(len(a))]
     assert got == (w.segment_distances(a, b) > w.clearance).tolist()
     assert 0 < sum(got) < len(got)
+
+
+# --------------------------------------------------------------------------- taut gauge
+
+
+@given(st.lists(obstacles(), max_size=6), st.integers(0, 1000), st.integers(0, 4))
+@settings(deadline=None)
+def test_taut_length_is_a_free_path_between_the_line_and_the_route(
+    obs: list[Obstacle], seed: int, rounds: int
+) -> None:
+    from apfplan.rrt import _corner_cut, _greedy_shortcut, taut_length
+
+    w = _world(obs)
+    if w is None:
+        return
+    r = rrt_connect(w, START, GOAL, np.random.default_rng(seed), step=2.0, max_iter=2000)
+    if not r.success:
+        return
+    length = taut_length(w, r.path, rounds)
+    assert float(np.linalg.norm(GOAL - START)) - 1e-9 <= length <= path_length(r.path) + 1e-9
+    if rounds == 0:
+        assert length == path_length(r.path)
+    # one pass by hand: every edge of the cut path is free (the invariant the gauge
+    # rests on: it measures paths the UAV could take)
+    cut = _corner_cut(w, r.path)
+    assert np.array_equal(cut[0], START) and np.array_equal(cut[-1], GOAL)
+    assert w.path_free(cut) and w.path_free(_greedy_shortcut(w, cut))
+    assert path_length(cut) <= path_length(r.path) + 1e-9
+
+
+@pytest.mark.parametrize("name", ["trap", "urban", "bug-trap", "floors", "forest-150", "city"])
+def test_taut_length_compiled_and_python_agree(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    from apfplan.rrt import taut_length
+
+    sc = SETS[name](0)[0]
+    w = sc.world
+    r = rrt_connect(
+        w, sc.start_array, sc.goal_array, np.random.default_rng(1),
+        step=w.bounds.extent / 5, max_iter=5000, refine=3,
+    )  # fmt: skip
+    assert r.success
+    compiled = [taut_length(w, r.path, k) for k in (0, 1, 2, 8)]
+    monkeypatch.setattr(backend, "NAME", "numpy")
+    python = [taut_length(w, r.path, k) for k in (0, 1, 2, 8)]
+    assert np.allclose(compiled, python, rtol=1e-12, atol=0)
+    assert compiled[0] >= compiled[1] >= compiled[2] >= compiled[3]
+    if name in ("trap", "urban", "bug-trap"):
+        # round obstacles' corners the refined route still has slack
+        assert compiled[2] < 0.99 * compiled[0]

@@ -36,6 +36,8 @@ NEED, FOUND, FAILED = 0, 1, 2
 # connect() state slots
 S_STAGE, S_N0, S_N1, S_TURN, S_LINK0, S_LINK1, S_DRAWN, S_MAX, S_SHORTCUT, S_REFINE = range(10)
 STATE_SIZE = 10
+# corner cutting: the fractions 1, 1/2, ... 1/16 of the way to the neighbours
+CUT_TRIES = 5
 
 
 @_leaf
@@ -207,6 +209,64 @@ def shortcut(p, refine, spacing, geo, fpar, ipar, cstart, citems):
     twin of ``rrt.shortcut_path``)."""
     mark, work = scratch(geo.shape[0])
     return _shortcut(p, refine, spacing, geo, fpar, ipar, cstart, citems, mark, work)
+
+
+@njit(cache=True)
+def _corner_cut(q, geo, fpar, ipar, cstart, citems, mark, work):
+    """One corner-cutting pass over the free polyline ``q``: each interior vertex ``v``
+    (between the last vertex kept, ``a``, and the next one, ``c``) is dropped when ``a
+    -> c`` is free, else replaced by the two points a fraction 1/2, 1/4, 1/8 or 1/16 of
+    the way from ``v`` to ``a`` and to ``c`` when the edge between them is free, else
+    kept. The new points lie on free edges, so every edge of the result is free.
+    The compiled twin of ``rrt._corner_cut``."""
+    n = q.shape[0]
+    out = np.empty((2 * n, 3))
+    out[0] = q[0]
+    m = 1
+    x = np.empty(3)
+    y = np.empty(3)
+    for i in range(1, n - 1):
+        t = 1.0
+        kept = True
+        for _ in range(CUT_TRIES):
+            for k in range(3):
+                x[k] = q[i, k] + t * (out[m - 1, k] - q[i, k])
+                y[k] = q[i, k] + t * (q[i + 1, k] - q[i, k])
+            if _edge_free(x, y, geo, fpar, ipar, cstart, citems, mark, work):
+                if t < 1.0:
+                    out[m] = x
+                    out[m + 1] = y
+                    m += 2
+                kept = False
+                break
+            t *= 0.5
+        if kept:
+            out[m] = q[i]
+            m += 1
+    out[m] = q[n - 1]
+    return out[: m + 1]
+
+
+@njit(cache=True)
+def taut_length(p, rounds, geo, fpar, ipar, cstart, citems):
+    """Length (m) of the free polyline ``p`` pulled taut by up to ``rounds`` rounds of
+    corner cutting (:func:`_corner_cut`) and greedy shortcut, stopping once a round
+    shortens it by less than 0.1 %: a gauge of the shortest path in its homotopy class,
+    which the pre-plan's trees are compared by. The compiled twin of
+    ``rrt.taut_length``."""
+    mark, work = scratch(geo.shape[0])
+    q = p
+    length = polyline_length(q)
+    for _ in range(rounds):
+        if q.shape[0] <= 2:
+            break
+        cut = _corner_cut(q, geo, fpar, ipar, cstart, citems, mark, work)
+        q = cut[_greedy_shortcut(cut, geo, fpar, ipar, cstart, citems, mark, work)]
+        before = length
+        length = polyline_length(q)
+        if length > (1.0 - 1e-3) * before:
+            break
+    return length
 
 
 @njit(cache=True)

@@ -90,6 +90,10 @@ class PlannerParams:
         detours, none where it is nearly straight (docs/model.md, Defaults).
     rrt_refine : densify-and-shortcut rounds after the greedy shortcut (0: the greedy
         shortcut only), pulling the path taut (:func:`apfplan.rrt.shortcut_path`).
+    rrt_taut : with ``rrt_tries`` > 1, the trees' routes are compared (and the detour
+        test made) by their length pulled taut with up to this many rounds of corner
+        cutting (:func:`apfplan.rrt.taut_length`), not by their refined length; the
+        route flown is still the refined one. 0 (default): by the refined length.
     waypoint_spacing : spacing of the waypoints cut from the RRT path, m. None: 2 L.
     """
 
@@ -121,6 +125,7 @@ class PlannerParams:
     rrt_batch: int = 16
     rrt_refine: int = 3
     rrt_tries: int = 2
+    rrt_taut: int = 0
     rrt_detour: float = 0.1
     waypoint_spacing: float | None = None
 
@@ -255,6 +260,7 @@ _INTEGER = {
     "escape_reach",
     "rrt_refine",
     "rrt_tries",
+    "rrt_taut",
     "stuck_retries",
 }
 _PROBABILITY = {"rrt_goal_bias", "stuck_progress", "force_floor"}
@@ -264,6 +270,7 @@ _RANGES: dict[str, tuple[float, bool]] = {
     "k_rep": (0.0, False),
     "rrt_goal_bias": (0.0, False),
     "rrt_refine": (0.0, False),
+    "rrt_taut": (0.0, False),
     "rrt_detour": (0.0, False),
     "stuck_retries": (0.0, False),
     "stuck_progress": (0.0, False),

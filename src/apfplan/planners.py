@@ -41,7 +41,7 @@ from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
 from apfplan.result import PlanResult, RRTResult, Status
-from apfplan.rrt import edge_grid, path_length, rrt, rrt_connect
+from apfplan.rrt import edge_grid, path_length, rrt, rrt_connect, taut_length
 from apfplan.rrt import prepare as prepare_preplan
 from apfplan.scenario import Scenario
 from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step, homing
@@ -247,15 +247,20 @@ def preplan(
         if params.rrt_tries == 1:
             return grow()  # no length to compare
         # up to rrt_tries trees from the same generator, one after the other, another one
-        # only while the shortest path so far detours by more than rrt_detour: keep the
-        # shortest (the first of equals)
+        # only while the shortest route so far detours by more than rrt_detour: keep the
+        # shortest (the first of equals), measured pulled taut (rrt_taut) -- what the
+        # flight makes of it -- or as refined
         limit = (1.0 + params.rrt_detour) * math.dist(start, goal)
         best: RRTResult | None = None
         best_length = math.inf
         for _ in range(params.rrt_tries):
             found = grow()
             if found.success:
-                length = _polyline_length(found.path)
+                length = (
+                    taut_length(world, found.path, params.rrt_taut)
+                    if params.rrt_taut > 0
+                    else _polyline_length(found.path)
+                )
                 if length < best_length:  # inf until a tree succeeds
                     best, best_length = found, length
                 if best_length <= limit:

@@ -440,6 +440,54 @@ def _greedy_shortcut(world: World, p: FloatArray) -> FloatArray:
     return p[keep]
 
 
+#: corner cutting moves a vertex 1, 1/2, ... 1/16 of the way to its neighbours
+_CUT_FRACTIONS = (1.0, 0.5, 0.25, 0.125, 0.0625)
+
+
+def taut_length(world: World, path: ArrayLike, rounds: int) -> float:
+    """Length (m) of the free polyline ``path`` pulled taut: up to ``rounds`` rounds of
+    corner cutting (each interior vertex dropped, or its corner cut between points 1/2
+    ... 1/16 of the way to its neighbours, where the new edge is free) and greedy
+    shortcut, stopping once a round shortens it by less than 0.1 %.
+
+    The gauge the pre-plan's trees are compared by (``PlannerParams.rrt_taut``): the
+    flight string-pulls a route towards the shortest path of its homotopy class, so
+    the taut length tells which route flies shorter better than the refined length,
+    whose slack varies from tree to tree. Never longer than ``path``.
+    """
+    p = np.asarray(path, dtype=np.float64)
+    if backend.NAME == "numba":
+        from apfplan import _rrt_kernels as RK
+
+        return float(RK.taut_length(np.ascontiguousarray(p), int(rounds), *_packed(world)))
+    length = path_length(p)
+    for _ in range(rounds):
+        if len(p) <= 2:
+            break
+        p = _greedy_shortcut(world, _corner_cut(world, p))
+        before, length = length, path_length(p)
+        if length > (1.0 - 1e-3) * before:
+            break
+    return length
+
+
+def _corner_cut(world: World, q: FloatArray) -> FloatArray:
+    """One corner-cutting pass (:func:`taut_length`); every edge of the result is free."""
+    out = [q[0]]
+    for i in range(1, len(q) - 1):
+        v, c = q[i], q[i + 1]
+        for t in _CUT_FRACTIONS:
+            x, y = v + t * (out[-1] - v), v + t * (c - v)
+            if world.segments_free(x, y)[0]:
+                if t < 1.0:
+                    out += [x, y]
+                break
+        else:
+            out.append(v)
+    out.append(q[-1])
+    return np.array(out)
+
+
 def _densify(p: FloatArray, spacing: float) -> FloatArray:
     """The polyline with points inserted so that no edge is longer than ``spacing``."""
     out = [p[:1]]
