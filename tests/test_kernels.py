@@ -254,3 +254,92 @@ def test_scalar_blocker_test_decides_segments_through_each_kind_of_shape() -> No
     a, ab = np.array([1.5, 2.0, 0.0]), np.array([6.0, 0.0, 0.0])
     assert not K._surely_blocks(*a, *ab, geo, 1, 0.05)
     assert not K._surely_blocks(*a, *ab, geo, 2, 0.05)
+
+
+# ------------------------------------------------------------ free flight's short path
+
+
+def _without_cruise(sc: Any, ref: Any) -> tuple[Any, Any]:
+    """The compiled roll-out of ``ref``'s waypoints and parameters, with free flight's
+    short path (``_kernels._cruise_step``, the default) and without it."""
+    from apfplan import _kernels as K
+    from apfplan.planners import kernel_params
+
+    strategy = PLANNERS[ref.planner]
+    prm = kernel_params(ref.params, strategy, sc.world)
+    assert prm[K.P_CRUISE] == 1.0
+    off = prm.copy()
+    off[K.P_CRUISE] = 0.0
+    args = (sc.world, sc.start_array, sc.goal_array, ref.waypoints, ref.params, strategy)
+    return rollout(*args, compiled=True, prm=prm), rollout(*args, compiled=True, prm=off)
+
+
+def _same_bits(a: Any, b: Any) -> None:
+    assert a[0] == b[0]
+    assert np.array_equal(a[1], b[1]) and np.array_equal(a[2], b[2])
+
+
+@pytest.mark.parametrize(
+    "name", ["paper", "forest-20", "forest-500", "urban", "trap", "floors", "window", "city"]
+)
+@pytest.mark.parametrize("planner", ["traditional", "guided", "improved"])
+def test_free_flight_short_path_changes_no_bit(name: str, planner: str) -> None:
+    """Steps with no shape in reach take a short path (no shape lists, no repulsion,
+    the margin tracked): the roll-out is the same to the last bit without it."""
+    from apfplan.scenario_sets import SETS
+
+    sc = SETS[name](0)[0]
+    for seed in range(2):
+        ref = plan(sc, planner, seed=seed)
+        _same_bits(*_without_cruise(sc, ref))
+
+
+@given(
+    st.lists(obstacles(), min_size=1, max_size=8),
+    st.integers(0, 100),
+    st.sampled_from(["traditional", "guided", "improved"]),
+)
+def test_free_flight_short_path_changes_no_bit_on_random_worlds(
+    obs: list[Obstacle], seed: int, planner: str
+) -> None:
+    from apfplan.scenario import Scenario
+    from apfplan.world import Bounds
+
+    sc = Scenario("random", Bounds((-6, -6, -6), (6, 6, 6)), (-5, -5, -5), (5, 5, 5), 0.05, obs)
+    if not sc.world.points_free(np.stack([sc.start_array, sc.goal_array])).all():
+        return
+    ref = plan(sc, planner, seed=seed)
+    _same_bits(*_without_cruise(sc, ref))
+
+
+unit = st.floats(-1.0, 1.0)
+
+
+@given(
+    st.tuples(unit, unit, unit),
+    st.tuples(unit, unit, unit).filter(lambda u: float(np.linalg.norm(u)) > 0.1),
+    st.floats(0.001, 2.0),
+    st.floats(0.001, 1.0),
+    st.floats(0.9, 1.1),
+)
+def test_goal_out_of_reach_only_where_the_goal_test_fails(
+    goal_dir: tuple[float, float, float],
+    heading: tuple[float, float, float],
+    step: float,
+    tol: float,
+    scale: float,
+) -> None:
+    """The goal test's skip: whenever it says out of reach, no point of the step from
+    p comes within the tolerance, also at the edge of reach."""
+    from apfplan import _kernels as K
+
+    u = np.array(heading) / np.linalg.norm(heading)
+    p = np.array([3.0, -2.0, 1.0])
+    d = np.array(goal_dir)
+    d = d / max(float(np.linalg.norm(d)), 1e-12)
+    goal = p + scale * (tol + step) * d  # around the edge of reach
+    reach2 = ((tol + step) * (1.0 + 1e-9)) ** 2
+    if K._goal_out_of_reach(p, goal, reach2):
+        s = step * u
+        t = min(max(float((goal - p) @ s) / float(s @ s), 0.0), 1.0)
+        assert float(np.linalg.norm(goal - (p + t * s))) > tol

@@ -793,7 +793,9 @@ P_SCALE = 25
 P_APPROACH = 26
 #: 1: homing on the goal at the full rate, with the turning circle's margin (Reading 19)
 P_HOMING = 27
-N_PARAMS = 28
+# 1: free-flight steps take the short path (exact; 0 only to test that it is)
+P_CRUISE = 28
+N_PARAMS = 29
 
 # Per-UAV float state ``F`` (n, F_HIST + window + 1): position, heading, attractor, the
 # step's end point and new heading (written by the step), goal, an extra force (other
@@ -840,6 +842,39 @@ def goal_in_turn_circle(
         if x < lo[a] + influence or x > hi[a] - influence:
             return False
     return True
+
+
+@_leaf
+def _near_grid_min(p, geo, radius, clearance, fpar, ipar, cstart, citems, mark):
+    """A lower bound of the distance (m) from ``p`` to every shape's surface less the
+    clearance: exact for the shapes whose bounding sphere comes within ``radius`` of
+    ``p`` (found as :func:`_near_grid_into` finds them), ``radius - clearance`` for the
+    others, which are farther than ``radius`` from ``p``."""
+    m = geo.shape[0]
+    mark[m] += 1
+    s = mark[m]
+    ny, nz = ipar[1], ipar[2]
+    x0, x1, y0, y1, z0, z1 = _cell_box(
+        p[0] - radius, p[1] - radius, p[2] - radius, p[0] + radius, p[1] + radius,
+        p[2] + radius, fpar[10], fpar, ipar,
+    )  # fmt: skip
+    low = radius - clearance
+    for ix in range(x0, x1 + 1):
+        for iy in range(y0, y1 + 1):
+            c0 = (ix * ny + iy) * nz
+            for q in range(cstart[c0 + z0], cstart[c0 + z1 + 1]):
+                j = citems[q]
+                if mark[j] == s:
+                    continue
+                mark[j] = s
+                e0, e1, e2 = p[0] - geo[j, 0], p[1] - geo[j, 1], p[2] - geo[j, 2]
+                if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - geo[j, 7] <= radius:
+                    sd, _, _, _ = _sd_grad_one(
+                        p[0], p[1], p[2], geo[j, 0], geo[j, 1], geo[j, 2],
+                        geo[j, 3], geo[j, 4], geo[j, 5], geo[j, 6], geo[j, 8] != 0.0,
+                    )  # fmt: skip
+                    low = min(low, sd - clearance)
+    return low
 
 
 @_leaf
@@ -988,6 +1023,81 @@ def _surely_blocks(a0, a1, a2, ab0, ab1, ab2, geo, j, margin):
     return True
 
 
+@njit(cache=True, inline="always")
+def _goal_out_of_reach(p, goal, reach2):
+    """True when ``goal`` is farther than ``sqrt(reach2)`` (m) from ``p``: then no point
+    of a step from ``p`` comes within the goal tolerance (``reach2`` being the squared
+    tolerance plus a step, with a relative pad far above rounding), and the goal test,
+    a division and a square root, can be skipped with the same verdict."""
+    e0, e1, e2 = goal[0] - p[0], goal[1] - p[1], goal[2] - p[2]
+    return e0 * e0 + e1 * e1 + e2 * e2 > reach2
+
+
+@njit(cache=True, inline="always")
+def _cruise_step(
+    i, k1, F, Z, wps, w0, nwp, guided, improved, k_att, speed, step_len, influence, lo, hi,
+    window, hs, goal_reach2, prm, p, heading, att, goal, pn, positions, velocities,
+):  # fmt: skip
+    """Step ``k1`` of :func:`uav_fly` in free flight, when its caller knows that no shape
+    is within the influence radius and no face within the walls' reach here (so every
+    repulsion term is exactly zero) and that ``k1`` is no string-pull step: the full
+    step's own arithmetic for the force and the turn, without the shape lists, the
+    repulsion and the walls. Taken, and True returned, only when the heading stays as
+    it is and the step ends in none of the events the full step handles (leaving the
+    bounds, the goal, a waypoint reached or switched, a shock): then it writes what the
+    full step would, bit for bit. Otherwise False, with nothing written."""
+    p0, p1, p2 = p[0], p[1], p[2]
+    u0, u1, u2 = heading[0], heading[1], heading[2]
+    # the full step's force with zero repulsion and walls (e = 1 beyond rho0)
+    ek = k_att if improved else 2.0 * k_att
+    f0 = ek * (att[0] - p0) + 0.0 + F[i, F_EXTRA]
+    f1 = ek * (att[1] - p1) + 0.0 + F[i, F_EXTRA + 1]
+    f2 = ek * (att[2] - p2) + 0.0 + F[i, F_EXTRA + 2]
+    # _heading_turn's test for a heading it leaves unchanged
+    along = f0 * u0 + f1 * u1 + f2 * u2
+    q0, q1, q2 = f0 - along * u0, f1 - along * u1, f2 - along * u2
+    n_perp = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
+    fmag = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+    if not (n_perp <= 1e-9 * max(fmag, 1e-12) and (along >= 0.0 or fmag <= 1e-12)):
+        return False
+    at_goal = _dist(att, goal) == 0.0
+    if at_goal and goal_in_turn_circle(
+        p, heading, goal, att, np.inf, influence, speed, prm[P_TURN], lo, hi, 0.0
+    ):
+        return False
+    e0, e1, e2 = p0 + step_len * u0, p1 + step_len * u1, p2 + step_len * u2
+    if e0 < lo[0] or e0 > hi[0] or e1 < lo[1] or e1 > hi[1] or e2 < lo[2] or e2 > hi[2]:
+        return False
+    if not _goal_out_of_reach(p, goal, goal_reach2):
+        s0, s1, s2 = e0 - p0, e1 - p1, e2 - p2
+        gs = (goal[0] - p0) * s0 + (goal[1] - p1) * s1 + (goal[2] - p2) * s2
+        t = min(max(gs / (s0 * s0 + s1 * s1 + s2 * s2), 0.0), 1.0)
+        g0, g1, g2 = goal[0] - (p0 + t * s0), goal[1] - (p1 + t * s1), goal[2] - (p2 + t * s2)
+        if math.sqrt(g0 * g0 + g1 * g1 + g2 * g2) <= prm[P_GOAL_TOL]:
+            return False
+    pn[0], pn[1], pn[2] = e0, e1, e2
+    wp = Z[i, Z_WP]
+    if (guided and Z[i, Z_FOLLOW] != 0) and (
+        wp == nwp - 1 or _dist_row(wps, w0 + wp, pn) < prm[P_REACH_WP]
+    ):
+        return False
+    slot = F_HIST + k1 % hs
+    d_att = _dist(att, pn)
+    if k1 - Z[i, Z_LAST] >= window:
+        back = slot - window
+        while back < F_HIST:
+            back += hs
+        if F[i, back] - d_att < prm[P_PROGRESS] * window * step_len:
+            return False
+    F[i, slot] = d_att
+    for a in range(3):
+        F[i, F_HN + a] = heading[a]
+        velocities[k1, a] = speed * heading[a]
+        positions[k1, a] = pn[a]
+        F[i, F_P + a] = pn[a]
+    return True
+
+
 @_leaf
 def uav_fly(
     i, k, k_end, commit, F, Z, CAND, wps, wblock, wp_off, geo, fpar, ipar, cstart, citems, mark,
@@ -1049,15 +1159,44 @@ def uav_fly(
     cand1 = CAND[i, 1]
     w0, w1 = wp_off[i], wp_off[i + 1]
     nwp = w1 - w0
+    # free flight (one UAV, heading kinematics): the distance the UAV can still fly in
+    # a straight line with no shape within the influence radius and no face within the
+    # walls' reach (a lower bound, set by each full step); while it lasts, a step whose
+    # heading the force would leave unchanged takes the short path below
+    can_cruise = (
+        commit and ne == 0 and prm[P_HEADING] > 0.5 and influence > step_len
+        and prm[P_CRUISE] > 0.5
+    )  # fmt: skip
+    cruise = -1.0
+    cruise_step = step_len * (1.0 + 1e-9)
+    cruise_look = 20.0 * step_len
+    look_at = 0
+    # a step from p cannot end its flight at the goal from farther than this (squared)
+    goal_reach2 = ((prm[P_GOAL_TOL] + step_len) * (1.0 + 1e-9)) ** 2
+    hs = F.shape[1] - F_HIST
     while True:
+        k1 = k + 1
+        if (cruise > 0.0 and k1 % 5 != 0 and Z[i, Z_OUT] == 0) and _cruise_step(
+            i, k1, F, Z, wps, w0, nwp, guided, improved, k_att, speed, step_len, influence,
+            lo, hi, window, hs, goal_reach2, prm, p, heading, att, goal, pn, positions,
+            velocities,
+        ):  # fmt: skip
+            cruise -= cruise_step
+            k = k1
+            if k >= k_end:
+                return FLYING, k
+            continue
         p0, p1, p2 = p[0], p[1], p[2]
-        if _dist(p, cache0) > skin0:
+        # with a free-flight margin left no shape is within the influence radius: every
+        # repulsion term is zero, and the shape list is neither needed nor refreshed
+        free = cruise > 0.0
+        if not free and _dist(p, cache0) > skin0:
             for a in range(3):
                 cache0[a] = p[a]
             Z[i, Z_NC] = _near_grid_into(
                 cand0, p, geo, influence + clearance + skin0, fpar, ipar, cstart, citems, mark
             )
-        nc = Z[i, Z_NC]
+        nc = 0 if free else Z[i, Z_NC]
         dmin = np.inf
         dmin_static = np.inf
         r0 = r1 = r2 = 0.0
@@ -1143,6 +1282,26 @@ def uav_fly(
             if fn > 1e-12:
                 h0, h1, h2 = f0 / fn, f1 / fn, f2 / fn
         F[i, F_HN], F[i, F_HN + 1], F[i, F_HN + 2] = h0, h1, h2
+        if can_cruise:
+            # the free-flight margin from p: listed shapes by their distance, unlisted
+            # ones (beyond the list's radius from its centre) by the skin left, the
+            # faces by the walls' reach; on a straight course with little of it, a
+            # longer look (each one is about as dear as a step, and buys tens)
+            # (or what is left of an earlier margin, whichever is larger)
+            # (a free step measured no shape: its margin is what is left)
+            room = cruise + qpad
+            if not free:
+                room = max(room, min(dmin_static - influence, skin0 - _dist(p, cache0)))
+            if room < 0.25 * cruise_look and k >= look_at and h0 == u0 and h1 == u1 and h2 == u2:
+                look_at = k + 10  # at most one look in ten steps where they find little
+                room = _near_grid_min(
+                    p, geo, influence + clearance + cruise_look, clearance, fpar, ipar,
+                    cstart, citems, mark,
+                ) - influence  # fmt: skip
+            for a in range(3):
+                room = min(room, p[a] - lo[a] - wall_reach, hi[a] - p[a] - wall_reach)
+            # less this step and a pad for rounding
+            cruise = room - cruise_step - qpad
         pn[0], pn[1], pn[2] = p0 + step_len * h0, p1 + step_len * h1, p2 + step_len * h2
         code = FLYING
         for j in range(3):
@@ -1156,7 +1315,7 @@ def uav_fly(
         ):
             code = COLLIDED
         k1 = k + 1
-        if code == FLYING:
+        if code == FLYING and not _goal_out_of_reach(p, goal, goal_reach2):
             s0, s1, s2 = pn[0] - p0, pn[1] - p1, pn[2] - p2
             gs = (goal[0] - p0) * s0 + (goal[1] - p1) * s1 + (goal[2] - p2) * s2
             t = min(max(gs / (s0 * s0 + s1 * s1 + s2 * s2), 0.0), 1.0)
@@ -1229,7 +1388,6 @@ def uav_fly(
                         att[a] = goal[a]
             # the ring's slots of steps k1 and k1 - window: one integer division a step,
             # not three (a 64-bit division costs tens of cycles)
-            hs = F.shape[1] - F_HIST
             slot = F_HIST + k1 % hs
             F[i, slot] = _dist(att, pn)
             if k1 - last >= window:

@@ -428,6 +428,7 @@ def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> Fl
         _f(params.scale),  # P_SCALE
         float(approach_active(params, strategy)),  # P_APPROACH
         float(params.goal_homing),  # P_HOMING
+        1.0,  # P_CRUISE
     ]  # fmt: skip
     assert len(values) == K.N_PARAMS
     return np.array(values, dtype=np.float64)
