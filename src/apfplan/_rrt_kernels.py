@@ -313,13 +313,15 @@ def straight_free(p0, pg, geo, fpar, ipar, cstart, citems):
 
 @njit(cache=True)
 def straight_result(p0, pg, spacing):
-    """Tree nodes and parents, raw path, path and waypoints of the straight pre-plan."""
+    """Tree nodes and parents, raw path, path, waypoints and length (m) of the straight
+    pre-plan."""
     straight = np.empty((2, 3))
     straight[0] = p0
     straight[1] = pg
     par = np.empty(2, dtype=np.intp)
     par[0], par[1] = -1, 0
-    return straight.copy(), par, straight, straight.copy(), cut_waypoints(straight, spacing)
+    wps = cut_waypoints(straight, spacing)
+    return straight.copy(), par, straight, straight.copy(), wps, polyline_length(straight)
 
 
 @njit(cache=True)
@@ -332,9 +334,9 @@ def connect(u, p0, pg, nodes, parents, state, step, spacing, geo, fpar, ipar, cs
     trees (:func:`_grow`); on connection the path is backtracked, shortcut
     (``state[S_SHORTCUT]``, ``state[S_REFINE]`` rounds with ``step`` as their spacing)
     and cut into waypoints every ``spacing`` (m). Returns ``(code, tree nodes, tree
-    parents, raw path, path, waypoints)``: code NEED (call again with more samples; the
-    arrays are empty), FOUND or FAILED (``state[S_DRAWN]`` reached ``state[S_MAX]`` or
-    the trees filled up).
+    parents, raw path, path, waypoints, the path's length in m)``: code NEED (call again
+    with more samples; the arrays are empty), FOUND or FAILED (``state[S_DRAWN]``
+    reached ``state[S_MAX]`` or the trees filled up).
     """
     empty = np.empty((0, 3))
     mark, work = scratch(geo.shape[0])
@@ -356,10 +358,10 @@ def connect(u, p0, pg, nodes, parents, state, step, spacing, geo, fpar, ipar, cs
     )  # fmt: skip
     state[S_DRAWN] += used
     if code == CONTINUE and state[S_DRAWN] < state[S_MAX]:
-        return NEED, empty, np.empty(0, dtype=np.intp), empty, empty, empty
+        return NEED, empty, np.empty(0, dtype=np.intp), empty, empty, empty, 0.0
     tn, tp = _trees(nodes, parents, state)
     if code != CONNECTED:
-        return FAILED, tn, tp, empty, empty, empty
+        return FAILED, tn, tp, empty, empty, empty, 0.0
     # tree 0 runs start -> meeting node, tree 1 meeting node -> goal; the node is in both
     c0 = 0
     i = state[S_LINK0]
@@ -389,4 +391,4 @@ def connect(u, p0, pg, nodes, parents, state, step, spacing, geo, fpar, ipar, cs
         else:
             path = raw.copy()
     wps = cut_waypoints(path, spacing) if path.shape[0] >= 2 else path.copy()
-    return FOUND, tn, tp, raw, path, wps
+    return FOUND, tn, tp, raw, path, wps, polyline_length(path)

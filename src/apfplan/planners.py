@@ -41,7 +41,7 @@ from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
 from apfplan.result import PlanResult, RRTResult, Status
-from apfplan.rrt import edge_grid, path_length, rrt, rrt_connect, taut_length
+from apfplan.rrt import edge_grid, path_length, rrt, rrt_connect_measured, taut_length
 from apfplan.rrt import prepare as prepare_preplan
 from apfplan.scenario import Scenario
 from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step, homing
@@ -232,20 +232,14 @@ def preplan(
     """The RRT pre-plan (shortcut, cut into waypoints) with the resolved ``params``."""
     if params.rrt_method == "connect":
 
-        def grow() -> RRTResult:
-            return rrt_connect(
-                world,
-                start,
-                goal,
-                rng,
-                step=_f(params.rrt_step),
-                max_iter=params.rrt_max_iter,
-                spacing=params.waypoint_spacing,
-                refine=params.rrt_refine,
-            )
+        def grow() -> tuple[RRTResult, float]:
+            return rrt_connect_measured(
+                world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter,
+                params.waypoint_spacing, True, params.rrt_refine,
+            )  # fmt: skip
 
         if params.rrt_tries == 1:
-            return grow()  # no length to compare
+            return grow()[0]  # no length to compare
         # up to rrt_tries trees from the same generator, one after the other, another one
         # only while the shortest route so far detours by more than rrt_detour: keep the
         # shortest (the first of equals), measured pulled taut (rrt_taut) -- what the
@@ -254,13 +248,10 @@ def preplan(
         best: RRTResult | None = None
         best_length = math.inf
         for _ in range(params.rrt_tries):
-            found = grow()
+            found, length = grow()
             if found.success:
-                length = (
-                    taut_length(world, found.path, params.rrt_taut)
-                    if params.rrt_taut > 0
-                    else _polyline_length(found.path)
-                )
+                if params.rrt_taut > 0:
+                    length = taut_length(world, found.path, params.rrt_taut)
                 if length < best_length:  # inf until a tree succeeds
                     best, best_length = found, length
                 if best_length <= limit:
@@ -282,16 +273,6 @@ def preplan(
         spacing=params.waypoint_spacing,
         refine=params.rrt_refine,
     )
-
-
-def _polyline_length(path: FloatArray) -> float:
-    """Length of a polyline (N, 3), m: compiled on the numba backend (numpy's
-    :func:`~apfplan.rrt.path_length` costs microseconds a call, once per tree here)."""
-    if backend.NAME == "numba":
-        from apfplan import _rrt_kernels as RK
-
-        return float(RK.polyline_length(np.ascontiguousarray(path, dtype=np.float64)))
-    return path_length(path)
 
 
 def warm_up() -> None:

@@ -187,11 +187,46 @@ def rrt_connect(
     >>> r.success, r.path.tolist(), r.iterations
     (True, [[1.0, 1.0, 1.0], [9.0, 9.0, 9.0]], 0)
     """
+    found, _ = rrt_connect_measured(
+        world, start, goal, rng, step, max_iter, spacing, shortcut, refine
+    )
+    return found
+
+
+def rrt_connect_measured(
+    world: World,
+    start: ArrayLike,
+    goal: ArrayLike,
+    rng: np.random.Generator,
+    step: float,
+    max_iter: int = 5000,
+    spacing: float | None = None,
+    shortcut: bool = True,
+    refine: int = 0,
+) -> tuple[RRTResult, float]:
+    """:func:`rrt_connect` and the length of its path (m, 0 without one), measured by
+    the compiled growth in the same call (a call saved per tree on that backend)."""
     p0 = np.asarray(start, dtype=np.float64).reshape(3)
     pg = np.asarray(goal, dtype=np.float64).reshape(3)
     spacing = spacing if spacing is not None else step
     if backend.NAME == "numba":
         return _connect_compiled(world, p0, pg, rng, step, max_iter, spacing, shortcut, refine)
+    result = _connect_python(world, p0, pg, rng, step, max_iter, spacing, shortcut, refine)
+    return result, path_length(result.path) if result.success else 0.0
+
+
+def _connect_python(
+    world: World,
+    p0: FloatArray,
+    pg: FloatArray,
+    rng: np.random.Generator,
+    step: float,
+    max_iter: int,
+    spacing: float,
+    shortcut: bool,
+    refine: int,
+) -> RRTResult:
+    """:func:`rrt_connect` in Python and numpy (the reference of the compiled growth)."""
     if world.segments_free(p0, pg)[0]:
         straight = np.vstack([p0, pg])
         nodes = straight.copy()
@@ -307,8 +342,9 @@ def _connect_compiled(
     spacing: float,
     shortcut: bool,
     refine: int,
-) -> RRTResult:
-    """:func:`rrt_connect` in one compiled call per chunk of samples (``_rrt_kernels``).
+) -> tuple[RRTResult, float]:
+    """:func:`rrt_connect_measured` in one compiled call per chunk of samples
+    (``_rrt_kernels``).
 
     The kernel scales ``rng.random`` draws into the bounds as ``rng.uniform(lo, hi)``
     would (the same bits), so both backends see the same samples.
@@ -317,8 +353,8 @@ def _connect_compiled(
 
     packed = _packed(world)
     if RK.straight_free(p0, pg, *packed):
-        tree_nodes, tree_parents, raw, path, wps = RK.straight_result(p0, pg, float(spacing))
-        return RRTResult(True, tree_nodes, tree_parents, raw, path, wps, 0)
+        nodes, parents, raw, path, wps, length = RK.straight_result(p0, pg, float(spacing))
+        return RRTResult(True, nodes, parents, raw, path, wps, 0), length
     cap = 2 * max_iter + 2
     nodes = np.empty((2, cap, 3))
     parents = np.empty((2, cap), dtype=np.intp)
@@ -328,13 +364,14 @@ def _connect_compiled(
     drawn = 0
     while True:
         u = rng.random((min(_CHUNK, max_iter - drawn), 3)) if drawn < max_iter else _NO_SAMPLES
-        code, tree_nodes, tree_parents, raw, path, wps = RK.connect(
+        code, tree_nodes, tree_parents, raw, path, wps, length = RK.connect(
             u, p0, pg, nodes, parents, state, step, spacing, *packed
         )
         drawn = int(state[RK.S_DRAWN])
         if code != RK.NEED:
             break
-    return RRTResult(code == RK.FOUND, tree_nodes, tree_parents, raw, path, wps, drawn)
+    found = RRTResult(code == RK.FOUND, tree_nodes, tree_parents, raw, path, wps, drawn)
+    return found, length
 
 
 _NO_SAMPLES = np.zeros((0, 3))
