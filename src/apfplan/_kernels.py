@@ -1293,11 +1293,13 @@ def uav_fly(
             if not free:
                 room = max(room, min(dmin_static - influence, skin0 - _dist(p, cache0)))
             if room < 0.25 * cruise_look and k >= look_at and h0 == u0 and h1 == u1 and h2 == u2:
-                look_at = k + 10  # at most one look in ten steps where they find little
-                room = _near_grid_min(
+                far = _near_grid_min(
                     p, geo, influence + clearance + cruise_look, clearance, fpar, ipar,
                     cstart, citems, mark,
                 ) - influence  # fmt: skip
+                room = max(room, far)
+                # where a look finds little (among many shapes), fewer of them
+                look_at = k + (10 if room >= 0.25 * cruise_look else 50)
             for a in range(3):
                 room = min(room, p[a] - lo[a] - wall_reach, hi[a] - p[a] - wall_reach)
             # less this step and a pad for rounding
