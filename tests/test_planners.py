@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apfplan import PLANNERS, Status, plan
+from apfplan import PLANNERS, Status, backend, plan
 from apfplan.generators import forest
 from apfplan.geometry import Sphere
 from apfplan.scenario import Scenario
@@ -287,6 +287,20 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_with_the_full_r
         return status, pos, vel
 
     monkeypatch.setattr(P, "rollout", crashing)
+    if P.backend.NAME == "numba":
+        # the first flight is flown inside the pre-plan's last compiled call
+        from apfplan import _kernels as K
+
+        real_preplan = P._preplan_flown
+
+        def crashing_preplan(*args: Any, **kwargs: Any) -> Any:
+            pre, flown = real_preplan(*args, **kwargs)
+            assert flown is not None  # on this map the kept tree is flown in that call
+            if P.approach_active(args[3], P.PLANNERS["improved"]):
+                return pre, (K.COLLIDED, flown[1][:3], flown[2][:3])
+            return pre, flown
+
+        monkeypatch.setattr(P, "_preplan_flown", crashing_preplan)
     fell_back = P.plan(sc, "improved", seed=0)
     full = P.plan(sc, "improved", seed=0, approach_repulsion=False)
     assert fell_back.reached and fell_back.params.approach_repulsion is False
@@ -345,3 +359,32 @@ def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
         [sys.executable, "-c", script], capture_output=True, text=True, check=True, timeout=600
     )
     assert out.stdout.strip().splitlines()[-1] == "0", out.stdout + out.stderr
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="the compiled path only")
+@pytest.mark.parametrize("name", ["paper", "forest-20", "urban", "trap", "window"])
+@pytest.mark.parametrize("tries", [1, 2, 3])
+def test_pre_plan_flown_in_its_last_call_is_the_pre_plan_then_the_roll_out(
+    name: str, tries: int
+) -> None:
+    """plan()'s improved flight flown inside the pre-plan's last compiled call (the
+    tree it keeps) is the same, bit for bit, as preplan() then rollout()."""
+    from apfplan.planners import PLANNERS as STRATEGIES
+    from apfplan.planners import preplan, rollout
+    from apfplan.scenario_sets import SETS
+
+    sc = SETS[name](0)[0]
+    strategy = STRATEGIES["improved"]
+    for seed in range(3):
+        got = plan(sc, "improved", seed=seed, rrt_tries=tries, stuck_retries=0)
+        params = strategy.resolve(sc.planner_params(rrt_tries=tries, stuck_retries=0), sc.world)
+        pre = preplan(sc.world, sc.start_array, sc.goal_array, params, np.random.default_rng(seed))
+        status, pos, vel = rollout(
+            sc.world, sc.start_array, sc.goal_array, pre.waypoints, params, strategy
+        )
+        assert got.rrt is not None
+        assert np.array_equal(got.rrt.path, pre.path)
+        assert np.array_equal(got.rrt.nodes, pre.nodes)
+        if "approach_repulsion" not in " ".join(got.notes):
+            assert got.status is status
+            assert np.array_equal(got.positions, pos) and np.array_equal(got.velocities, vel)

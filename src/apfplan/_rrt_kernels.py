@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from apfplan._kernels import _edge_free, _hint_blocks, _leaf, edge_free, scratch
+from apfplan._kernels import _edge_free, _hint_blocks, _leaf, edge_free, rollout, scratch
 
 # _grow() outcome codes
 CONTINUE, CONNECTED, FULL = 0, 1, 2
@@ -392,3 +392,33 @@ def connect(u, p0, pg, nodes, parents, state, step, spacing, geo, fpar, ipar, cs
             path = raw.copy()
     wps = cut_waypoints(path, spacing) if path.shape[0] >= 2 else path.copy()
     return FOUND, tn, tp, raw, path, wps, polyline_length(path)
+
+
+@njit(cache=True)
+def straight_flown(p0, pg, spacing, geo, fpar, ipar, cstart, citems, prm, max_steps):
+    """:func:`straight_result`, then the roll-out of its waypoints
+    (``_kernels.rollout`` with the kernel parameters ``prm`` and ``max_steps``) in the
+    same call: a compiled call less per plan. Returns straight_result's outputs and
+    ``(status code, positions, velocities)``."""
+    nodes, parents, raw, path, wps, length = straight_result(p0, pg, spacing)
+    st, pos, vel = rollout(p0, pg, wps, geo, fpar, ipar, cstart, citems, prm, max_steps)
+    return nodes, parents, raw, path, wps, length, st, pos, vel
+
+
+@njit(cache=True)
+def connect_flown(
+    u, p0, pg, nodes, parents, state, step, spacing, geo, fpar, ipar, cstart, citems, limit,
+    prm, max_steps,
+):  # fmt: skip
+    """:func:`connect`, then, when it finds a route no longer than ``limit`` (m), the
+    roll-out of its waypoints (``_kernels.rollout`` with ``prm`` and ``max_steps``) in
+    the same call. Returns connect's outputs and ``(status code, positions,
+    velocities)``: code -1 and empty arrays when nothing was flown."""
+    code, tn, tp, raw, path, wps, length = connect(
+        u, p0, pg, nodes, parents, state, step, spacing, geo, fpar, ipar, cstart, citems
+    )
+    if code == FOUND and length <= limit:
+        st, pos, vel = rollout(p0, pg, wps, geo, fpar, ipar, cstart, citems, prm, max_steps)
+        return code, tn, tp, raw, path, wps, length, st, pos, vel
+    none = np.empty((0, 3))
+    return code, tn, tp, raw, path, wps, length, -1, none, none.copy()

@@ -41,7 +41,15 @@ from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
 from apfplan.result import PlanResult, RRTResult, Status
-from apfplan.rrt import edge_grid, path_length, rrt, rrt_connect_measured, taut_length
+from apfplan.rrt import (
+    Flight,
+    connect_flown,
+    edge_grid,
+    path_length,
+    rrt,
+    rrt_connect_measured,
+    taut_length,
+)
 from apfplan.rrt import prepare as prepare_preplan
 from apfplan.scenario import Scenario
 from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step, homing
@@ -114,8 +122,13 @@ def plan(
     prm = kernel_params(params, strategy, world) if backend.NAME == "numba" else None
     t0 = time.perf_counter()
     pre: RRTResult | None = None
+    flown: Flight | None = None
     if strategy.guided:
-        pre = preplan(world, start, goal, params, rng)
+        if prm is not None and params.rrt_method == "connect" and params.rrt_taut == 0:
+            # the same pre-plan, and its flight in the growth's last compiled call
+            pre, flown = _preplan_flown(world, start, goal, params, rng, prm)
+        else:
+            pre = preplan(world, start, goal, params, rng)
         waypoints = pre.waypoints
     if pre is not None and not pre.success:
         # no flight: one sample at the start, heading for the goal at the cruise speed
@@ -125,7 +138,9 @@ def plan(
         status, pos, vel = Status.NO_PREPLAN, start[None].copy(), _f(params.speed) * heading[None]
     notes: list[str] = []
     if pre is None or pre.success:
-        status, pos, vel, params = _fly(world, start, goal, waypoints, params, strategy, notes, prm)
+        status, pos, vel, params = _fly(
+            world, start, goal, waypoints, params, strategy, notes, prm, flown
+        )
     if params.fly_both and strategy.guided and pre is not None and pre.success:
         # the other way too: following the waypoints from take-off, or goal first
         other = dataclasses.replace(
@@ -192,11 +207,16 @@ def _fly(
     strategy: Strategy,
     notes: list[str],
     prm: FloatArray | None = None,
+    flown: Flight | None = None,
 ) -> tuple[Status, FloatArray, FloatArray, PlannerParams]:
     """One roll-out, flown again with the full repulsion when the approach factor's
     flight collides or leaves the bounds (Reading 18); returns the parameters flown.
-    ``prm``: ``params``' kernel vector, when already made."""
-    status, pos, vel = rollout(world, start, goal, waypoints, params, strategy, prm=prm)
+    ``prm``: ``params``' kernel vector, when already made; ``flown``: that roll-out,
+    when already flown (:func:`_preplan_flown`)."""
+    if flown is not None:
+        status, pos, vel = _STATUS_CODES[flown[0]], flown[1], flown[2]
+    else:
+        status, pos, vel = rollout(world, start, goal, waypoints, params, strategy, prm=prm)
     if status in (Status.COLLIDED, Status.OUT_OF_BOUNDS) and approach_active(params, strategy):
         notes.append(f"{status.value} with approach_repulsion; flown again with the full repulsion")
         params = dataclasses.replace(params, approach_repulsion=False)
@@ -275,6 +295,43 @@ def preplan(
     )
 
 
+def _preplan_flown(
+    world: World,
+    start: FloatArray,
+    goal: FloatArray,
+    params: PlannerParams,
+    rng: np.random.Generator,
+    prm: FloatArray,
+) -> tuple[RRTResult, Flight | None]:
+    """:func:`preplan` with RRT-Connect and the refined length as the trees' gauge
+    (numba backend), the same trees from the same draws, and the roll-out of the route
+    it keeps (``prm``: its kernel vector) flown in the growth's last compiled call
+    when that tree is the one kept: a tree no longer than the detour limit, or the
+    only tree. None: not flown (the kept tree was an earlier one, or none succeeded)."""
+    single = params.rrt_tries == 1
+    limit = math.inf if single else (1.0 + params.rrt_detour) * math.dist(start, goal)
+    fly = (limit, prm, int(_f(params.max_steps)))
+    best: RRTResult | None = None
+    best_length = math.inf
+    for _ in range(params.rrt_tries):
+        found, length, flight = connect_flown(
+            world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter,
+            _f(params.waypoint_spacing), True, params.rrt_refine, fly,
+        )  # fmt: skip
+        if found.success:
+            if single:
+                return found, flight
+            if length <= limit:
+                # kept (the earlier ones were all longer than the limit), and flown
+                return found, flight
+            if length < best_length:  # inf until a tree succeeds
+                best, best_length = found, length
+        elif best is None:
+            best = found
+    assert best is not None
+    return best, None
+
+
 def warm_up() -> None:
     """Compile (or load from numba's cache) every hot kernel, so timings exclude it.
 
@@ -295,8 +352,13 @@ def warm_up() -> None:
     for name in PLANNERS:
         plan(tiny, name, seed=0)
     plan(tiny, "improved", seed=0, rrt_method="rrt")  # the paper's single tree
-    # a free straight line: the pre-plan without a tree
-    plan(dataclasses.replace(tiny, start=(0.5, 3.5, 0.5), goal=(3.5, 3.5, 0.5)), "improved")
+    # a free straight line: the pre-plan without a tree, flown in its call (a plan) and
+    # not (fleets' pre-plans)
+    straight = dataclasses.replace(tiny, start=(0.5, 3.5, 0.5), goal=(3.5, 3.5, 0.5))
+    plan(straight, "improved")
+    rrt_connect_measured(
+        straight.world, straight.start_array, straight.goal_array, np.random.default_rng(0), 1.0
+    )
     from apfplan.fleet import Comms, MovingObstacleSpec, Separation, UAVSpec
     from apfplan.swarm import simulate
 

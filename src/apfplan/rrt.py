@@ -349,12 +349,47 @@ def _connect_compiled(
     The kernel scales ``rng.random`` draws into the bounds as ``rng.uniform(lo, hi)``
     would (the same bits), so both backends see the same samples.
     """
+    found, length, _ = connect_flown(world, p0, pg, rng, step, max_iter, spacing, shortcut, refine)
+    return found, length
+
+
+#: a roll-out for :func:`connect_flown` to fly: (longest route flown, m; the kernel
+#: parameters, ``planners.kernel_params``; the step budget)
+FlyArgs: TypeAlias = tuple[float, FloatArray, int]
+#: a roll-out's status code, positions and velocities (``_kernels.rollout``)
+Flight: TypeAlias = tuple[int, FloatArray, FloatArray]
+
+
+def connect_flown(
+    world: World,
+    p0: FloatArray,
+    pg: FloatArray,
+    rng: np.random.Generator,
+    step: float,
+    max_iter: int,
+    spacing: float,
+    shortcut: bool,
+    refine: int,
+    fly: FlyArgs | None = None,
+) -> tuple[RRTResult, float, Flight | None]:
+    """The compiled RRT-Connect (numba backend only): the result, its path's length
+    (m) and, with ``fly``, the roll-out of its waypoints when the route is no longer
+    than ``fly[0]``, flown in the growth's last compiled call (None otherwise): the
+    improved planner's pre-plan and flight in as few calls as there are chunks of
+    samples."""
     from apfplan import _rrt_kernels as RK
 
     packed = _packed(world)
+    flight: Flight | None = None
     if RK.straight_free(p0, pg, *packed):
-        nodes, parents, raw, path, wps, length = RK.straight_result(p0, pg, float(spacing))
-        return RRTResult(True, nodes, parents, raw, path, wps, 0), length
+        if fly is None:
+            nodes, parents, raw, path, wps, length = RK.straight_result(p0, pg, float(spacing))
+        else:
+            nodes, parents, raw, path, wps, length, st, pos, vel = RK.straight_flown(
+                p0, pg, float(spacing), *packed, fly[1], fly[2]
+            )
+            flight = (int(st), pos, vel)
+        return RRTResult(True, nodes, parents, raw, path, wps, 0), length, flight
     cap = 2 * max_iter + 2
     nodes = np.empty((2, cap, 3))
     parents = np.empty((2, cap), dtype=np.intp)
@@ -364,14 +399,23 @@ def _connect_compiled(
     drawn = 0
     while True:
         u = rng.random((min(_CHUNK, max_iter - drawn), 3)) if drawn < max_iter else _NO_SAMPLES
-        code, tree_nodes, tree_parents, raw, path, wps, length = RK.connect(
-            u, p0, pg, nodes, parents, state, step, spacing, *packed
-        )
+        if fly is None:
+            code, tree_nodes, tree_parents, raw, path, wps, length = RK.connect(
+                u, p0, pg, nodes, parents, state, step, spacing, *packed
+            )
+        else:
+            code, tree_nodes, tree_parents, raw, path, wps, length, st, pos, vel = (
+                RK.connect_flown(
+                    u, p0, pg, nodes, parents, state, step, spacing, *packed, *fly
+                )
+            )  # fmt: skip
+            if st >= 0:
+                flight = (int(st), pos, vel)
         drawn = int(state[RK.S_DRAWN])
         if code != RK.NEED:
             break
     found = RRTResult(code == RK.FOUND, tree_nodes, tree_parents, raw, path, wps, drawn)
-    return found, length
+    return found, length, flight
 
 
 _NO_SAMPLES = np.zeros((0, 3))
