@@ -335,8 +335,10 @@ def _preplan_flown(
 def warm_up() -> None:
     """Compile (or load from numba's cache) every hot kernel, so timings exclude it.
 
-    Plans a tiny two-obstacle problem with every planner; takes a few seconds the first
-    time after installation and well under a second afterwards.
+    Plans a tiny three-obstacle problem with every planner and option that reaches its
+    own kernels, flies a fleet, queries two worlds, and plans the paper's room a few
+    times; takes a few seconds the first time after installation and well under a
+    second afterwards.
     """
     from apfplan.geometry import Box, Cylinder, Sphere
     from apfplan.world import Bounds
@@ -382,6 +384,14 @@ def warm_up() -> None:
         world.points_free(ends)  # signed_distance
         world.segments_free(ends[:1], ends[1:])  # segment_distances
         world.path_free(ends)
+    # last, a few improved plans of the paper's room: the first real plan of a process
+    # otherwise runs 0.1 ms slower (machine code first run, measured), and a timing that
+    # begins after warm_up would count it
+    from apfplan.schema import load_scenario
+
+    room = load_scenario("paper")
+    for seed in range(3):
+        plan(room, "improved", seed=seed)
 
 
 def _f(x: float | int | None) -> float:
