@@ -291,16 +291,16 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_with_the_full_r
         # the first flight is flown inside the pre-plan's last compiled call
         from apfplan import _kernels as K
 
-        real_preplan = P._preplan_flown
+        real_preplan = P._preplan
 
         def crashing_preplan(*args: Any, **kwargs: Any) -> Any:
             pre, flown = real_preplan(*args, **kwargs)
-            assert flown is not None  # on this map the kept tree is flown in that call
-            if P.approach_active(args[3], P.PLANNERS["improved"]):
+            prm = args[5] if len(args) > 5 else None
+            if flown is not None and prm is not None and prm[K.P_APPROACH] > 0.5:
                 return pre, (K.COLLIDED, flown[1][:3], flown[2][:3])
             return pre, flown
 
-        monkeypatch.setattr(P, "_preplan_flown", crashing_preplan)
+        monkeypatch.setattr(P, "_preplan", crashing_preplan)
     fell_back = P.plan(sc, "improved", seed=0)
     full = P.plan(sc, "improved", seed=0, approach_repulsion=False)
     assert fell_back.reached and fell_back.params.approach_repulsion is False

@@ -1060,8 +1060,7 @@ def _cruise_step(
     fmag = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
     if not (n_perp <= 1e-9 * max(fmag, 1e-12) and (along >= 0.0 or fmag <= 1e-12)):
         return False
-    at_goal = _dist(att, goal) == 0.0
-    if at_goal and goal_in_turn_circle(
+    if _dist(att, goal) == 0.0 and goal_in_turn_circle(
         p, heading, goal, att, np.inf, influence, speed, prm[P_TURN], lo, hi, 0.0
     ):
         return False
@@ -1123,6 +1122,11 @@ def uav_fly(
     floats); ``moving[:ne]`` (E, 4): distance to the inflated surface and normal of the
     extra (moving) obstacles the UAV perceives; ``prm``: parameters (``P_*``). The extra
     force (other UAVs) is read from ``F[i, F_EXTRA:]``.
+
+    One UAV in heading kinematics tracks a free-flight margin (no shape within the
+    influence radius, no face within the walls' reach); while it lasts, steps skip the
+    shape lists and the repulsion, and most take :func:`_cruise_step`, with the same
+    results to the last bit (``prm[P_CRUISE]`` 0 turns this off; docs/model.md).
 
     Per-UAV shape lists in ``CAND[i]`` (``Z[i, Z_NC + l]`` long, built around ``F[i,
     F_CACHE + 4 l:]``): [0] the shapes within the influence radius plus a skin (the
@@ -1283,12 +1287,12 @@ def uav_fly(
                 h0, h1, h2 = f0 / fn, f1 / fn, f2 / fn
         F[i, F_HN], F[i, F_HN + 1], F[i, F_HN + 2] = h0, h1, h2
         if can_cruise:
-            # the free-flight margin from p: listed shapes by their distance, unlisted
-            # ones (beyond the list's radius from its centre) by the skin left, the
-            # faces by the walls' reach; on a straight course with little of it, a
-            # longer look (each one is about as dear as a step, and buys tens)
-            # (or what is left of an earlier margin, whichever is larger)
-            # (a free step measured no shape: its margin is what is left)
+            # the free-flight margin from p: what is left of the earlier one or, after a
+            # step that measured its shapes, the listed ones by their distance and the
+            # unlisted ones (beyond the list's radius from its centre) by the skin
+            # left, whichever is larger; on a straight course with little of it, one
+            # look farther out (about as dear as a step, and it buys tens); then the
+            # faces by the walls' reach
             room = cruise + qpad
             if not free:
                 room = max(room, min(dmin_static - influence, skin0 - _dist(p, cache0)))
@@ -1316,7 +1320,6 @@ def uav_fly(
             and not _segment_clear(p, pn, geo, cand0, nc, clearance, qpad, work)
         ):
             code = COLLIDED
-        k1 = k + 1
         if code == FLYING and not _goal_out_of_reach(p, goal, goal_reach2):
             s0, s1, s2 = pn[0] - p0, pn[1] - p1, pn[2] - p2
             gs = (goal[0] - p0) * s0 + (goal[1] - p1) * s1 + (goal[2] - p2) * s2

@@ -124,11 +124,8 @@ def plan(
     pre: RRTResult | None = None
     flown: Flight | None = None
     if strategy.guided:
-        if prm is not None and params.rrt_method == "connect" and params.rrt_taut == 0:
-            # the same pre-plan, and its flight in the growth's last compiled call
-            pre, flown = _preplan_flown(world, start, goal, params, rng, prm)
-        else:
-            pre = preplan(world, start, goal, params, rng)
+        # the pre-plan, and its flight when flown in the growth's last compiled call
+        pre, flown = _preplan(world, start, goal, params, rng, prm)
         waypoints = pre.waypoints
     if pre is not None and not pre.success:
         # no flight: one sample at the start, heading for the goal at the cruise speed
@@ -212,7 +209,7 @@ def _fly(
     """One roll-out, flown again with the full repulsion when the approach factor's
     flight collides or leaves the bounds (Reading 18); returns the parameters flown.
     ``prm``: ``params``' kernel vector, when already made; ``flown``: that roll-out,
-    when already flown (:func:`_preplan_flown`)."""
+    when already flown (:func:`_preplan`)."""
     if flown is not None:
         status, pos, vel = _STATUS_CODES[flown[0]], flown[1], flown[2]
     else:
@@ -250,80 +247,61 @@ def preplan(
     rng: np.random.Generator,
 ) -> RRTResult:
     """The RRT pre-plan (shortcut, cut into waypoints) with the resolved ``params``."""
-    if params.rrt_method == "connect":
-
-        def grow() -> tuple[RRTResult, float]:
-            return rrt_connect_measured(
-                world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter,
-                params.waypoint_spacing, True, params.rrt_refine,
-            )  # fmt: skip
-
-        if params.rrt_tries == 1:
-            return grow()[0]  # no length to compare
-        # up to rrt_tries trees from the same generator, one after the other, another one
-        # only while the shortest route so far detours by more than rrt_detour: keep the
-        # shortest (the first of equals), measured pulled taut (rrt_taut) -- what the
-        # flight makes of it -- or as refined
-        limit = (1.0 + params.rrt_detour) * math.dist(start, goal)
-        best: RRTResult | None = None
-        best_length = math.inf
-        for _ in range(params.rrt_tries):
-            found, length = grow()
-            if found.success:
-                if params.rrt_taut > 0:
-                    length = taut_length(world, found.path, params.rrt_taut)
-                if length < best_length:  # inf until a tree succeeds
-                    best, best_length = found, length
-                if best_length <= limit:
-                    break
-            elif best is None:
-                best = found
-        assert best is not None
-        return best
-    return rrt(
-        world,
-        start,
-        goal,
-        rng,
-        step=_f(params.rrt_step),
-        goal_bias=params.rrt_goal_bias,
-        goal_range=params.rrt_goal_range,
-        max_iter=params.rrt_max_iter,
-        batch=params.rrt_batch,
-        spacing=params.waypoint_spacing,
-        refine=params.rrt_refine,
-    )
+    return _preplan(world, start, goal, params, rng)[0]
 
 
-def _preplan_flown(
+def _preplan(
     world: World,
     start: FloatArray,
     goal: FloatArray,
     params: PlannerParams,
     rng: np.random.Generator,
-    prm: FloatArray,
+    prm: FloatArray | None = None,
 ) -> tuple[RRTResult, Flight | None]:
-    """:func:`preplan` with RRT-Connect and the refined length as the trees' gauge
-    (numba backend), the same trees from the same draws, and the roll-out of the route
-    it keeps (``prm``: its kernel vector) flown in the growth's last compiled call
-    when that tree is the one kept: a tree no longer than the detour limit, or the
-    only tree. None: not flown (the kept tree was an earlier one, or none succeeded)."""
+    """:func:`preplan` and, with ``prm`` (the improved flight's kernel vector, numba
+    backend, RRT-Connect), the roll-out of the route it keeps when the growth's last
+    compiled call knows that tree is the one kept -- the only tree, or one within the
+    detour limit -- and flies it there: a compiled call less per plan. None: not flown
+    (an earlier tree was kept, or none succeeded, or no ``prm``)."""
+    if params.rrt_method != "connect":
+        return rrt(
+            world,
+            start,
+            goal,
+            rng,
+            step=_f(params.rrt_step),
+            goal_bias=params.rrt_goal_bias,
+            goal_range=params.rrt_goal_range,
+            max_iter=params.rrt_max_iter,
+            batch=params.rrt_batch,
+            spacing=params.waypoint_spacing,
+            refine=params.rrt_refine,
+        ), None
+    # up to rrt_tries trees from the same generator, one after the other, another one
+    # only while the shortest route so far detours by more than rrt_detour: keep the
+    # shortest (the first of equals), measured pulled taut (rrt_taut) -- what the
+    # flight makes of it -- or as refined. A tree flown in its call is the one kept:
+    # its refined length is within the limit, and so is its taut one (never longer)
     single = params.rrt_tries == 1
     limit = math.inf if single else (1.0 + params.rrt_detour) * math.dist(start, goal)
-    fly = (limit, prm, int(_f(params.max_steps)))
+    fly = None if prm is None else (limit, prm, int(_f(params.max_steps)))
     best: RRTResult | None = None
     best_length = math.inf
     for _ in range(params.rrt_tries):
-        found, length, flight = connect_flown(
-            world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter,
-            _f(params.waypoint_spacing), True, params.rrt_refine, fly,
-        )  # fmt: skip
+        grown = (world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter)
+        tree = (_f(params.waypoint_spacing), True, params.rrt_refine)
+        flight: Flight | None = None
+        if fly is None:
+            found, length = rrt_connect_measured(*grown, *tree)
+        else:
+            found, length, flight = connect_flown(*grown, *tree, fly)
+        if single:
+            return found, flight  # no length to compare
         if found.success:
-            if single:
-                return found, flight
+            if params.rrt_taut > 0:
+                length = taut_length(world, found.path, params.rrt_taut)
             if length <= limit:
-                # kept (the earlier ones were all longer than the limit), and flown
-                return found, flight
+                return found, flight  # the earlier ones were all longer than the limit
             if length < best_length:  # inf until a tree succeeds
                 best, best_length = found, length
         elif best is None:
