@@ -176,6 +176,34 @@ def test_grid_neighbour_list_holds_every_shape_within_the_radius(
 @given(
     st.lists(obstacles(), min_size=1, max_size=40),
     st.integers(0, 2**31),
+    st.floats(0.0, 3.0),
+)
+def test_free_flight_look_is_a_lower_bound_of_the_distance(
+    obs: list[Obstacle], seed: int, radius: float
+) -> None:
+    """Free flight's look ahead (``_near_grid_min``): never more than the least exact
+    distance (less the clearance) to any shape, equal to it when a shape is within the
+    radius, and ``radius - clearance`` at most."""
+    from apfplan import _kernels as K
+    from apfplan.rrt import edge_grid
+    from apfplan.world import Bounds, World
+
+    w = World(Bounds((-4, -4, -4), (4, 4, 4)), tuple(obs), clearance=0.1)
+    fpar, ipar, cstart, citems = edge_grid(w)
+    mark, _ = K.scratch(len(w.shapes))
+    for p in np.random.default_rng(seed).uniform(-4, 4, (5, 3)):
+        low = K._near_grid_min(p, w.geo, radius, 0.1, fpar, ipar, cstart, citems, mark)
+        sd, _ = NP.sd_grad_point(p, w.shapes)
+        true = float(np.min(sd)) - 0.1
+        assert low <= true + 1e-12 and low <= radius - 0.1
+        if float(np.min(sd)) <= radius:
+            assert low == pytest.approx(true, abs=1e-12)
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
+@given(
+    st.lists(obstacles(), min_size=1, max_size=40),
+    st.integers(0, 2**31),
     st.integers(2, 12),
 )
 def test_path_least_distance_on_the_grid_is_the_brute_force_one(
