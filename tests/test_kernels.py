@@ -191,8 +191,9 @@ def test_free_flight_look_is_a_lower_bound_of_the_distance(
     w = World(Bounds((-4, -4, -4), (4, 4, 4)), tuple(obs), clearance=0.1)
     fpar, ipar, cstart, citems = edge_grid(w)
     mark, _ = K.scratch(len(w.shapes))
+    out = np.zeros(len(w.shapes), dtype=np.intp)
     for p in np.random.default_rng(seed).uniform(-4, 4, (5, 3)):
-        low = K._near_grid_min(p, w.geo, radius, 0.1, fpar, ipar, cstart, citems, mark)
+        low = K._near_grid_min(out, p, w.geo, radius, 0.1, fpar, ipar, cstart, citems, mark)
         sd, _ = NP.sd_grad_point(p, w.shapes)
         true = float(np.min(sd)) - 0.1
         assert low <= true + 1e-12 and low <= radius - 0.1

@@ -845,39 +845,6 @@ def goal_in_turn_circle(
 
 
 @_leaf
-def _near_grid_min(p, geo, radius, clearance, fpar, ipar, cstart, citems, mark):
-    """A lower bound of the distance (m) from ``p`` to every shape's surface less the
-    clearance: exact for the shapes whose bounding sphere comes within ``radius`` of
-    ``p`` (found as :func:`_near_grid_into` finds them), ``radius - clearance`` for the
-    others, which are farther than ``radius`` from ``p``."""
-    m = geo.shape[0]
-    mark[m] += 1
-    s = mark[m]
-    ny, nz = ipar[1], ipar[2]
-    x0, x1, y0, y1, z0, z1 = _cell_box(
-        p[0] - radius, p[1] - radius, p[2] - radius, p[0] + radius, p[1] + radius,
-        p[2] + radius, fpar[10], fpar, ipar,
-    )  # fmt: skip
-    low = radius - clearance
-    for ix in range(x0, x1 + 1):
-        for iy in range(y0, y1 + 1):
-            c0 = (ix * ny + iy) * nz
-            for q in range(cstart[c0 + z0], cstart[c0 + z1 + 1]):
-                j = citems[q]
-                if mark[j] == s:
-                    continue
-                mark[j] = s
-                e0, e1, e2 = p[0] - geo[j, 0], p[1] - geo[j, 1], p[2] - geo[j, 2]
-                if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) - geo[j, 7] <= radius:
-                    sd, _, _, _ = _sd_grad_one(
-                        p[0], p[1], p[2], geo[j, 0], geo[j, 1], geo[j, 2],
-                        geo[j, 3], geo[j, 4], geo[j, 5], geo[j, 6], geo[j, 8] != 0.0,
-                    )  # fmt: skip
-                    low = min(low, sd - clearance)
-    return low
-
-
-@_leaf
 def _near_grid_into(out, p, geo, radius, fpar, ipar, cstart, citems, mark):
     """The shapes whose bounding sphere comes within ``radius`` of ``p`` and whose grown
     bounding box (:func:`build_grid`) meets the box of that ball: the cells the latter
@@ -913,6 +880,24 @@ def _near_grid_into(out, p, geo, radius, fpar, ipar, cstart, citems, mark):
                     out[k] = j
                     n += 1
     return n
+
+
+@_leaf
+def _near_grid_min(out, p, geo, radius, clearance, fpar, ipar, cstart, citems, mark):
+    """A lower bound of the distance (m) from ``p`` to every shape's surface less the
+    clearance: exact for the shapes whose bounding sphere comes within ``radius`` of
+    ``p`` (:func:`_near_grid_into`, into ``out``), ``radius - clearance`` for the
+    others, which are farther than ``radius`` from ``p``."""
+    n = _near_grid_into(out, p, geo, radius, fpar, ipar, cstart, citems, mark)
+    low = radius - clearance
+    for jj in range(n):
+        j = out[jj]
+        sd, _, _, _ = _sd_grad_one(
+            p[0], p[1], p[2], geo[j, 0], geo[j, 1], geo[j, 2],
+            geo[j, 3], geo[j, 4], geo[j, 5], geo[j, 6], geo[j, 8] != 0.0,
+        )  # fmt: skip
+        low = min(low, sd - clearance)
+    return low
 
 
 @_leaf
@@ -1131,7 +1116,8 @@ def uav_fly(
     Per-UAV shape lists in ``CAND[i]`` (``Z[i, Z_NC + l]`` long, built around ``F[i,
     F_CACHE + 4 l:]``): [0] the shapes within the influence radius plus a skin (the
     force), [1] those near the straight line to the goal. Each list is a superset of
-    what its query would find by brute force, so the result is the same.
+    what its query would find by brute force, so the result is the same. [2] is the
+    scratch of free flight's look ahead.
     """
     k_att, k_rep, rho0, floor = prm[P_K_ATT], prm[P_K_REP], prm[P_RHO0], prm[P_FLOOR]
     speed, dt, max_turn = prm[P_SPEED], prm[P_DT], prm[P_TURN]
@@ -1161,6 +1147,7 @@ def uav_fly(
     cache1 = F[i, F_CACHE + 4 : F_CACHE + 7]
     cand0 = CAND[i, 0]
     cand1 = CAND[i, 1]
+    cand2 = CAND[i, 2]  # free flight's look ahead
     w0, w1 = wp_off[i], wp_off[i + 1]
     nwp = w1 - w0
     # free flight (one UAV, heading kinematics): the distance the UAV can still fly in
@@ -1298,8 +1285,8 @@ def uav_fly(
                 room = max(room, min(dmin_static - influence, skin0 - _dist(p, cache0)))
             if room < 0.25 * cruise_look and k >= look_at and h0 == u0 and h1 == u1 and h2 == u2:
                 far = _near_grid_min(
-                    p, geo, influence + clearance + cruise_look, clearance, fpar, ipar,
-                    cstart, citems, mark,
+                    cand2, p, geo, influence + clearance + cruise_look, clearance, fpar,
+                    ipar, cstart, citems, mark,
                 ) - influence  # fmt: skip
                 room = max(room, far)
                 # where a look finds little (among many shapes), fewer of them
@@ -1479,7 +1466,7 @@ def new_uav_state(starts, goals, n_shapes, window):
             F[i, F_CACHE + 4 * c + 3] = -1.0  # no radius yet: the first query builds it
         F[i, F_HIST] = _dist(goals[i], starts[i])
     Z = np.zeros((n, N_Z), dtype=np.intp)
-    CAND = np.zeros((n, 2, max(n_shapes, 1)), dtype=np.intp)
+    CAND = np.zeros((n, 3, max(n_shapes, 1)), dtype=np.intp)
     return F, Z, CAND
 
 
