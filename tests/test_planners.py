@@ -363,21 +363,23 @@ def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
 
 @pytest.mark.skipif(backend.NAME != "numba", reason="the compiled path only")
 @pytest.mark.parametrize("name", ["paper", "forest-20", "urban", "trap", "window"])
-@pytest.mark.parametrize("tries", [1, 2, 3])
+@pytest.mark.parametrize(("tries", "taut"), [(1, 0), (2, 0), (3, 0), (3, 2)])
 def test_pre_plan_flown_in_its_last_call_is_the_pre_plan_then_the_roll_out(
-    name: str, tries: int
+    name: str, tries: int, taut: int
 ) -> None:
     """plan()'s improved flight flown inside the pre-plan's last compiled call (the
-    tree it keeps) is the same, bit for bit, as preplan() then rollout()."""
+    tree it keeps) is the same, bit for bit, as preplan() then rollout(), with either
+    gauge."""
     from apfplan.planners import PLANNERS as STRATEGIES
     from apfplan.planners import preplan, rollout
     from apfplan.scenario_sets import SETS
 
     sc = SETS[name](0)[0]
     strategy = STRATEGIES["improved"]
+    opts = {"rrt_tries": tries, "rrt_taut": taut, "stuck_retries": 0}
     for seed in range(3):
-        got = plan(sc, "improved", seed=seed, rrt_tries=tries, stuck_retries=0)
-        params = strategy.resolve(sc.planner_params(rrt_tries=tries, stuck_retries=0), sc.world)
+        got = plan(sc, "improved", seed=seed, **opts)
+        params = strategy.resolve(sc.planner_params(**opts), sc.world)
         pre = preplan(sc.world, sc.start_array, sc.goal_array, params, np.random.default_rng(seed))
         status, pos, vel = rollout(
             sc.world, sc.start_array, sc.goal_array, pre.waypoints, params, strategy
