@@ -810,6 +810,9 @@ Z_FOLLOW, Z_WP, Z_LAST, Z_ESC, Z_NC = 0, 1, 2, 3, 4
 Z_OUT = 6
 N_Z = 7
 
+# steps between string-pulls (and goal-line tests) of a UAV following its waypoints
+PULL_EVERY = 5
+
 # status codes (-1: still flying)
 FLYING, REACHED, STUCK, COLLIDED, OUT_OF_BOUNDS, TIMEOUT, NO_PREPLAN = -1, 0, 1, 2, 3, 4, 5
 
@@ -1019,6 +1022,22 @@ def _goal_out_of_reach(p, goal, reach2):
 
 
 @njit(cache=True, inline="always")
+def _goal_on_step(p, e0, e1, e2, goal, tol, reach2):
+    """The fraction ``t`` in [0, 1] of the step from ``p`` to ``e`` at its closest
+    point to ``goal`` when that point is within ``tol`` (m) of it, else -1: the goal
+    test of a step, skipped while the goal is out of reach (:func:`_goal_out_of_reach`,
+    ``reach2``)."""
+    if _goal_out_of_reach(p, goal, reach2):
+        return -1.0
+    p0, p1, p2 = p[0], p[1], p[2]
+    s0, s1, s2 = e0 - p0, e1 - p1, e2 - p2
+    gs = (goal[0] - p0) * s0 + (goal[1] - p1) * s1 + (goal[2] - p2) * s2
+    t = min(max(gs / (s0 * s0 + s1 * s1 + s2 * s2), 0.0), 1.0)
+    d0, d1, d2 = goal[0] - (p0 + t * s0), goal[1] - (p1 + t * s1), goal[2] - (p2 + t * s2)
+    return t if math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) <= tol else -1.0
+
+
+@njit(cache=True, inline="always")
 def _cruise_step(
     i, k1, F, Z, wps, w0, nwp, guided, improved, k_att, speed, step_len, influence, lo, hi,
     window, hs, goal_reach2, prm, p, heading, att, goal, pn, positions, velocities,
@@ -1052,13 +1071,8 @@ def _cruise_step(
     e0, e1, e2 = p0 + step_len * u0, p1 + step_len * u1, p2 + step_len * u2
     if e0 < lo[0] or e0 > hi[0] or e1 < lo[1] or e1 > hi[1] or e2 < lo[2] or e2 > hi[2]:
         return False
-    if not _goal_out_of_reach(p, goal, goal_reach2):
-        s0, s1, s2 = e0 - p0, e1 - p1, e2 - p2
-        gs = (goal[0] - p0) * s0 + (goal[1] - p1) * s1 + (goal[2] - p2) * s2
-        t = min(max(gs / (s0 * s0 + s1 * s1 + s2 * s2), 0.0), 1.0)
-        g0, g1, g2 = goal[0] - (p0 + t * s0), goal[1] - (p1 + t * s1), goal[2] - (p2 + t * s2)
-        if math.sqrt(g0 * g0 + g1 * g1 + g2 * g2) <= prm[P_GOAL_TOL]:
-            return False
+    if _goal_on_step(p, e0, e1, e2, goal, prm[P_GOAL_TOL], goal_reach2) >= 0.0:
+        return False
     pn[0], pn[1], pn[2] = e0, e1, e2
     wp = Z[i, Z_WP]
     if (guided and Z[i, Z_FOLLOW] != 0) and (
@@ -1167,7 +1181,7 @@ def uav_fly(
     hs = F.shape[1] - F_HIST
     while True:
         k1 = k + 1
-        if (cruise > 0.0 and k1 % 5 != 0 and Z[i, Z_OUT] == 0) and _cruise_step(
+        if (cruise > 0.0 and k1 % PULL_EVERY != 0 and Z[i, Z_OUT] == 0) and _cruise_step(
             i, k1, F, Z, wps, w0, nwp, guided, improved, k_att, speed, step_len, influence,
             lo, hi, window, hs, goal_reach2, prm, p, heading, att, goal, pn, positions,
             velocities,
@@ -1181,9 +1195,11 @@ def uav_fly(
         # with a free-flight margin left no shape is within the influence radius: every
         # repulsion term is zero, and the shape list is neither needed nor refreshed
         free = cruise > 0.0
-        if not free and _dist(p, cache0) > skin0:
+        drift = 0.0 if free else _dist(p, cache0)  # from the force list's centre
+        if drift > skin0:
             for a in range(3):
                 cache0[a] = p[a]
+            drift = 0.0
             Z[i, Z_NC] = _near_grid_into(
                 cand0, p, geo, influence + clearance + skin0, fpar, ipar, cstart, citems, mark
             )
@@ -1282,7 +1298,7 @@ def uav_fly(
             # faces by the walls' reach
             room = cruise + qpad
             if not free:
-                room = max(room, min(dmin_static - influence, skin0 - _dist(p, cache0)))
+                room = max(room, min(dmin_static - influence, skin0 - drift))
             if room < 0.25 * cruise_look and k >= look_at and h0 == u0 and h1 == u1 and h2 == u2:
                 far = _near_grid_min(
                     cand2, p, geo, influence + clearance + cruise_look, clearance, fpar,
@@ -1307,12 +1323,10 @@ def uav_fly(
             and not _segment_clear(p, pn, geo, cand0, nc, clearance, qpad, work)
         ):
             code = COLLIDED
-        if code == FLYING and not _goal_out_of_reach(p, goal, goal_reach2):
-            s0, s1, s2 = pn[0] - p0, pn[1] - p1, pn[2] - p2
-            gs = (goal[0] - p0) * s0 + (goal[1] - p1) * s1 + (goal[2] - p2) * s2
-            t = min(max(gs / (s0 * s0 + s1 * s1 + s2 * s2), 0.0), 1.0)
-            e0, e1, e2 = goal[0] - (p0 + t * s0), goal[1] - (p1 + t * s1), goal[2] - (p2 + t * s2)
-            if math.sqrt(e0 * e0 + e1 * e1 + e2 * e2) <= prm[P_GOAL_TOL]:
+        if code == FLYING:
+            t = _goal_on_step(p, pn[0], pn[1], pn[2], goal, prm[P_GOAL_TOL], goal_reach2)
+            if t >= 0.0:
+                s0, s1, s2 = pn[0] - p0, pn[1] - p1, pn[2] - p2
                 pn[0], pn[1], pn[2] = p0 + t * s0, p1 + t * s1, p2 + t * s2
                 code = REACHED
         if code == FLYING:
@@ -1325,7 +1339,7 @@ def uav_fly(
                     wp += 1
                     last = k1
                 look = int(prm[P_FOLLOW])
-                if k1 % 5 == 0 and look > 0:
+                if k1 % PULL_EVERY == 0 and look > 0:
                     # string-pull: aim at the farthest of the next `look` waypoints in plain
                     # sight (exact test with the clearance), so the flight cuts the corners of
                     # the waypoint chain where it can; the grid's edge test looks only at the
@@ -1352,7 +1366,7 @@ def uav_fly(
                         wblock[wj] = mark[geo.shape[0] + 1]
                 for a in range(3):
                     att[a] = wps[w0 + wp, a]
-                if k1 % 5 == 0:
+                if k1 % PULL_EVERY == 0:
                     # list [1]: shapes whose bounding sphere comes within margin + skin of the
                     # segment from its point to the goal; from any point within `skin` of
                     # there, the segment to the goal is within `skin` of that one

@@ -362,9 +362,9 @@ def warm_up() -> None:
         world.points_free(ends)  # signed_distance
         world.segments_free(ends[:1], ends[1:])  # segment_distances
         world.path_free(ends)
-    # last, a few improved plans of the paper's room: the first real plan of a process
-    # otherwise runs 0.1 ms slower (machine code first run, measured), and a timing that
-    # begins after warm_up would count it
+    # last, a few improved plans of the paper's room: without them the first real plan
+    # of a process ran markedly slower than the next ones (machine code run for the
+    # first time), and a timing that begins after warm_up would count it
     from apfplan.schema import load_scenario
 
     room = load_scenario("paper")

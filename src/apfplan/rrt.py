@@ -210,7 +210,10 @@ def rrt_connect_measured(
     pg = np.asarray(goal, dtype=np.float64).reshape(3)
     spacing = spacing if spacing is not None else step
     if backend.NAME == "numba":
-        return _connect_compiled(world, p0, pg, rng, step, max_iter, spacing, shortcut, refine)
+        found, length, _ = connect_flown(
+            world, p0, pg, rng, step, max_iter, spacing, shortcut, refine
+        )
+        return found, length
     result = _connect_python(world, p0, pg, rng, step, max_iter, spacing, shortcut, refine)
     return result, path_length(result.path) if result.success else 0.0
 
@@ -332,27 +335,6 @@ def _pack(world: World) -> Packed:
     return geo, fpar, ipar, cstart, citems
 
 
-def _connect_compiled(
-    world: World,
-    p0: FloatArray,
-    pg: FloatArray,
-    rng: np.random.Generator,
-    step: float,
-    max_iter: int,
-    spacing: float,
-    shortcut: bool,
-    refine: int,
-) -> tuple[RRTResult, float]:
-    """:func:`rrt_connect_measured` in one compiled call per chunk of samples
-    (``_rrt_kernels``).
-
-    The kernel scales ``rng.random`` draws into the bounds as ``rng.uniform(lo, hi)``
-    would (the same bits), so both backends see the same samples.
-    """
-    found, length, _ = connect_flown(world, p0, pg, rng, step, max_iter, spacing, shortcut, refine)
-    return found, length
-
-
 #: a roll-out for :func:`connect_flown` to fly: (longest route flown, m; the kernel
 #: parameters, ``planners.kernel_params``; the step budget)
 FlyArgs: TypeAlias = tuple[float, FloatArray, int]
@@ -372,11 +354,13 @@ def connect_flown(
     refine: int,
     fly: FlyArgs | None = None,
 ) -> tuple[RRTResult, float, Flight | None]:
-    """The compiled RRT-Connect (numba backend only): the result, its path's length
-    (m) and, with ``fly``, the roll-out of its waypoints when the route is no longer
-    than ``fly[0]``, flown in the growth's last compiled call (None otherwise): the
-    improved planner's pre-plan and flight in as few calls as there are chunks of
-    samples."""
+    """The compiled RRT-Connect (numba backend only), one compiled call per chunk of
+    samples (``_rrt_kernels``; the kernel scales ``rng.random`` draws into the bounds
+    as ``rng.uniform(lo, hi)`` would, the same bits, so both backends see the same
+    samples). Returns the result, its path's length (m) and, with ``fly``, the
+    roll-out of its waypoints when the route is no longer than ``fly[0]``, flown in
+    the growth's last compiled call (None otherwise): the improved planner's pre-plan
+    and flight in as few calls as there are chunks of samples."""
     from apfplan import _rrt_kernels as RK
 
     packed = _packed(world)
