@@ -1,4 +1,4 @@
-"""Derived parameter defaults (docs/model.md, Defaults and Reading 17)."""
+"""Derived parameter defaults (docs/model.md, Defaults and Readings 17 and 20)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from apfplan.planners import PLANNERS
 from apfplan.world import Bounds, World
 
 #: what the vehicle is: the same for every planner's field
-VEHICLE = ("scale", "speed", "dt", "max_turn_rate", "waypoint_spacing", "k_rep", "stuck_window")
+VEHICLE = ("scale", "speed", "dt", "max_turn_rate", "waypoint_spacing", "stuck_window")
 
 extents = st.floats(2.0, 2000.0)
 clearances = st.floats(0.0, 1.0)
@@ -32,6 +32,10 @@ def test_every_planner_flies_the_same_vehicle_and_its_fields_reach_the_scale(
     for p in resolved.values():
         for name in VEHICLE:
             assert getattr(p, name) == getattr(base, name), name
+    # the paper's gain carried to the scale, a tenth of it for the improved single UAV
+    # (Reading 20)
+    assert resolved["guided"].k_rep == base.k_rep
+    assert resolved["improved"].k_rep == pytest.approx(0.1 * float(base.k_rep or 0.0))
     # traditional reach rho0 = L; improved reach rho1 = 2 rho0 = L
     assert base.rho0 == scale
     assert 2.0 * float(resolved["improved"].rho0 or 0.0) == pytest.approx(scale)

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from apfplan import PLANNERS, Status, backend, plan
 from apfplan.generators import forest
 from apfplan.geometry import Sphere
+from apfplan.params import PlannerParams
 from apfplan.scenario import Scenario
 from apfplan.schema import load_scenario
 from apfplan.world import Bounds
@@ -218,9 +219,10 @@ def test_a_stuck_run_is_flown_again_with_half_the_influence_radius() -> None:
 
     sc = SETS["voxel"](0)[3]
     # 1 m corridors against rho1 = 2 rho0 = 1 m (the zone of the traditional reach,
-    # twice the default since Reading 17) and the full repulsion (no Reading 18):
-    # stuck at full radius
-    wide = {"rho0": 0.5, "scale": 0.5, "approach_repulsion": False}
+    # twice the default since Reading 17), the full repulsion (no Reading 18) and the
+    # paper's gain (ten times the default since Reading 20): stuck at full radius
+    paper_gain = PlannerParams(scale=0.5).resolve(sc.world.bounds.extent, 0.0, "heading").k_rep
+    wide = {"rho0": 0.5, "scale": 0.5, "approach_repulsion": False, "k_rep": paper_gain}
     once = plan(sc, "improved", seed=0, stuck_retries=0, **wide)
     again = plan(sc, "improved", seed=0, **wide)
     assert once.status is Status.STUCK

@@ -33,7 +33,10 @@ class PlannerParams:
     k_rep : repulsion gain (paper: 3). None: 3 (L / 0.5 m)^3 (E / 10 m), the paper's
         value carried to other scales so that repulsion at the edge of the zone keeps
         the same ratio to the attraction across the map (repulsion ~ k_rep / L^3,
-        attraction ~ k_att E).
+        attraction ~ k_att E), times the planner's factor: 1 for the paper's fields
+        and for fleets, 1/10 for the improved planner's single UAV, which follows a
+        certified route and rounds its corners closer with the weaker push
+        (docs/model.md, Reading 20).
     rho0 : obstacle influence radius rho0, m (paper: 0.5). None: L times the planner's
         factor: L for the traditional fields, L / 2 for the improved ones, whose limited
         zone rho1 = 2 rho0 then reaches L too (docs/model.md, Reading 17).
@@ -185,13 +188,16 @@ class PlannerParams:
         clearance: float,
         default_vehicle: Vehicle,
         rho0_factor: float = 1.0,
+        k_rep_factor: float = 1.0,
     ) -> PlannerParams:
         """Every ``None`` replaced by its derived default.
 
         ``extent`` is the largest side of the flight bounds (m), ``clearance`` the
         scenario's free margin (m), ``rho0_factor`` the default influence radius as a
         fraction of the scale L (the improved planner: 0.5, so that its limited zone
-        rho1 = 2 rho0 reaches L; ``PLANNERS[name].rho0_factor``).
+        rho1 = 2 rho0 reaches L; ``PLANNERS[name].rho0_factor``), ``k_rep_factor`` the
+        default repulsion gain over the paper's carried to this scale (the improved
+        planner: 0.1, Reading 20; ``PLANNERS[name].k_rep_factor``).
 
         >>> p = PlannerParams().resolve(10.0, 0.1, "heading")
         >>> p.scale, p.k_rep, p.rho0, p.speed, p.dt, p.rrt_step, p.waypoint_spacing
@@ -199,6 +205,8 @@ class PlannerParams:
         >>> q = PlannerParams().resolve(40.0, 0.1, "heading", rho0_factor=0.5)
         >>> q.scale, q.rho0, q.speed, q.max_turn_rate, q.waypoint_spacing  # same vehicle
         (1.0, 0.5, 2.0, 4.0, 2.0)
+        >>> round(PlannerParams().resolve(10.0, 0.1, "heading", k_rep_factor=0.1).k_rep, 12)
+        0.3
         """
         if self.scale is not None:
             scale = self.scale
@@ -207,7 +215,8 @@ class PlannerParams:
         else:
             scale = max(0.5, extent / 40.0)
         rho0 = self.rho0 if self.rho0 is not None else rho0_factor * scale
-        k_rep = self.k_rep if self.k_rep is not None else 3.0 * (scale / 0.5) ** 3 * extent / 10.0
+        paper_k_rep = 3.0 * (scale / 0.5) ** 3 * extent / 10.0
+        k_rep = self.k_rep if self.k_rep is not None else k_rep_factor * paper_k_rep
         speed = self.speed if self.speed is not None else 2.0 * scale
         dt = self.dt if self.dt is not None else scale / (10.0 * speed)
         rrt_step = self.rrt_step if self.rrt_step is not None else max(scale, extent / 5.0)

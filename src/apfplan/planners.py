@@ -67,12 +67,20 @@ class Strategy:
     #: default rho0 over the scale L: the improved repulsion reaches rho1 = 2 rho0, so
     #: half the scale makes both fields reach L (Reading 17)
     rho0_factor: float = 1.0
+    #: default k_rep over the paper's gain carried to the map's scale: the improved
+    #: single UAV follows a certified route, and the weaker push rounds its corners
+    #: closer (Reading 20)
+    k_rep_factor: float = 1.0
 
     def resolve(self, params: PlannerParams, world: World) -> PlannerParams:
         """``params`` with every derived default filled in for this planner on ``world``
         (``approach_repulsion``: on for the improved fields, off for the others)."""
         out = params.resolve(
-            world.bounds.extent, world.clearance, self.default_vehicle, self.rho0_factor
+            world.bounds.extent,
+            world.clearance,
+            self.default_vehicle,
+            self.rho0_factor,
+            self.k_rep_factor,
         )
         if out.approach_repulsion is None:
             out = dataclasses.replace(out, approach_repulsion=self.improved_fields)
@@ -82,7 +90,7 @@ class Strategy:
 PLANNERS: dict[str, Strategy] = {
     "traditional": Strategy("traditional", False, False, "gradient"),
     "guided": Strategy("guided", True, False, "gradient"),
-    "improved": Strategy("improved", True, True, "heading", rho0_factor=0.5),
+    "improved": Strategy("improved", True, True, "heading", rho0_factor=0.5, k_rep_factor=0.1),
 }
 
 
