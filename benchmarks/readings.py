@@ -1,4 +1,4 @@
-"""The measurements behind docs/model.md's Readings 13-19 and the parameter table.
+"""The measurements behind docs/model.md's Readings 13-20 and the parameter table.
 
 Usage: ``python benchmarks/readings.py [--seeds N] [--fleets] [--only TEXT]``
 
@@ -7,8 +7,8 @@ without, on the first three scenarios of each benchmark set (root seed 0) with s
 0..N-1, and the script prints, per set, the certified success, the median path length
 over the straight start-goal distance (certified runs) and the median planning time.
 ``--fleets`` adds arrivals and minimum separation of ``swarm-demo`` and ``swarm-large``
-(10 seeds, 60 s) with the defaults and with ``follow_waypoints``, ``rho0 = L / 2`` or
-``goal_homing: false``. ``--factors FILE`` (a
+(10 seeds, 60 s) with the defaults and with ``follow_waypoints``, ``rho0 = L / 2``,
+``goal_homing: false`` or a tenth of the repulsion gain. ``--factors FILE`` (a
 ``factors.yaml`` written by ``apfplan tune``) scores those factors against the
 defaults on sets the tuning did not see, with the tuner's own objective.
 """
@@ -45,6 +45,8 @@ VARIANTS: tuple[tuple[str, dict[str, Any], dict[str, Any]], ...] = (
     ("approach_repulsion (Reading 18)", {"approach_repulsion": False}, {}),
     ("stuck_retries (Reading 16)", {"stuck_retries": 0}, {}),
     ("goal_homing (Reading 19)", {"goal_homing": False}, {}),
+    # the paper's repulsion gain carried to the scale against the default tenth of it
+    ("improved k_rep = paper / 10 (Reading 20)", {"k_rep_of_paper": 1.0}, {}),
     ("rrt_tries", {}, {"rrt_tries": 4}),
     ("fly_both", {}, {"fly_both": True}),
 )
@@ -52,10 +54,18 @@ VARIANTS: tuple[tuple[str, dict[str, Any], dict[str, Any]], ...] = (
 
 def expand(sc: Scenario, overrides: dict[str, Any], planner: str = "improved") -> dict[str, Any]:
     """``overrides`` with ``rho0_of_scale: f`` replaced by ``rho0 = f L`` and ``scale = L``
-    (L the scenario's resolved scale), so the vehicle stays the default one."""
+    (L the scenario's resolved scale), so the vehicle stays the default one, and
+    ``k_rep_of_paper: f`` by ``k_rep`` = f times the paper's gain carried to the
+    scenario's scale (the scenario's own ``k_rep`` when its block gives one)."""
+    rest = {k: v for k, v in overrides.items() if k not in ("rho0_of_scale", "k_rep_of_paper")}
+    if "k_rep_of_paper" in overrides:
+        world = sc.world
+        paper = sc.planner_params(**rest).resolve(
+            world.bounds.extent, world.clearance, PLANNERS[planner].default_vehicle
+        )
+        rest["k_rep"] = overrides["k_rep_of_paper"] * float(paper.k_rep or 0.0)
     if "rho0_of_scale" not in overrides:
-        return overrides
-    rest = {k: v for k, v in overrides.items() if k != "rho0_of_scale"}
+        return rest
     scale = float(PLANNERS[planner].resolve(sc.planner_params(**rest), sc.world).scale or 0.0)
     return {**rest, "rho0": overrides["rho0_of_scale"] * scale, "scale": scale}
 
@@ -103,6 +113,7 @@ def fleets() -> None:
         ("follow_waypoints", {"follow_waypoints": True}),
         ("rho0 = L / 2", {"rho0_of_scale": 0.5}),
         ("goal_homing: false", {"goal_homing": False}),
+        ("k_rep = paper / 10", {"k_rep_of_paper": 0.1}),
     )
     for name in ("swarm-demo", "swarm-large"):
         sc = load_scenario(name)
