@@ -67,11 +67,13 @@ def main() -> None:
             if not ref.success:
                 continue
             ref_length = path_length(ref.path)
-            params = strategy.resolve(sc.planner_params(**overrides), world)
+            given = sc.planner_params(**overrides)
+            params = strategy.resolve(given, world)
             waypoints = cut_waypoints(ref.path, _f(params.waypoint_spacing))
             status, pos, _vel, _ = _fly(
                 world, sc.start_array, sc.goal_array, waypoints, params, strategy, [],
-                kernel_params(params, strategy, world),
+                kernel_params(params, strategy, world), None,
+                strategy.full_repulsion_gain(given, params),
             )  # fmt: skip
             if status.value == "reached" and world.path_free(pos):
                 reached += 1

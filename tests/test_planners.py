@@ -273,12 +273,17 @@ def test_fly_both_keeps_the_shorter_of_the_two_flights(seed: int) -> None:
     check_invariants(both, sc)
 
 
+@pytest.mark.parametrize("name", ["paper", "trap"])
 def test_a_flight_that_crashes_with_the_approach_factor_is_flown_with_the_full_repulsion(
-    monkeypatch: pytest.MonkeyPatch,
+    monkeypatch: pytest.MonkeyPatch, name: str
 ) -> None:
+    """Without the approach factor and with the paper's gain: the paper's room gives its
+    own ``k_rep`` (3), which is flown as given; the trap's is derived, a tenth of the
+    paper's carried to the scale (Reading 20), so the fallback flies ten times it."""
     import apfplan.planners as P
+    from apfplan.scenario_sets import SETS
 
-    sc = load_scenario("paper")
+    sc = load_scenario("paper") if name == "paper" else SETS["trap"](0)[0]
     real = P.rollout
 
     def crashing(*args: Any, **kwargs: Any) -> Any:
@@ -304,7 +309,11 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_with_the_full_r
 
         monkeypatch.setattr(P, "_preplan", crashing_preplan)
     fell_back = P.plan(sc, "improved", seed=0)
-    full = P.plan(sc, "improved", seed=0, approach_repulsion=False)
+    default = P.PLANNERS["improved"].resolve(sc.planner_params(), sc.world)
+    factor = 1.0 if name == "paper" else P.PLANNERS["improved"].k_rep_factor
+    gain = float(default.k_rep or 0.0) / factor
+    full = P.plan(sc, "improved", seed=0, approach_repulsion=False, k_rep=gain)
+    assert fell_back.params.k_rep == pytest.approx(gain, rel=1e-12)
     assert fell_back.reached and fell_back.params.approach_repulsion is False
     assert any("full repulsion" in n for n in fell_back.notes)
     assert np.array_equal(fell_back.positions, full.positions)

@@ -86,6 +86,13 @@ class Strategy:
             out = dataclasses.replace(out, approach_repulsion=self.improved_fields)
         return out
 
+    def full_repulsion_gain(self, given: PlannerParams, resolved: PlannerParams) -> float:
+        """The repulsion gain of the full-repulsion flight after a crash (Reading 18):
+        the paper's gain carried to the scale where ``k_rep`` is derived (undoing this
+        planner's ``k_rep_factor``, Reading 20), the given one where ``given`` sets it."""
+        k_rep = _f(resolved.k_rep)
+        return k_rep if given.k_rep is not None else k_rep / self.k_rep_factor
+
 
 PLANNERS: dict[str, Strategy] = {
     "traditional": Strategy("traditional", False, False, "gradient"),
@@ -118,7 +125,9 @@ def plan(
         raise ValueError(f"unknown planner '{planner}' (choose from {', '.join(PLANNERS)})")
     strategy = PLANNERS[planner]
     world = scenario.world
-    params = strategy.resolve(scenario.planner_params(**overrides), world)
+    given = scenario.planner_params(**overrides)
+    params = strategy.resolve(given, world)
+    full_k_rep = strategy.full_repulsion_gain(given, params)
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     rng = np.random.default_rng(run_seed)
     prepare(world)
@@ -144,7 +153,7 @@ def plan(
     notes: list[str] = []
     if pre is None or pre.success:
         status, pos, vel, params = _fly(
-            world, start, goal, waypoints, params, strategy, notes, prm, flown
+            world, start, goal, waypoints, params, strategy, notes, prm, flown, full_k_rep
         )
     if params.fly_both and strategy.guided and pre is not None and pre.success:
         # the other way too: following the waypoints from take-off, or goal first
@@ -152,7 +161,9 @@ def plan(
             params, follow_waypoints=not follows_from_start(params, strategy)
         )
         notes2: list[str] = []
-        status2, pos2, vel2, other = _fly(world, start, goal, waypoints, other, strategy, notes2)
+        status2, pos2, vel2, other = _fly(
+            world, start, goal, waypoints, other, strategy, notes2, full_k_rep=full_k_rep
+        )
         if status2 is Status.REACHED and (
             status is not Status.REACHED or path_length(pos2) < path_length(pos)
         ):
@@ -173,7 +184,9 @@ def plan(
             "approach_repulsion": params.approach_repulsion,
         }
         params = strategy.resolve(scenario.planner_params(**{**overrides, **smaller}), world)
-        status, pos, vel, params = _fly(world, start, goal, waypoints, params, strategy, notes)
+        status, pos, vel, params = _fly(
+            world, start, goal, waypoints, params, strategy, notes, full_k_rep=full_k_rep
+        )
     elapsed = time.perf_counter() - t0
     # the roll-out checks every step exactly; this re-check (not timed, like the
     # benchmark's certification of other planners) guards the guarantee itself
@@ -213,18 +226,21 @@ def _fly(
     notes: list[str],
     prm: FloatArray | None = None,
     flown: Flight | None = None,
+    full_k_rep: float | None = None,
 ) -> tuple[Status, FloatArray, FloatArray, PlannerParams]:
     """One roll-out, flown again with the full repulsion when the approach factor's
     flight collides or leaves the bounds (Reading 18); returns the parameters flown.
     ``prm``: ``params``' kernel vector, when already made; ``flown``: that roll-out,
-    when already flown (:func:`_preplan`)."""
+    when already flown (:func:`_preplan`); ``full_k_rep``: the full-repulsion flight's
+    gain (:meth:`Strategy.full_repulsion_gain`; None: ``params.k_rep``)."""
     if flown is not None:
         status, pos, vel = _STATUS_CODES[flown[0]], flown[1], flown[2]
     else:
         status, pos, vel = rollout(world, start, goal, waypoints, params, strategy, prm=prm)
     if status in (Status.COLLIDED, Status.OUT_OF_BOUNDS) and approach_active(params, strategy):
         notes.append(f"{status.value} with approach_repulsion; flown again with the full repulsion")
-        params = dataclasses.replace(params, approach_repulsion=False)
+        k_rep = params.k_rep if full_k_rep is None else full_k_rep
+        params = dataclasses.replace(params, approach_repulsion=False, k_rep=k_rep)
         status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
     return status, pos, vel, params
 
