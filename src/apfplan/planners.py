@@ -228,21 +228,36 @@ def _fly(
     flown: Flight | None = None,
     full_k_rep: float | None = None,
 ) -> tuple[Status, FloatArray, FloatArray, PlannerParams]:
-    """One roll-out, flown again with the full repulsion when the approach factor's
-    flight collides or leaves the bounds (Reading 18); returns the parameters flown.
-    ``prm``: ``params``' kernel vector, when already made; ``flown``: that roll-out,
-    when already flown (:func:`_preplan`); ``full_k_rep``: the full-repulsion flight's
-    gain (:meth:`Strategy.full_repulsion_gain`; None: ``params.k_rep``)."""
+    """One roll-out, flown again with more repulsion while it collides or leaves the
+    bounds with the approach factor: first with the paper's gain ``full_k_rep`` when it
+    differs (Reading 20), then also without the factor (Reading 18); returns the
+    parameters flown. ``prm``: ``params``' kernel vector, when already made; ``flown``:
+    that roll-out, when already flown (:func:`_preplan`); ``full_k_rep``: the gain of
+    the fallback flights (:meth:`Strategy.full_repulsion_gain`; None: ``params.k_rep``)."""
     if flown is not None:
         status, pos, vel = _STATUS_CODES[flown[0]], flown[1], flown[2]
     else:
         status, pos, vel = rollout(world, start, goal, waypoints, params, strategy, prm=prm)
-    if status in (Status.COLLIDED, Status.OUT_OF_BOUNDS) and approach_active(params, strategy):
-        notes.append(f"{status.value} with approach_repulsion; flown again with the full repulsion")
-        k_rep = params.k_rep if full_k_rep is None else full_k_rep
-        params = dataclasses.replace(params, approach_repulsion=False, k_rep=k_rep)
+    if not (_crashed(status) and approach_active(params, strategy)):
+        return status, pos, vel, params
+    if full_k_rep is not None and full_k_rep != params.k_rep:
+        # the default flight before Reading 20, so a tenth of the gain loses no run that
+        # the paper's gain reached
+        notes.append(
+            f"{status.value} with k_rep = {_f(params.k_rep):g}; flown again with {full_k_rep:g}"
+        )
+        params = dataclasses.replace(params, k_rep=full_k_rep)
         status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
+        if not _crashed(status):
+            return status, pos, vel, params
+    notes.append(f"{status.value} with approach_repulsion; flown again with the full repulsion")
+    params = dataclasses.replace(params, approach_repulsion=False)
+    status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
     return status, pos, vel, params
+
+
+def _crashed(status: Status) -> bool:
+    return status in (Status.COLLIDED, Status.OUT_OF_BOUNDS)
 
 
 def approach_active(params: PlannerParams, strategy: Strategy) -> bool:
