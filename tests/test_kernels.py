@@ -372,3 +372,32 @@ def test_goal_out_of_reach_only_where_the_goal_test_fails(
         s = step * u
         t = min(max(float((goal - p) @ s) / float(s @ s), 0.0), 1.0)
         assert float(np.linalg.norm(goal - (p + t * s))) > tol
+
+
+@pytest.mark.parametrize("along", [True, False])
+def test_a_followed_flight_takes_off_along_its_route_in_both_twins(along: bool) -> None:
+    """Reading 21: following the waypoints from take-off, the first heading points at
+    the first waypoint (``takeoff_along_route``), or at the goal without it; the twins
+    agree either way. In the bug trap the route starts away from the goal."""
+    from apfplan.scenario_sets import SETS
+
+    sc = SETS["bug-trap"](0)[1]
+    ref = plan(sc, "improved", seed=0, takeoff_along_route=along)
+    route_aim, goal_aim = (t - sc.start_array for t in (ref.waypoints[0], sc.goal_array))
+    route_aim, goal_aim = route_aim / np.linalg.norm(route_aim), goal_aim / np.linalg.norm(goal_aim)
+    assert float(route_aim @ goal_aim) < 0.9  # the two choices differ here
+    aim = route_aim if along else goal_aim
+    # row 0 is the heading after the first step's turn: within one step's turn of the
+    # take-off heading (none along the route, where the attraction points along it)
+    turn = float(ref.params.max_turn_rate) * float(ref.params.dt)
+    for _, _pos, vel in _both_twins(sc, ref):
+        u = vel[0] / np.linalg.norm(vel[0])
+        angle = float(np.arccos(np.clip(u @ aim, -1.0, 1.0)))
+        assert angle <= turn * (1 + 1e-9) + 1e-12
+        if along:
+            assert np.allclose(u, aim, atol=1e-12)
+        else:
+            assert angle > 0.5 * turn  # it had to turn towards its waypoint
+    (s1, p1, v1), (s2, p2, v2) = _both_twins(sc, ref)
+    assert s1 == s2 and p1.shape == p2.shape
+    assert np.allclose(p1, p2, atol=1e-9) and np.allclose(v1, v2, atol=1e-9)

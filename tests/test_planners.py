@@ -274,22 +274,29 @@ def test_fly_both_keeps_the_shorter_of_the_two_flights(seed: int) -> None:
 
 
 @pytest.mark.parametrize("name", ["paper", "trap"])
-def test_a_flight_that_crashes_with_the_approach_factor_is_flown_with_the_full_repulsion(
-    monkeypatch: pytest.MonkeyPatch, name: str
+@pytest.mark.parametrize("earlier_crashes", [True, False])
+def test_a_flight_that_crashes_with_the_approach_factor_is_flown_again(
+    monkeypatch: pytest.MonkeyPatch, name: str, earlier_crashes: bool
 ) -> None:
-    """Without the approach factor and with the paper's gain: the paper's room gives its
-    own ``k_rep`` (3), which is flown as given; the trap's is derived, a tenth of the
-    paper's carried to the scale (Reading 20), so the fallback flies ten times it."""
+    """A crashed flight is flown again as the earlier defaults fly it (the paper's gain,
+    taking off for the goal), and if that crashes too, without the approach factor
+    (Reading 18). The paper's room gives its own ``k_rep`` (3), flown as given; the
+    trap's is derived, a tenth of the paper's carried to the scale (Reading 20), so the
+    fallbacks fly ten times it."""
     import apfplan.planners as P
     from apfplan.scenario_sets import SETS
 
     sc = load_scenario("paper") if name == "paper" else SETS["trap"](0)[0]
     real = P.rollout
 
+    def crashes(params: PlannerParams) -> bool:
+        # every flight with the factor, or only the first (taking off along the route)
+        return bool(params.approach_repulsion) and (earlier_crashes or params.takeoff_along_route)
+
     def crashing(*args: Any, **kwargs: Any) -> Any:
         status, pos, vel = real(*args, **kwargs)
         params, strategy = args[4], args[5]
-        if P.approach_active(params, strategy):
+        if P.approach_active(params, strategy) and crashes(params):
             return Status.COLLIDED, pos[:3], vel[:3]
         return status, pos, vel
 
@@ -312,11 +319,16 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_with_the_full_r
     default = P.PLANNERS["improved"].resolve(sc.planner_params(), sc.world)
     factor = 1.0 if name == "paper" else P.PLANNERS["improved"].k_rep_factor
     gain = float(default.k_rep or 0.0) / factor
-    full = P.plan(sc, "improved", seed=0, approach_repulsion=False, k_rep=gain)
-    assert fell_back.params.k_rep == pytest.approx(gain, rel=1e-12)
-    assert fell_back.reached and fell_back.params.approach_repulsion is False
-    assert any("full repulsion" in n for n in fell_back.notes)
-    assert np.array_equal(fell_back.positions, full.positions)
+    earlier = {"k_rep": gain, "takeoff_along_route": False}
+    full = {**earlier, "approach_repulsion": not earlier_crashes}
+    monkeypatch.undo()
+    expected = P.plan(sc, "improved", seed=0, **full)
+    assert fell_back.reached and fell_back.params.k_rep == pytest.approx(gain, rel=1e-12)
+    assert fell_back.params.takeoff_along_route is False
+    assert fell_back.params.approach_repulsion is (not earlier_crashes)
+    assert any("earlier defaults" in n for n in fell_back.notes)
+    assert any("full repulsion" in n for n in fell_back.notes) is earlier_crashes
+    assert np.array_equal(fell_back.positions, expected.positions)
     # the traditional fields never use the factor, so nothing falls back there
     assert not P.plan(sc, "guided", seed=0).notes
     check_invariants(fell_back, sc)

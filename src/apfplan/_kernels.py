@@ -795,7 +795,9 @@ P_APPROACH = 26
 P_HOMING = 27
 # 1: free-flight steps take the short path (exact; 0 only to test that it is)
 P_CRUISE = 28
-N_PARAMS = 29
+#: 1: a UAV following its waypoints from take-off heads for the first one (Reading 21)
+P_TAKEOFF = 29
+N_PARAMS = 30
 
 # Per-UAV float state ``F`` (n, F_HIST + window + 1): position, heading, attractor, the
 # step's end point and new heading (written by the step), goal, an extra force (other
@@ -1487,7 +1489,8 @@ def new_uav_state(starts, goals, n_shapes, window):
 @njit(cache=True)
 def start_following(F, Z, wps, wp_off, prm):
     """With ``prm[P_FOLLOW]`` > 0 (the look-ahead, in waypoints): every UAV with
-    waypoints follows them from take-off."""
+    waypoints follows them from take-off, and with ``prm[P_TAKEOFF]`` takes off heading
+    for the first one."""
     if prm[P_FOLLOW] < 0.5:
         return
     for i in range(F.shape[0]):
@@ -1495,7 +1498,11 @@ def start_following(F, Z, wps, wp_off, prm):
             Z[i, Z_FOLLOW] = 1
             for a in range(3):
                 F[i, F_ATT + a] = wps[wp_off[i], a]
-            F[i, F_HIST] = _dist(F[i, F_ATT : F_ATT + 3], F[i, F_P : F_P + 3])
+            far = _dist(F[i, F_ATT : F_ATT + 3], F[i, F_P : F_P + 3])
+            F[i, F_HIST] = far
+            if prm[P_TAKEOFF] > 0.5 and far > 0.0:
+                for a in range(3):
+                    F[i, F_H + a] = (F[i, F_ATT + a] - F[i, F_P + a]) / far
 
 
 @njit(cache=True)

@@ -74,6 +74,9 @@ class PlannerParams:
         ``|F_perp| / v``), and fly out of the turning circle until the goal is a step
         outside it (docs/model.md, Reading 19). False: the proportional turn everywhere,
         which can orbit a goal it passed within two turning radii.
+    takeoff_along_route : a flight that follows the waypoints from take-off takes off
+        heading for the first waypoint, along its route, rather than for the goal
+        (docs/model.md, Reading 21). False: for the goal, as before.
     force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
     goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
@@ -118,6 +121,7 @@ class PlannerParams:
     fly_both: bool = False
     approach_repulsion: bool | None = None
     goal_homing: bool = True
+    takeoff_along_route: bool = True
     force_floor: float = 0.05
     goal_shield: float | None = None
     rrt_method: RRTMethod = "connect"
@@ -137,7 +141,13 @@ class PlannerParams:
             value = getattr(self, f.name)
             if value is None:
                 continue
-            if f.name in ("follow_waypoints", "fly_both", "approach_repulsion", "goal_homing"):
+            if f.name in (
+                "follow_waypoints",
+                "fly_both",
+                "approach_repulsion",
+                "goal_homing",
+                "takeoff_along_route",
+            ):
                 if not isinstance(value, bool):
                     raise ParameterError(f.name, "must be true or false")
                 continue

@@ -228,25 +228,28 @@ def _fly(
     flown: Flight | None = None,
     full_k_rep: float | None = None,
 ) -> tuple[Status, FloatArray, FloatArray, PlannerParams]:
-    """One roll-out, flown again with more repulsion while it collides or leaves the
-    bounds with the approach factor: first with the paper's gain ``full_k_rep`` when it
-    differs (Reading 20), then also without the factor (Reading 18); returns the
-    parameters flown. ``prm``: ``params``' kernel vector, when already made; ``flown``:
-    that roll-out, when already flown (:func:`_preplan`); ``full_k_rep``: the gain of
-    the fallback flights (:meth:`Strategy.full_repulsion_gain`; None: ``params.k_rep``)."""
+    """One roll-out, flown again while it collides or leaves the bounds with the
+    approach factor: first as the defaults before Readings 20 and 21 fly it (the
+    paper's gain ``full_k_rep``, taking off for the goal) when that differs, then also
+    without the factor (Reading 18's full repulsion); returns the parameters flown.
+    ``prm``: ``params``' kernel vector, when already made; ``flown``: that roll-out,
+    when already flown (:func:`_preplan`); ``full_k_rep``: the gain of the fallback
+    flights (:meth:`Strategy.full_repulsion_gain`; None: ``params.k_rep``)."""
     if flown is not None:
         status, pos, vel = _STATUS_CODES[flown[0]], flown[1], flown[2]
     else:
         status, pos, vel = rollout(world, start, goal, waypoints, params, strategy, prm=prm)
     if not (_crashed(status) and approach_active(params, strategy)):
         return status, pos, vel, params
-    if full_k_rep is not None and full_k_rep != params.k_rep:
-        # the default flight before Reading 20, so a tenth of the gain loses no run that
-        # the paper's gain reached
-        notes.append(
-            f"{status.value} with k_rep = {_f(params.k_rep):g}; flown again with {full_k_rep:g}"
-        )
-        params = dataclasses.replace(params, k_rep=full_k_rep)
+    earlier = dataclasses.replace(
+        params,
+        k_rep=params.k_rep if full_k_rep is None else full_k_rep,
+        takeoff_along_route=False,
+    )
+    if earlier != params:
+        # so that the defaults of Readings 20-21 lose no run the earlier ones reached
+        notes.append(f"{status.value}; flown again with the earlier defaults")
+        params = earlier
         status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
         if not _crashed(status):
             return status, pos, vel, params
@@ -499,6 +502,7 @@ def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> Fl
         float(approach_active(params, strategy)),  # P_APPROACH
         float(params.goal_homing),  # P_HOMING
         1.0,  # P_CRUISE
+        float(params.takeoff_along_route),  # P_TAKEOFF
     ]  # fmt: skip
     assert len(values) == K.N_PARAMS
     return np.array(values, dtype=np.float64)
@@ -553,8 +557,11 @@ def rollout_numpy(
     following = pulls and len(waypoints) > 0
     wp = 0
     attractor = waypoints[0] if following else goal
-    heading = goal - p
+    # Reading 21: along the route when following it from take-off
+    heading = (attractor if following and params.takeoff_along_route else goal) - p
     hn = float(np.linalg.norm(heading))
+    if not hn > 0:
+        heading, hn = goal - p, float(np.linalg.norm(goal - p))
     heading = heading / hn if hn > 0 else np.array([1.0, 0.0, 0.0])
     positions[0] = p
     att_dist[0] = float(np.linalg.norm(attractor - p))
