@@ -1,4 +1,4 @@
-"""The measurements behind docs/model.md's Readings 13-21 and the parameter table.
+"""The measurements behind docs/model.md's Readings 13-22 and the parameter table.
 
 Usage: ``python benchmarks/readings.py [--seeds N] [--fleets] [--only TEXT]``
 
@@ -48,6 +48,7 @@ VARIANTS: tuple[tuple[str, dict[str, Any], dict[str, Any]], ...] = (
     # the paper's repulsion gain carried to the scale against the default tenth of it
     ("improved k_rep = paper / 10 (Reading 20)", {"k_rep_of_paper": 1.0}, {}),
     ("takeoff_along_route (Reading 21)", {"takeoff_along_route": False}, {}),
+    ("rrt_hard_samples (Reading 22)", {"rrt_hard_samples": 0}, {}),
     ("rrt_tries", {}, {"rrt_tries": 4}),
     ("fly_both", {}, {"fly_both": True}),
 )

@@ -206,6 +206,49 @@ def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float, taut: i
         assert len(lengths) < 5  # a route within 30 % came before the last tree
 
 
+@pytest.mark.parametrize("hard_samples", [500, 0])
+def test_a_hard_first_tree_raises_the_tree_budget(hard_samples: int) -> None:
+    """Reading 22: the floors' first tree draws hundreds of samples, so with
+    ``rrt_hard_samples`` 500 up to ``rrt_hard_tries`` (5) trees are grown, compared by
+    the taut gauge (2 rounds), instead of ``rrt_tries`` (2) by the refined length; 0
+    turns it off."""
+    from apfplan.planners import PLANNERS as STRATEGIES
+    from apfplan.planners import preplan
+    from apfplan.rrt import path_length, rrt_connect, taut_length
+    from apfplan.scenario_sets import SETS
+
+    sc = SETS["floors"](0)[0]
+    params = STRATEGIES["improved"].resolve(
+        sc.planner_params(rrt_hard_samples=hard_samples), sc.world
+    )
+    assert params.rrt_tries == 2 and params.rrt_taut == 0 and params.rrt_hard_tries == 5
+    start, goal = sc.start_array, sc.goal_array
+    used = np.random.default_rng(1)
+    got = preplan(sc.world, start, goal, params, used)
+    rng = np.random.default_rng(1)
+    limit = (1 + params.rrt_detour) * float(np.linalg.norm(goal - start))
+    hard = hard_samples > 0
+    lengths: list[float] = []
+    first_iterations = -1
+    while len(lengths) < (5 if hard else 2):
+        r = rrt_connect(
+            sc.world, start, goal, rng, step=float(params.rrt_step or 0),
+            max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,
+            refine=params.rrt_refine,
+        )  # fmt: skip
+        assert r.success
+        if first_iterations < 0:
+            first_iterations = r.iterations
+        lengths.append(taut_length(sc.world, r.path, 2) if hard else path_length(r.path))
+        if min(lengths) <= limit:
+            break
+    assert first_iterations >= 500  # a hard first tree
+    gauge = taut_length(sc.world, got.path, 2) if hard else path_length(got.path)
+    assert gauge == min(lengths)
+    assert len(lengths) == (5 if hard else 2)  # the floors' routes all detour
+    assert used.random() == rng.random()  # as many trees
+
+
 def test_the_papers_single_tree_rrt_is_still_available() -> None:
     sc = load_scenario("paper")
     r = plan(sc, "improved", seed=0, rrt_method="rrt")

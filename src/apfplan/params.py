@@ -100,6 +100,12 @@ class PlannerParams:
         test made) by their length pulled taut with up to this many rounds of corner
         cutting (:func:`apfplan.rrt.taut_length`), not by their refined length; the
         route flown is still the refined one. 0 (default): by the refined length.
+    rrt_hard_samples : with ``rrt_tries`` > 1, a first RRT-Connect tree that drew at
+        least this many samples (a narrow passage: the bug trap, the stacked floors)
+        raises the tree budget to ``rrt_hard_tries``, compared by the taut gauge with at
+        least 2 rounds (docs/model.md, Reading 22). 0: never.
+    rrt_hard_tries : the tree budget after such a hard first tree (the detour limit
+        still stops early).
     waypoint_spacing : spacing of the waypoints cut from the RRT path, m. None: 2 L.
     """
 
@@ -134,6 +140,8 @@ class PlannerParams:
     rrt_tries: int = 2
     rrt_taut: int = 0
     rrt_detour: float = 0.1
+    rrt_hard_samples: int = 500
+    rrt_hard_tries: int = 5
     waypoint_spacing: float | None = None
 
     def __post_init__(self) -> None:
@@ -280,6 +288,8 @@ _INTEGER = {
     "rrt_refine",
     "rrt_tries",
     "rrt_taut",
+    "rrt_hard_samples",
+    "rrt_hard_tries",
     "stuck_retries",
 }
 _PROBABILITY = {"rrt_goal_bias", "stuck_progress", "force_floor"}
@@ -290,6 +300,7 @@ _RANGES: dict[str, tuple[float, bool]] = {
     "rrt_goal_bias": (0.0, False),
     "rrt_refine": (0.0, False),
     "rrt_taut": (0.0, False),
+    "rrt_hard_samples": (0.0, False),
     "rrt_detour": (0.0, False),
     "stuck_retries": (0.0, False),
     "stuck_progress": (0.0, False),

@@ -324,12 +324,16 @@ def _preplan(
     # shortest (the first of equals), measured pulled taut (rrt_taut) -- what the
     # flight makes of it -- or as refined. A tree flown in its call is the one kept:
     # its refined length is within the limit, and so is its taut one (never longer)
+    # A first tree that drew rrt_hard_samples samples or more (a narrow passage) raises
+    # the budget to rrt_hard_tries trees, compared pulled taut (Reading 22)
     single = params.rrt_tries == 1
     limit = math.inf if single else (1.0 + params.rrt_detour) * math.dist(start, goal)
     fly = None if prm is None else (limit, prm, int(_f(params.max_steps)))
     best: RRTResult | None = None
     best_length = math.inf
-    for _ in range(params.rrt_tries):
+    tries, taut = params.rrt_tries, params.rrt_taut
+    grown_so_far = 0
+    while grown_so_far < tries:
         grown = (world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter)
         tree = (_f(params.waypoint_spacing), True, params.rrt_refine)
         flight: Flight | None = None
@@ -339,9 +343,13 @@ def _preplan(
             found, length, flight = connect_flown(*grown, *tree, fly)
         if single:
             return found, flight  # no length to compare
+        if grown_so_far == 0 and 0 < params.rrt_hard_samples <= found.iterations:
+            tries = max(tries, params.rrt_hard_tries)
+            taut = max(taut, HARD_TAUT)
+        grown_so_far += 1
         if found.success:
-            if params.rrt_taut > 0:
-                length = taut_length(world, found.path, params.rrt_taut)
+            if taut > 0:
+                length = taut_length(world, found.path, taut)
             if length <= limit:
                 return found, flight  # the earlier ones were all longer than the limit
             if length < best_length:  # inf until a tree succeeds
@@ -421,6 +429,9 @@ def _f(x: float | int | None) -> float:
 
 #: waypoints ahead examined by the string-pulling of ``follow_waypoints``
 LOOKAHEAD = 8
+#: rounds of the taut gauge (``rrt_taut``) at least, when a hard first tree raises the
+#: tree budget (Reading 22)
+HARD_TAUT = 2
 
 _STATUS_CODES = (
     Status.REACHED,
