@@ -113,6 +113,10 @@ def fleets() -> None:
     variants: tuple[tuple[str, dict[str, Any]], ...] = (
         ("default", {}),
         ("follow_waypoints", {"follow_waypoints": True}),
+        (
+            "follow_waypoints, takeoff_along_route",
+            {"follow_waypoints": True, "takeoff_along_route": True},
+        ),
         ("rho0 = L / 2", {"rho0_of_scale": 0.5}),
         ("goal_homing: false", {"goal_homing": False}),
         ("k_rep = paper / 10", {"k_rep_of_paper": 0.1}),

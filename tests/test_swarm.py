@@ -261,3 +261,26 @@ def test_fleet_builtins_run_and_repeat_bit_for_bit(name: str) -> None:
     speeds = np.linalg.norm(a.velocities, axis=2)
     flying = speeds > 0
     assert np.allclose(speeds[flying], a.params.speed)
+
+
+def test_fleets_take_off_for_their_goals_by_default() -> None:
+    """Reading 21's route take-off is for one UAV: a fleet that follows its waypoints
+    takes off for the goals unless told otherwise, and a fleet's first headings are
+    then those of a goal-first fleet."""
+    from apfplan.params import PlannerParams
+    from apfplan.planners import PLANNERS
+
+    sc = load_scenario("swarm-demo")
+    one = PLANNERS["improved"].resolve(PlannerParams(), sc.world)
+    assert one.takeoff_along_route is True
+    following = simulate(sc, seed=1, duration=0.5, follow_waypoints=True)
+    along = simulate(sc, seed=1, duration=0.5, follow_waypoints=True, takeoff_along_route=True)
+    assert following.params.takeoff_along_route is False
+    assert along.params.takeoff_along_route is True
+    goals = np.array([u.goal for u in sc.uavs]) - np.array([u.start for u in sc.uavs])
+    goals = goals / np.linalg.norm(goals, axis=1)[:, None]
+    h0 = following.velocities[0] / np.linalg.norm(following.velocities[0], axis=1)[:, None]
+    # the first row is the heading after one step: within one step's turn of the goal's
+    turn = float(following.params.max_turn_rate) * float(following.params.dt)
+    assert np.all(np.einsum("ij,ij->i", h0, goals) >= math.cos(turn) - 1e-9)
+    assert not np.array_equal(following.velocities[0], along.velocities[0])

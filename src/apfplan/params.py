@@ -76,7 +76,8 @@ class PlannerParams:
         which can orbit a goal it passed within two turning radii.
     takeoff_along_route : a flight that follows the waypoints from take-off takes off
         heading for the first waypoint, along its route, rather than for the goal
-        (docs/model.md, Reading 21). False: for the goal, as before.
+        (docs/model.md, Reading 21). False: for the goal, as before. None: on for one
+        UAV, off for fleets.
     force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
     goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
@@ -127,7 +128,7 @@ class PlannerParams:
     fly_both: bool = False
     approach_repulsion: bool | None = None
     goal_homing: bool = True
-    takeoff_along_route: bool = True
+    takeoff_along_route: bool | None = None
     force_floor: float = 0.05
     goal_shield: float | None = None
     rrt_method: RRTMethod = "connect"

@@ -74,7 +74,8 @@ class Strategy:
 
     def resolve(self, params: PlannerParams, world: World) -> PlannerParams:
         """``params`` with every derived default filled in for this planner on ``world``
-        (``approach_repulsion``: on for the improved fields, off for the others)."""
+        (``approach_repulsion``: on for the improved fields, off for the others;
+        ``takeoff_along_route``: on)."""
         out = params.resolve(
             world.bounds.extent,
             world.clearance,
@@ -84,6 +85,8 @@ class Strategy:
         )
         if out.approach_repulsion is None:
             out = dataclasses.replace(out, approach_repulsion=self.improved_fields)
+        if out.takeoff_along_route is None:
+            out = dataclasses.replace(out, takeoff_along_route=True)
         return out
 
     def full_repulsion_gain(self, given: PlannerParams, resolved: PlannerParams) -> float:
@@ -513,7 +516,7 @@ def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> Fl
         float(approach_active(params, strategy)),  # P_APPROACH
         float(params.goal_homing),  # P_HOMING
         1.0,  # P_CRUISE
-        float(params.takeoff_along_route),  # P_TAKEOFF
+        float(bool(params.takeoff_along_route)),  # P_TAKEOFF
     ]  # fmt: skip
     assert len(values) == K.N_PARAMS
     return np.array(values, dtype=np.float64)

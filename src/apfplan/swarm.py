@@ -214,6 +214,10 @@ def simulate(
     if params.approach_repulsion is None:
         # and with the full repulsion: a fleet has no fallback flight (Reading 18)
         params = dataclasses.replace(params, approach_repulsion=False)
+    if params.takeoff_along_route is None:
+        # and taking off for the goal: along the route cost fleets that follow their
+        # waypoints separation (benchmarks/readings.py --fleets, Reading 21)
+        params = dataclasses.replace(params, takeoff_along_route=False)
     sep = resolve_separation(scenario.separation, params, world.bounds.extent, world.clearance)
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     fleet = scenario.fleet
