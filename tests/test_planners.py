@@ -165,39 +165,55 @@ def test_rrt_tries_keeps_the_shortest_pre_plan() -> None:
     assert taut_length(sc.world, by_taut.rrt_path, 2) <= taut_length(sc.world, one.rrt_path, 2)
 
 
-@pytest.mark.parametrize(("detour", "taut"), [(0.0, 2), (0.05, 0), (0.05, 2), (0.3, 2)])
-def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float, taut: int) -> None:
-    from apfplan.planners import PLANNERS as STRATEGIES
-    from apfplan.planners import preplan
+def _trees_by_hand(
+    sc: Scenario, params: PlannerParams, seed: int, budget: int, taut: int
+) -> tuple[list[float], list[int], np.random.Generator]:
+    """What the pre-plan should do, by hand: RRT-Connect trees one by one from one
+    generator, up to ``budget``, stopping once one is within the detour limit; returns
+    each tree's gauge (pulled taut with ``taut`` rounds, or refined when 0), its sample
+    count, and the generator where the last tree left it."""
     from apfplan.rrt import path_length, rrt_connect, taut_length
-    from apfplan.scenario_sets import urban
 
-    sc = urban(1)
-    params = STRATEGIES["improved"].resolve(
-        sc.planner_params(rrt_tries=5, rrt_detour=detour, rrt_taut=taut), sc.world
-    )
     start, goal = sc.start_array, sc.goal_array
-    used = np.random.default_rng(3)
-    got = preplan(sc.world, start, goal, params, used)
-    # the same by hand: trees one by one from one generator, stop once short enough
-    rng = np.random.default_rng(3)
-    limit = (1 + detour) * float(np.linalg.norm(goal - start))
-
-    def gauge(path: np.ndarray) -> float:
-        return taut_length(sc.world, path, taut) if taut else path_length(path)
-
-    lengths = []
-    for _ in range(5):
+    rng = np.random.default_rng(seed)
+    limit = (1 + params.rrt_detour) * float(np.linalg.norm(goal - start))
+    lengths: list[float] = []
+    samples: list[int] = []
+    while len(lengths) < budget:
         r = rrt_connect(
             sc.world, start, goal, rng, step=float(params.rrt_step or 0),
             max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,
             refine=params.rrt_refine,
         )  # fmt: skip
         assert r.success
-        lengths.append(gauge(r.path))
+        samples.append(r.iterations)
+        lengths.append(taut_length(sc.world, r.path, taut) if taut else path_length(r.path))
         if min(lengths) <= limit:
             break
-    assert gauge(got.path) == min(lengths)
+    return lengths, samples, rng
+
+
+def _gauge(sc: Scenario, path: np.ndarray, taut: int) -> float:
+    from apfplan.rrt import path_length, taut_length
+
+    return taut_length(sc.world, path, taut) if taut else path_length(path)
+
+
+@pytest.mark.parametrize(("detour", "taut"), [(0.0, 2), (0.05, 0), (0.05, 2), (0.3, 2)])
+def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float, taut: int) -> None:
+    from apfplan.planners import PLANNERS as STRATEGIES
+    from apfplan.planners import preplan
+    from apfplan.scenario_sets import urban
+
+    sc = urban(1)
+    params = STRATEGIES["improved"].resolve(
+        sc.planner_params(rrt_tries=5, rrt_detour=detour, rrt_taut=taut), sc.world
+    )
+    used = np.random.default_rng(3)
+    got = preplan(sc.world, sc.start_array, sc.goal_array, params, used)
+    lengths, samples, rng = _trees_by_hand(sc, params, 3, 5, taut)
+    assert samples[0] < params.rrt_hard_samples  # no hard first tree here
+    assert _gauge(sc, got.path, taut) == min(lengths)
     # as many trees: the generator is left where the last one left it
     assert used.random() == rng.random()
     if detour == 0.0:
@@ -214,7 +230,6 @@ def test_a_hard_first_tree_raises_the_tree_budget(hard_samples: int) -> None:
     turns it off."""
     from apfplan.planners import PLANNERS as STRATEGIES
     from apfplan.planners import preplan
-    from apfplan.rrt import path_length, rrt_connect, taut_length
     from apfplan.scenario_sets import SETS
 
     sc = SETS["floors"](0)[0]
@@ -222,29 +237,13 @@ def test_a_hard_first_tree_raises_the_tree_budget(hard_samples: int) -> None:
         sc.planner_params(rrt_hard_samples=hard_samples), sc.world
     )
     assert params.rrt_tries == 2 and params.rrt_taut == 0 and params.rrt_hard_tries == 5
-    start, goal = sc.start_array, sc.goal_array
     used = np.random.default_rng(1)
-    got = preplan(sc.world, start, goal, params, used)
-    rng = np.random.default_rng(1)
-    limit = (1 + params.rrt_detour) * float(np.linalg.norm(goal - start))
+    got = preplan(sc.world, sc.start_array, sc.goal_array, params, used)
     hard = hard_samples > 0
-    lengths: list[float] = []
-    first_iterations = -1
-    while len(lengths) < (5 if hard else 2):
-        r = rrt_connect(
-            sc.world, start, goal, rng, step=float(params.rrt_step or 0),
-            max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,
-            refine=params.rrt_refine,
-        )  # fmt: skip
-        assert r.success
-        if first_iterations < 0:
-            first_iterations = r.iterations
-        lengths.append(taut_length(sc.world, r.path, 2) if hard else path_length(r.path))
-        if min(lengths) <= limit:
-            break
-    assert first_iterations >= 500  # a hard first tree
-    gauge = taut_length(sc.world, got.path, 2) if hard else path_length(got.path)
-    assert gauge == min(lengths)
+    taut = 2 if hard else 0
+    lengths, samples, rng = _trees_by_hand(sc, params, 1, 5 if hard else 2, taut)
+    assert samples[0] >= 500  # a hard first tree
+    assert _gauge(sc, got.path, taut) == min(lengths)
     assert len(lengths) == (5 if hard else 2)  # the floors' routes all detour
     assert used.random() == rng.random()  # as many trees
 

@@ -67,8 +67,9 @@ class PlannerParams:
     approach_repulsion : improved fields: scale each static obstacle's repulsion by how
         the UAV approaches it (full head-on, none flying along or away from it beyond
         rho0; :func:`apfplan.fields.approach_factor`). A flight that collides or leaves
-        the bounds with it is flown again without it. None: on for one UAV, off for
-        fleets (docs/model.md, Reading 18).
+        the bounds with it is flown again as the earlier defaults fly it (the paper's
+        gain, taking off for the goal; Readings 20-21), then without it. None: on for
+        one UAV, off for fleets (docs/model.md, Reading 18).
     goal_homing : heading kinematics: with the goal as the attractor and no obstacle
         within the influence radius, turn at the full rate (not the proportional
         ``|F_perp| / v``), and fly out of the turning circle until the goal is a step

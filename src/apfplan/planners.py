@@ -90,9 +90,10 @@ class Strategy:
         return out
 
     def full_repulsion_gain(self, given: PlannerParams, resolved: PlannerParams) -> float:
-        """The repulsion gain of the full-repulsion flight after a crash (Reading 18):
-        the paper's gain carried to the scale where ``k_rep`` is derived (undoing this
-        planner's ``k_rep_factor``, Reading 20), the given one where ``given`` sets it."""
+        """The repulsion gain of the flights after a crash (Reading 18's fallback, both
+        of them): the paper's gain carried to the scale where ``k_rep`` is derived
+        (undoing this planner's ``k_rep_factor``, Reading 20), the given one where
+        ``given`` sets it."""
         k_rep = _f(resolved.k_rep)
         return k_rep if given.k_rep is not None else k_rep / self.k_rep_factor
 
@@ -263,6 +264,7 @@ def _fly(
 
 
 def _crashed(status: Status) -> bool:
+    """Whether a flight ended against an obstacle or out of the bounds."""
     return status in (Status.COLLIDED, Status.OUT_OF_BOUNDS)
 
 
