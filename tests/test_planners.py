@@ -225,7 +225,7 @@ def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float, taut: i
 @pytest.mark.parametrize("hard_samples", [500, 0])
 def test_a_hard_first_tree_raises_the_tree_budget(hard_samples: int) -> None:
     """Reading 22: the floors' first tree draws hundreds of samples, so with
-    ``rrt_hard_samples`` 500 up to ``rrt_hard_tries`` (5) trees are grown, compared by
+    ``rrt_hard_samples`` 500 up to ``rrt_hard_tries`` (6) trees are grown, compared by
     the taut gauge (2 rounds), instead of ``rrt_tries`` (2) by the refined length; 0
     turns it off."""
     from apfplan.planners import PLANNERS as STRATEGIES
@@ -236,15 +236,15 @@ def test_a_hard_first_tree_raises_the_tree_budget(hard_samples: int) -> None:
     params = STRATEGIES["improved"].resolve(
         sc.planner_params(rrt_hard_samples=hard_samples), sc.world
     )
-    assert params.rrt_tries == 2 and params.rrt_taut == 0 and params.rrt_hard_tries == 5
+    assert params.rrt_tries == 2 and params.rrt_taut == 0 and params.rrt_hard_tries == 6
     used = np.random.default_rng(1)
     got = preplan(sc.world, sc.start_array, sc.goal_array, params, used)
     hard = hard_samples > 0
     taut = 2 if hard else 0
-    lengths, samples, rng = _trees_by_hand(sc, params, 1, 5 if hard else 2, taut)
+    lengths, samples, rng = _trees_by_hand(sc, params, 1, 6 if hard else 2, taut)
     assert samples[0] >= 500  # a hard first tree
     assert _gauge(sc, got.path, taut) == min(lengths)
-    assert len(lengths) == (5 if hard else 2)  # the floors' routes all detour
+    assert len(lengths) == (6 if hard else 2)  # the floors' routes all detour
     assert used.random() == rng.random()  # as many trees
 
 

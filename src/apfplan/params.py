@@ -143,7 +143,7 @@ class PlannerParams:
     rrt_taut: int = 0
     rrt_detour: float = 0.1
     rrt_hard_samples: int = 500
-    rrt_hard_tries: int = 5
+    rrt_hard_tries: int = 6
     waypoint_spacing: float | None = None
 
     def __post_init__(self) -> None:
