@@ -145,6 +145,18 @@ def test_segment_shape_lists_are_supersets(obs: list[Obstacle], seed: int) -> No
         assert exact <= near(goal, p, m)
 
 
+def _grid_world(obs: list[Obstacle]) -> tuple[Any, Any, Any, Any]:
+    """An 8 m box world of ``obs`` (clearance 0.1 m), its edge-test grid, a scratch
+    ``mark`` and a shape-index list for the grid kernels."""
+    from apfplan import _kernels as K
+    from apfplan.rrt import edge_grid
+    from apfplan.world import Bounds, World
+
+    w = World(Bounds((-4, -4, -4), (4, 4, 4)), tuple(obs), clearance=0.1)
+    mark, _ = K.scratch(len(w.shapes))
+    return w, edge_grid(w), mark, np.zeros(len(w.shapes), dtype=np.intp)
+
+
 @given(
     st.lists(obstacles(), min_size=1, max_size=40),
     st.integers(0, 2**31),
@@ -156,13 +168,8 @@ def test_grid_neighbour_list_holds_every_shape_within_the_radius(
     """The roll-out's force list, read from the edge-test grid: every shape whose
     surface comes within ``radius`` of the point is in it, in increasing order."""
     from apfplan import _kernels as K
-    from apfplan.rrt import edge_grid
-    from apfplan.world import Bounds, World
 
-    w = World(Bounds((-4, -4, -4), (4, 4, 4)), tuple(obs), clearance=0.1)
-    fpar, ipar, cstart, citems = edge_grid(w)
-    mark, _ = K.scratch(len(w.shapes))
-    out = np.zeros(len(w.shapes), dtype=np.intp)
+    w, (fpar, ipar, cstart, citems), mark, out = _grid_world(obs)
     rng = np.random.default_rng(seed)
     for p in rng.uniform(-4, 4, (5, 3)):
         n = K._near_grid_into(out, p, w.geo, radius, fpar, ipar, cstart, citems, mark)
@@ -185,13 +192,8 @@ def test_free_flight_look_is_a_lower_bound_of_the_distance(
     distance (less the clearance) to any shape, equal to it when a shape is within the
     radius, and ``radius - clearance`` at most."""
     from apfplan import _kernels as K
-    from apfplan.rrt import edge_grid
-    from apfplan.world import Bounds, World
 
-    w = World(Bounds((-4, -4, -4), (4, 4, 4)), tuple(obs), clearance=0.1)
-    fpar, ipar, cstart, citems = edge_grid(w)
-    mark, _ = K.scratch(len(w.shapes))
-    out = np.zeros(len(w.shapes), dtype=np.intp)
+    w, (fpar, ipar, cstart, citems), mark, out = _grid_world(obs)
     for p in np.random.default_rng(seed).uniform(-4, 4, (5, 3)):
         low = K._near_grid_min(out, p, w.geo, radius, 0.1, fpar, ipar, cstart, citems, mark)
         sd, _ = NP.sd_grad_point(p, w.shapes)
