@@ -156,12 +156,13 @@ def test_rrt_tries_keeps_the_shortest_pre_plan() -> None:
     from apfplan.scenario_sets import urban
 
     sc = urban(1)
-    one = plan(sc, "improved", seed=0, rrt_tries=1)
-    four = plan(sc, "improved", seed=0, rrt_tries=4)
+    trees = {"apf_probe": False}  # the trees alone (urban's probe needs none)
+    one = plan(sc, "improved", seed=0, rrt_tries=1, **trees)
+    four = plan(sc, "improved", seed=0, rrt_tries=4, **trees)
     # shortest as refined (rrt_taut 0), or pulled taut (rrt_taut > 0)
     assert path_length(four.rrt_path) <= path_length(one.rrt_path) + 1e-9
     assert four.rrt is not None and four.rrt.iterations > 0
-    by_taut = plan(sc, "improved", seed=0, rrt_tries=4, rrt_taut=2)
+    by_taut = plan(sc, "improved", seed=0, rrt_tries=4, rrt_taut=2, **trees)
     assert taut_length(sc.world, by_taut.rrt_path, 2) <= taut_length(sc.world, one.rrt_path, 2)
 
 
@@ -207,7 +208,8 @@ def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float, taut: i
 
     sc = urban(1)
     params = STRATEGIES["improved"].resolve(
-        sc.planner_params(rrt_tries=5, rrt_detour=detour, rrt_taut=taut), sc.world
+        sc.planner_params(rrt_tries=5, rrt_detour=detour, rrt_taut=taut, apf_probe=False),
+        sc.world,
     )
     used = np.random.default_rng(3)
     got = preplan(sc.world, sc.start_array, sc.goal_array, params, used)
@@ -364,13 +366,19 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_again(
     earlier = {"k_rep": gain, "takeoff_along_route": False}
     full = {**earlier, "approach_repulsion": not earlier_crashes}
     monkeypatch.undo()
-    expected = P.plan(sc, "improved", seed=0, **full)
+    # the same pre-plan, flown with those parameters
+    params = P.PLANNERS["improved"].resolve(sc.planner_params(**full), sc.world)
+    assert fell_back.rrt is not None
+    _, expected, _ = P.rollout(
+        sc.world, sc.start_array, sc.goal_array, fell_back.rrt.waypoints, params,
+        P.PLANNERS["improved"],
+    )  # fmt: skip
     assert fell_back.reached and fell_back.params.k_rep == pytest.approx(gain, rel=1e-12)
     assert fell_back.params.takeoff_along_route is False
     assert fell_back.params.approach_repulsion is (not earlier_crashes)
     assert any("earlier defaults" in n for n in fell_back.notes)
     assert any("full repulsion" in n for n in fell_back.notes) is earlier_crashes
-    assert np.array_equal(fell_back.positions, expected.positions)
+    assert np.array_equal(fell_back.positions, expected)
     # the traditional fields never use the factor, so nothing falls back there
     assert not P.plan(sc, "guided", seed=0).notes
     check_invariants(fell_back, sc)

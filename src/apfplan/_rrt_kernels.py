@@ -422,3 +422,37 @@ def connect_flown(
         return code, tn, tp, raw, path, wps, length, st, pos, vel
     none = np.empty((0, 3))
     return code, tn, tp, raw, path, wps, length, -1, none, none.copy()
+
+
+@njit(cache=True)
+def probe_flown(
+    p0, pg, spacing, geo, fpar, ipar, cstart, citems, probe_prm, probe_steps, limit, prm,
+    max_steps,
+):  # fmt: skip
+    """The APF probe (``planners._probe``, Reading 23): the roll-out from ``p0`` to ``pg``
+    (m) with ``probe_prm`` and no waypoints, for at most ``probe_steps`` steps. When it
+    reaches and its end joins the goal with a free edge, that trajectory plus the goal
+    is greedily shortcut into a route and cut into waypoints every ``spacing`` (m); when
+    the route is no longer than ``limit`` (m) and ``max_steps`` > 0, the roll-out of
+    those waypoints with ``prm`` follows in the same call.
+
+    Returns ``(found, trajectory, route, waypoints, route length in m, status code,
+    positions, velocities)``: code -1 and empty arrays when nothing was flown; an empty
+    route when not found. The trajectory's steps were each checked by the roll-out, so
+    the shortcut takes them as free edges."""
+    none = np.empty((0, 3))
+    st, traj, _ = rollout(p0, pg, none, geo, fpar, ipar, cstart, citems, probe_prm, probe_steps)
+    mark, work = scratch(geo.shape[0])
+    n = traj.shape[0]
+    if st != 0 or not _edge_free(traj[n - 1], pg, geo, fpar, ipar, cstart, citems, mark, work):
+        return False, traj, none, none.copy(), 0.0, -1, none.copy(), none.copy()
+    line = np.empty((n + 1, 3))
+    line[:n] = traj
+    line[n] = pg
+    route = line[_greedy_shortcut(line, geo, fpar, ipar, cstart, citems, mark, work)]
+    wps = cut_waypoints(route, spacing)
+    length = polyline_length(route)
+    if length <= limit and max_steps > 0:
+        code, pos, vel = rollout(p0, pg, wps, geo, fpar, ipar, cstart, citems, prm, max_steps)
+        return True, traj, route, wps, length, code, pos, vel
+    return True, traj, route, wps, length, -1, none.copy(), none.copy()

@@ -79,6 +79,13 @@ class PlannerParams:
         heading for the first waypoint, along its route, rather than for the goal
         (docs/model.md, Reading 21). False: for the goal, as before. None: on for one
         UAV, off for fleets.
+    apf_probe : guided planners with ``rrt_method`` "connect": before any tree is grown,
+        fly the planner's own field goal first, with no waypoints and four times the time
+        step, for at most twice the start-goal distance; when that probe reaches, its
+        trajectory, shortcut, is a candidate route, kept without growing a tree when it
+        is within the detour limit (``rrt_detour``). RRT-Connect is grown only where the
+        field alone fails (docs/model.md, Reading 23). None: on for the improved
+        planner's single UAV, off for the guided one and for fleets.
     force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
     goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
@@ -130,6 +137,7 @@ class PlannerParams:
     approach_repulsion: bool | None = None
     goal_homing: bool = True
     takeoff_along_route: bool | None = None
+    apf_probe: bool | None = None
     force_floor: float = 0.05
     goal_shield: float | None = None
     rrt_method: RRTMethod = "connect"
@@ -157,6 +165,7 @@ class PlannerParams:
                 "approach_repulsion",
                 "goal_homing",
                 "takeoff_along_route",
+                "apf_probe",
             ):
                 if not isinstance(value, bool):
                     raise ParameterError(f.name, "must be true or false")

@@ -31,7 +31,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
 
@@ -43,11 +43,14 @@ from apfplan.params import PlannerParams, Vehicle
 from apfplan.result import PlanResult, RRTResult, Status
 from apfplan.rrt import (
     Flight,
+    FlyArgs,
     connect_flown,
+    cut_waypoints,
     edge_grid,
     path_length,
     rrt,
     rrt_connect_measured,
+    shortcut_path,
     taut_length,
 )
 from apfplan.rrt import prepare as prepare_preplan
@@ -75,7 +78,7 @@ class Strategy:
     def resolve(self, params: PlannerParams, world: World) -> PlannerParams:
         """``params`` with every derived default filled in for this planner on ``world``
         (``approach_repulsion``: on for the improved fields, off for the others;
-        ``takeoff_along_route``: on)."""
+        ``takeoff_along_route``: on; ``apf_probe``: on for the improved fields)."""
         out = params.resolve(
             world.bounds.extent,
             world.clearance,
@@ -87,6 +90,8 @@ class Strategy:
             out = dataclasses.replace(out, approach_repulsion=self.improved_fields)
         if out.takeoff_along_route is None:
             out = dataclasses.replace(out, takeoff_along_route=True)
+        if out.apf_probe is None:
+            out = dataclasses.replace(out, apf_probe=self.improved_fields)
         return out
 
     def full_repulsion_gain(self, given: PlannerParams, resolved: PlannerParams) -> float:
@@ -141,12 +146,13 @@ def plan(
     # and so is the compiled kernels' parameter vector (the setup, as OMPL's is outside
     # its clock); flights with other parameters (fallback, retry, fly_both) pack theirs
     prm = kernel_params(params, strategy, world) if backend.NAME == "numba" else None
+    probe = _probe_setup(world, start, goal, params, strategy)
     t0 = time.perf_counter()
     pre: RRTResult | None = None
     flown: Flight | None = None
     if strategy.guided:
         # the pre-plan, and its flight when flown in the growth's last compiled call
-        pre, flown = _preplan(world, start, goal, params, rng, prm)
+        pre, flown = _preplan(world, start, goal, params, rng, prm, strategy, probe)
         waypoints = pre.waypoints
     if pre is not None and not pre.success:
         # no flight: one sample at the start, heading for the goal at the cruise speed
@@ -292,9 +298,102 @@ def preplan(
     goal: FloatArray,
     params: PlannerParams,
     rng: np.random.Generator,
+    planner: str = "improved",
 ) -> RRTResult:
-    """The RRT pre-plan (shortcut, cut into waypoints) with the resolved ``params``."""
-    return _preplan(world, start, goal, params, rng)[0]
+    """The RRT pre-plan (shortcut, cut into waypoints) with the resolved ``params``;
+    with ``params.apf_probe``, the probe flies ``planner``'s field first (Reading 23)."""
+    strategy = PLANNERS[planner]
+    probe = _probe_setup(world, start, goal, params, strategy, compiled=False)
+    return _preplan(world, start, goal, params, rng, None, strategy, probe)[0]
+
+
+#: the APF probe (Reading 23) steps this many times the flight's time step: a route
+#: finder, not a flight, so the vehicle's own sampling of the field is not needed
+PROBE_DT_FACTOR = 4.0
+#: and flies at most this many times the start-goal distance
+PROBE_REACH = 2.0
+
+#: the probe's parameters and, on the numba backend, their kernel vector
+ProbeArgs: TypeAlias = tuple[PlannerParams, FloatArray | None]
+
+
+def probe_params(params: PlannerParams, start: FloatArray, goal: FloatArray) -> PlannerParams:
+    """The resolved ``params`` of the APF probe from ``start`` to ``goal`` (m): goal
+    first with no waypoints, taking off for the goal, ``PROBE_DT_FACTOR`` times the
+    time step and at most ``PROBE_REACH`` times the start-goal distance of flight (and
+    no more steps than ``params.max_steps``)."""
+    dt = _f(params.dt) * PROBE_DT_FACTOR
+    step = _f(params.speed) * dt
+    steps = math.ceil(PROBE_REACH * math.dist(start, goal) / step)
+    return dataclasses.replace(
+        params,
+        dt=dt,
+        max_steps=max(1, min(int(_f(params.max_steps)), steps)),
+        follow_waypoints=False,
+        takeoff_along_route=False,
+        fly_both=False,
+    )
+
+
+def _probe_setup(
+    world: World,
+    start: FloatArray,
+    goal: FloatArray,
+    params: PlannerParams,
+    strategy: Strategy,
+    compiled: bool = True,
+) -> ProbeArgs | None:
+    """The probe's arguments for :func:`_preplan` when ``params`` fly one (None: no
+    probe); with ``compiled`` on the numba backend, its kernel vector too (made before
+    a plan's clock starts, as the flight's own is)."""
+    if not (params.apf_probe and strategy.guided and params.rrt_method == "connect"):
+        return None
+    pp = probe_params(params, start, goal)
+    prm = kernel_params(pp, strategy, world) if compiled and backend.NAME == "numba" else None
+    return pp, prm
+
+
+def _probe(
+    world: World,
+    start: FloatArray,
+    goal: FloatArray,
+    params: PlannerParams,
+    strategy: Strategy,
+    probe: ProbeArgs,
+    fly: FlyArgs | None,
+) -> tuple[RRTResult | None, float, Flight | None]:
+    """The APF probe (Reading 23): ``strategy``'s field flown goal first with
+    ``probe``'s parameters; when it reaches (and its end sees the goal), its trajectory
+    plus the goal, greedily shortcut, is a route, cut into waypoints at
+    ``params.waypoint_spacing``. Returns that pre-plan (None: the probe failed), its
+    route's length (m) and, with ``fly`` (numba), the flight of its waypoints when the
+    route is no longer than ``fly[0]`` (flown in the probe's compiled call)."""
+    pp, pprm = probe
+    spacing = _f(params.waypoint_spacing)
+    flight: Flight | None = None
+    if backend.NAME == "numba":
+        from apfplan import _rrt_kernels as RK
+
+        if pprm is None:
+            pprm = kernel_params(pp, strategy, world)
+        limit, prm, max_steps = (-1.0, pprm, 0) if fly is None else fly
+        found, traj, route, wps, length, code, pos, vel = RK.probe_flown(
+            start, goal, spacing, world.geo, *edge_grid(world), pprm, int(_f(pp.max_steps)),
+            limit, prm, max_steps,
+        )  # fmt: skip
+        if code >= 0:
+            flight = (int(code), pos, vel)
+    else:
+        status, traj, _ = rollout_numpy(world, start, goal, np.zeros((0, 3)), pp, strategy)
+        line = np.vstack([traj, goal])
+        found = status is Status.REACHED and bool(world.segments_free(traj[-1], goal)[0])
+        route = shortcut_path(world, line) if found else np.zeros((0, 3))
+        wps = cut_waypoints(route, spacing) if found else np.zeros((0, 3))
+        length = path_length(route)
+    if not found:
+        return None, 0.0, None
+    parents = np.arange(-1, len(traj) - 1, dtype=np.intp)
+    return RRTResult(True, traj, parents, traj, route, wps, 0, probe=True), float(length), flight
 
 
 def _preplan(
@@ -304,12 +403,17 @@ def _preplan(
     params: PlannerParams,
     rng: np.random.Generator,
     prm: FloatArray | None = None,
+    strategy: Strategy | None = None,
+    probe: ProbeArgs | None = None,
 ) -> tuple[RRTResult, Flight | None]:
     """:func:`preplan` and, with ``prm`` (the improved flight's kernel vector, numba
     backend, RRT-Connect), the roll-out of the route it keeps when the growth's last
     compiled call knows that tree is the one kept -- the only tree, or one within the
     detour limit -- and flies it there: a compiled call less per plan. None: not flown
-    (an earlier tree was kept, or none succeeded, or no ``prm``)."""
+    (an earlier tree was kept, or none succeeded, or no ``prm``). With ``probe``
+    (:func:`_probe_setup`), the APF probe flies ``strategy``'s field first (Reading
+    23): its route, within the detour limit, is kept with no tree grown (and flown in
+    its call); a longer one is the first candidate the trees are compared with."""
     if params.rrt_method != "connect":
         return rrt(
             world,
@@ -337,6 +441,14 @@ def _preplan(
     best: RRTResult | None = None
     best_length = math.inf
     tries, taut = params.rrt_tries, params.rrt_taut
+    if probe is not None and strategy is not None:
+        probed, length, probe_flight = _probe(world, start, goal, params, strategy, probe, fly)
+        if probed is not None:
+            if taut > 0:
+                length = taut_length(world, probed.path, taut)
+            if length <= limit:
+                return probed, probe_flight
+            best, best_length = probed, length
     grown_so_far = 0
     while grown_so_far < tries:
         grown = (world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter)
@@ -347,9 +459,12 @@ def _preplan(
         else:
             found, length, flight = connect_flown(*grown, *tree, fly)
         if single:
-            return found, flight  # no length to compare
+            return found, flight  # no length to compare (a probe's route was kept)
         if grown_so_far == 0 and 0 < params.rrt_hard_samples <= found.iterations:
             tries = max(tries, params.rrt_hard_tries)
+            if best is not None and best.probe and taut < HARD_TAUT:
+                # the probe's route, gauged as the trees now are
+                best_length = taut_length(world, best.path, HARD_TAUT)
             taut = max(taut, HARD_TAUT)
         grown_so_far += 1
         if found.success:

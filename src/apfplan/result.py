@@ -73,6 +73,8 @@ class RRTResult:
     path : (Q, 3) shortcut path, m (empty on failure).
     waypoints : (W, 3) waypoints cut from ``path`` at the spacing; the last is the goal.
     iterations : samples drawn.
+    probe : the route is the APF probe's (``PlannerParams.apf_probe``): ``nodes`` and
+        ``raw_path`` are then the probe's trajectory, and no tree was grown.
     """
 
     success: bool
@@ -82,6 +84,7 @@ class RRTResult:
     path: FloatArray
     waypoints: FloatArray
     iterations: int
+    probe: bool = False
 
 
 @dataclass(frozen=True)

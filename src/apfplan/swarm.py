@@ -218,6 +218,9 @@ def simulate(
         # and taking off for the goal: along the route cost fleets that follow their
         # waypoints separation (benchmarks/readings.py --fleets, Reading 21)
         params = dataclasses.replace(params, takeoff_along_route=False)
+    if params.apf_probe is None:
+        # and with trees for their pre-plans: the probe is a single UAV's (Reading 23)
+        params = dataclasses.replace(params, apf_probe=False)
     sep = resolve_separation(scenario.separation, params, world.bounds.extent, world.clearance)
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     fleet = scenario.fleet

@@ -1,0 +1,148 @@
+"""Reading 23: the APF probe, the improved planner's first pre-plan.
+
+The probe flies the planner's own field goal first, with no waypoints; where it
+reaches, its shortcut trajectory is the route and no tree is grown. Where it fails, the
+plan is the one the trees alone make, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from apfplan import PLANNERS, Status, backend, plan
+from apfplan.generators import forest
+from apfplan.rrt import path_length
+from apfplan.scenario import Scenario
+from apfplan.scenario_sets import SETS
+
+
+def _limit(sc: Scenario, detour: float) -> float:
+    return (1.0 + detour) * math.dist(sc.start_array, sc.goal_array)
+
+
+def test_the_probe_is_on_for_the_improved_single_uav_only() -> None:
+    from apfplan.swarm import simulate
+
+    sc = SETS["urban"](0)[0]
+    for name, on in [("improved", True), ("guided", False), ("traditional", False)]:
+        assert PLANNERS[name].resolve(sc.planner_params(), sc.world).apf_probe is on
+    from apfplan.schema import load_scenario
+
+    fleet = simulate(load_scenario("swarm-demo"), seed=0, duration=0.2)
+    assert fleet.params.apf_probe is False
+
+
+@pytest.mark.parametrize("index", range(3))
+def test_a_probed_route_is_free_and_joins_start_to_goal(index: int) -> None:
+    """urban: the probe threads the streets; its route is the pre-plan, drawn with no
+    sample (the same for every seed), free under the exact test, within the detour
+    limit, and its shortcut is no longer than the probe's trajectory."""
+    sc = SETS["urban"](0)[index]
+    runs = [plan(sc, "improved", seed=seed) for seed in range(3)]
+    r = runs[0]
+    assert r.reached and r.rrt is not None and r.rrt.probe and r.rrt.iterations == 0
+    path, traj = r.rrt.path, r.rrt.raw_path
+    assert np.array_equal(path[0], sc.start_array) and np.array_equal(path[-1], sc.goal_array)
+    assert np.array_equal(r.rrt.waypoints[-1], sc.goal_array)
+    assert sc.world.path_free(path) and sc.world.path_free(traj)
+    assert path_length(path) <= min(path_length(traj), _limit(sc, r.params.rrt_detour))
+    assert np.linalg.norm(traj[-1] - sc.goal_array) <= r.params.goal_tolerance + 1e-12
+    for other in runs[1:]:
+        assert np.array_equal(other.positions, r.positions)
+    # the flight flown in the probe's compiled call is the roll-out of its waypoints
+    from apfplan.planners import rollout
+
+    status, pos, _ = rollout(
+        sc.world, sc.start_array, sc.goal_array, r.rrt.waypoints, r.params, PLANNERS["improved"]
+    )
+    assert status is r.status and np.array_equal(pos, r.positions)
+    assert r.metrics.min_clearance > sc.clearance
+
+
+@pytest.mark.parametrize("name", ["trap", "window", "floors"])
+def test_where_the_probe_fails_the_trees_plan_as_without_it(name: str) -> None:
+    sc = SETS[name](0)[0]
+    for seed in range(2):
+        got = plan(sc, "improved", seed=seed)
+        trees = plan(sc, "improved", seed=seed, apf_probe=False)
+        assert got.rrt is not None and not got.rrt.probe and got.rrt.iterations > 0
+        assert np.array_equal(got.positions, trees.positions)
+        assert np.array_equal(got.rrt.path, trees.rrt_path)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 120), st.integers(0, 10_000), st.integers(0, 3))
+def test_a_plan_is_the_probes_or_the_trees_alone(n: int, world_seed: int, seed: int) -> None:
+    """Whatever the forest: either the probe's route was kept, and its flight is
+    certified, or the plan is the trees' own, bit for bit (the probe draws no sample)."""
+    sc = forest(n, world_seed)
+    got = plan(sc, "improved", seed=seed)
+    assert got.rrt is not None
+    if got.rrt.probe:
+        assert sc.world.path_free(got.rrt.path) and got.rrt.iterations == 0
+        if got.status is Status.REACHED:
+            assert sc.world.path_free(got.positions)
+    else:
+        trees = plan(sc, "improved", seed=seed, apf_probe=False)
+        assert np.array_equal(got.positions, trees.positions)
+        assert got.status is trees.status
+
+
+def test_a_long_probe_route_competes_with_the_trees() -> None:
+    """With no detour allowed (``rrt_detour`` 0) the probe's route is only the first
+    candidate: the trees are grown and the shortest of all is kept."""
+    import apfplan.planners as P
+    from apfplan.rrt import rrt_connect
+
+    sc = SETS["urban"](0)[1]
+    strategy = PLANNERS["improved"]
+    params = strategy.resolve(sc.planner_params(rrt_detour=0.0, rrt_tries=3), sc.world)
+    start, goal = sc.start_array, sc.goal_array
+    probe = P._probe_setup(sc.world, start, goal, params, strategy)
+    assert probe is not None
+    probed, probe_length, _ = P._probe(sc.world, start, goal, params, strategy, probe, None)
+    assert probed is not None and probe_length > _limit(sc, 0.0)
+    rng = np.random.default_rng(5)
+    got = P.preplan(sc.world, start, goal, params, rng)
+    hand = np.random.default_rng(5)
+    lengths = []
+    for _ in range(3):
+        r = rrt_connect(
+            sc.world, start, goal, hand, step=float(params.rrt_step or 0),
+            max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,
+            refine=params.rrt_refine,
+        )  # fmt: skip
+        lengths.append(path_length(r.path))
+    assert path_length(got.path) == min(probe_length, *lengths)
+    assert got.probe is (probe_length <= min(lengths))
+    assert rng.random() == hand.random()  # all three trees were grown
+
+
+@pytest.mark.skipif(backend.NAME != "numba", reason="compares the compiled twin")
+@pytest.mark.parametrize(("name", "index"), [("urban", 0), ("forest-60", 0), ("trap", 0)])
+def test_the_compiled_and_numpy_probes_agree(
+    name: str, index: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import apfplan.planners as P
+
+    sc = SETS[name](0)[index]
+    strategy = PLANNERS["improved"]
+    params = strategy.resolve(sc.planner_params(), sc.world)
+    start, goal = sc.start_array, sc.goal_array
+    probe = P._probe_setup(sc.world, start, goal, params, strategy)
+    assert probe is not None
+    compiled = P._probe(sc.world, start, goal, params, strategy, probe, None)
+    monkeypatch.setattr(backend, "NAME", "numpy")
+    python = P._probe(sc.world, start, goal, params, strategy, (probe[0], None), None)
+    assert (compiled[0] is None) == (python[0] is None) == (name == "trap")
+    if compiled[0] is not None and python[0] is not None:
+        assert compiled[0].raw_path.shape == python[0].raw_path.shape
+        assert np.allclose(compiled[0].raw_path, python[0].raw_path, atol=1e-9)
+        assert np.allclose(compiled[0].path, python[0].path, atol=1e-9)
+        assert np.allclose(compiled[0].waypoints, python[0].waypoints, atol=1e-9)
+        assert compiled[1] == pytest.approx(python[1], abs=1e-9)
