@@ -794,22 +794,22 @@ def _new_axes(scenario: Scenario, figsize: tuple[float, float] = _FIGSIZE) -> tu
 
 
 def _draw_rrt(ax: Any, rrt: RRTResult) -> None:
-    """Tree edges (one collection), raw and shortcut paths, waypoints."""
+    """Tree edges (one collection), raw and shortcut paths, waypoints; for the APF
+    probe's pre-plan (Reading 23) its trajectory and route instead (no tree)."""
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     child = np.flatnonzero(rrt.parents >= 0)
-    if len(child):
+    raw_label, path_label = "RRT path (raw)", "RRT path (shortcut)"
+    if rrt.probe:
+        raw_label, path_label = "APF probe (flown)", "APF probe route (shortcut)"
+    elif len(child):
         segs = np.stack([rrt.nodes[child], rrt.nodes[rrt.parents[child]]], axis=1)
         tree = Line3DCollection(
             segs, colors="0.55", linewidths=0.4, alpha=0.6, label="RRT tree", zorder=1.5
         )
         ax.add_collection3d(tree)
-    _polyline(
-        ax, rrt.raw_path, color="tab:orange", ls="--", lw=1.2, label="RRT path (raw)", zorder=2.5
-    )
-    _polyline(
-        ax, rrt.path, color="tab:purple", ls="-.", lw=1.4, label="RRT path (shortcut)", zorder=2.6
-    )
+    _polyline(ax, rrt.raw_path, color="tab:orange", ls="--", lw=1.2, label=raw_label, zorder=2.5)
+    _polyline(ax, rrt.path, color="tab:purple", ls="-.", lw=1.4, label=path_label, zorder=2.6)
     w = rrt.waypoints
     if len(w):
         ax.plot(w[:, 0], w[:, 1], w[:, 2], "o", color="black", ms=3, label="waypoints", zorder=3)
