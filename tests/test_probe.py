@@ -30,11 +30,12 @@ def test_the_probe_is_on_for_the_improved_single_uav_only() -> None:
 
     sc = SETS["urban"](0)[0]
     for name, on in [("improved", True), ("guided", False), ("traditional", False)]:
-        assert PLANNERS[name].resolve(sc.planner_params(), sc.world).apf_probe is on
+        resolved = PLANNERS[name].resolve(sc.planner_params(), sc.world)
+        assert resolved.apf_probe is on and resolved.overflight is on
     from apfplan.schema import load_scenario
 
     fleet = simulate(load_scenario("swarm-demo"), seed=0, duration=0.2)
-    assert fleet.params.apf_probe is False
+    assert fleet.params.apf_probe is False and fleet.params.overflight is False
 
 
 @pytest.mark.parametrize("index", range(3))
@@ -45,7 +46,7 @@ def test_a_probed_route_is_free_and_joins_start_to_goal(index: int) -> None:
     sc = SETS["urban"](0)[index]
     runs = [plan(sc, "improved", seed=seed) for seed in range(3)]
     r = runs[0]
-    assert r.reached and r.rrt is not None and r.rrt.probe and r.rrt.iterations == 0
+    assert r.reached and r.rrt is not None and r.rrt.source == "apf-probe" and r.rrt.iterations == 0
     path, traj = r.rrt.path, r.rrt.raw_path
     assert np.array_equal(path[0], sc.start_array) and np.array_equal(path[-1], sc.goal_array)
     assert np.array_equal(r.rrt.waypoints[-1], sc.goal_array)
@@ -68,27 +69,31 @@ def test_a_probed_route_is_free_and_joins_start_to_goal(index: int) -> None:
 def test_where_the_probe_fails_the_trees_plan_as_without_it(name: str) -> None:
     sc = SETS[name](0)[0]
     for seed in range(2):
-        got = plan(sc, "improved", seed=seed)
-        trees = plan(sc, "improved", seed=seed, apf_probe=False)
-        assert got.rrt is not None and not got.rrt.probe and got.rrt.iterations > 0
+        got = plan(sc, "improved", seed=seed, overflight=False)
+        trees = plan(sc, "improved", seed=seed, apf_probe=False, overflight=False)
+        assert got.rrt is not None and got.rrt.source == "rrt" and got.rrt.iterations > 0
         assert np.array_equal(got.positions, trees.positions)
         assert np.array_equal(got.rrt.path, trees.rrt_path)
 
 
 @settings(max_examples=20, deadline=None)
 @given(st.integers(0, 120), st.integers(0, 10_000), st.integers(0, 3))
-def test_a_plan_is_the_probes_or_the_trees_alone(n: int, world_seed: int, seed: int) -> None:
-    """Whatever the forest: either the probe's route was kept, and its flight is
-    certified, or the plan is the trees' own, bit for bit (the probe draws no sample)."""
+def test_a_plan_is_the_probes_the_overflights_or_the_trees_alone(
+    n: int, world_seed: int, seed: int
+) -> None:
+    """Whatever the forest: either the probe's route or the overflight was kept, free,
+    and its flight is certified, or the plan is the trees' own, bit for bit (neither
+    draws a sample)."""
     sc = forest(n, world_seed)
     got = plan(sc, "improved", seed=seed)
     assert got.rrt is not None
-    if got.rrt.probe:
+    if got.rrt.source != "rrt":
+        assert got.rrt.source in ("apf-probe", "overflight")
         assert sc.world.path_free(got.rrt.path) and got.rrt.iterations == 0
         if got.status is Status.REACHED:
             assert sc.world.path_free(got.positions)
     else:
-        trees = plan(sc, "improved", seed=seed, apf_probe=False)
+        trees = plan(sc, "improved", seed=seed, apf_probe=False, overflight=False)
         assert np.array_equal(got.positions, trees.positions)
         assert got.status is trees.status
 
@@ -101,7 +106,8 @@ def test_a_long_probe_route_competes_with_the_trees() -> None:
 
     sc = SETS["urban"](0)[1]
     strategy = PLANNERS["improved"]
-    params = strategy.resolve(sc.planner_params(rrt_detour=0.0, rrt_tries=3), sc.world)
+    opts = {"rrt_detour": 0.0, "rrt_tries": 3, "overflight": False}
+    params = strategy.resolve(sc.planner_params(**opts), sc.world)
     start, goal = sc.start_array, sc.goal_array
     probe = P._probe_setup(sc.world, start, goal, params, strategy)
     assert probe is not None
@@ -119,7 +125,7 @@ def test_a_long_probe_route_competes_with_the_trees() -> None:
         )  # fmt: skip
         lengths.append(path_length(r.path))
     assert path_length(got.path) == min(probe_length, *lengths)
-    assert got.probe is (probe_length <= min(lengths))
+    assert (got.source == "apf-probe") is (probe_length <= min(lengths))
     assert rng.random() == hand.random()  # all three trees were grown
 
 

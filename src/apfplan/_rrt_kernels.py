@@ -248,13 +248,10 @@ def _corner_cut(q, geo, fpar, ipar, cstart, citems, mark, work):
 
 
 @njit(cache=True)
-def taut_length(p, rounds, geo, fpar, ipar, cstart, citems):
-    """Length (m) of the free polyline ``p`` pulled taut by up to ``rounds`` rounds of
-    corner cutting (:func:`_corner_cut`) and greedy shortcut, stopping once a round
-    shortens it by less than 0.1 %: a gauge of the shortest path in its homotopy class,
-    which the pre-plan's trees are compared by. The compiled twin of
-    ``rrt.taut_length``."""
-    mark, work = scratch(geo.shape[0])
+def _taut(p, rounds, geo, fpar, ipar, cstart, citems, mark, work):
+    """The free polyline ``p`` pulled taut by up to ``rounds`` rounds of corner cutting
+    (:func:`_corner_cut`) and greedy shortcut, stopping once a round shortens it by
+    less than 0.1 %, and its length (m)."""
     q = p
     length = polyline_length(q)
     for _ in range(rounds):
@@ -266,7 +263,24 @@ def taut_length(p, rounds, geo, fpar, ipar, cstart, citems):
         length = polyline_length(q)
         if length > (1.0 - 1e-3) * before:
             break
-    return length
+    return q, length
+
+
+@njit(cache=True)
+def taut_length(p, rounds, geo, fpar, ipar, cstart, citems):
+    """Length (m) of the free polyline ``p`` pulled taut (:func:`_taut`): a gauge of the
+    shortest path in its homotopy class, which the pre-plan's trees are compared by.
+    The compiled twin of ``rrt.taut_length``."""
+    mark, work = scratch(geo.shape[0])
+    return _taut(p, rounds, geo, fpar, ipar, cstart, citems, mark, work)[1]
+
+
+@njit(cache=True)
+def taut_path(p, rounds, geo, fpar, ipar, cstart, citems):
+    """The free polyline ``p`` pulled taut (:func:`_taut`), and its length (m): the
+    compiled twin of ``rrt.taut_path``."""
+    mark, work = scratch(geo.shape[0])
+    return _taut(p, rounds, geo, fpar, ipar, cstart, citems, mark, work)
 
 
 @njit(cache=True)
@@ -456,3 +470,40 @@ def probe_flown(
         code, pos, vel = rollout(p0, pg, wps, geo, fpar, ipar, cstart, citems, prm, max_steps)
         return True, traj, route, wps, length, code, pos, vel
     return True, traj, route, wps, length, -1, none.copy(), none.copy()
+
+
+@njit(cache=True)
+def overflight_flown(
+    p0, pg, level, rounds, spacing, geo, fpar, ipar, cstart, citems, limit, prm, max_steps
+):  # fmt: skip
+    """The overflight (``planners._overflight``, Reading 24): straight up from ``p0`` to
+    the altitude ``level`` (m), level to above ``pg``, straight down onto it. When its
+    three edges are free, that route is pulled taut (:func:`_taut`, ``rounds``) and cut
+    into waypoints every ``spacing`` (m); when the pulled route is no longer than
+    ``limit`` (m) and ``max_steps`` > 0, the roll-out of those waypoints with ``prm``
+    follows in the same call.
+
+    Returns ``(found, route, waypoints, route length in m, status code, positions,
+    velocities)``: code -1 and empty arrays when nothing was flown; an empty route when
+    an edge is blocked."""
+    none = np.empty((0, 3))
+    line = np.empty((4, 3))
+    line[0] = p0
+    line[1] = p0
+    line[1, 2] = level
+    line[2] = pg
+    line[2, 2] = level
+    line[3] = pg
+    mark, work = scratch(geo.shape[0])
+    for k in range(3):
+        if line[0, k] < fpar[k] or line[0, k] > fpar[3 + k]:
+            return False, none, none.copy(), 0.0, -1, none.copy(), none.copy()
+    for i in range(3):
+        if not _edge_free(line[i], line[i + 1], geo, fpar, ipar, cstart, citems, mark, work):
+            return False, none, none.copy(), 0.0, -1, none.copy(), none.copy()
+    route, length = _taut(line, rounds, geo, fpar, ipar, cstart, citems, mark, work)
+    wps = cut_waypoints(route, spacing)
+    if length <= limit and max_steps > 0:
+        code, pos, vel = rollout(p0, pg, wps, geo, fpar, ipar, cstart, citems, prm, max_steps)
+        return True, route, wps, length, code, pos, vel
+    return True, route, wps, length, -1, none.copy(), none.copy()

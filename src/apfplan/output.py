@@ -71,7 +71,7 @@ def result_summary(result: PlanResult) -> dict[str, Any]:
 def _rrt_summary(rrt: RRTResult) -> dict[str, Any]:
     return {
         "success": rrt.success,
-        "source": "apf-probe" if rrt.probe else "rrt",
+        "source": rrt.source,
         "iterations": rrt.iterations,
         "nodes": len(rrt.nodes),
         "raw_path_length": path_length(rrt.raw_path),

@@ -86,6 +86,12 @@ class PlannerParams:
         is within the detour limit (``rrt_detour``). RRT-Connect is grown only where the
         field alone fails (docs/model.md, Reading 23). None: on for the improved
         planner's single UAV, off for the guided one and for fleets.
+    overflight : guided planners with ``rrt_method`` "connect", where the probe's route
+        was not kept: the route straight up from the start to the transit altitude (the
+        bounds' top less the fields' reach), level, and straight down onto the goal;
+        where its three edges are free, pulled taut it is a candidate, kept with no tree
+        grown when within the detour limit (docs/model.md, Reading 24). None: on for the
+        improved planner's single UAV, off for the guided one and for fleets.
     force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
     goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
@@ -138,6 +144,7 @@ class PlannerParams:
     goal_homing: bool = True
     takeoff_along_route: bool | None = None
     apf_probe: bool | None = None
+    overflight: bool | None = None
     force_floor: float = 0.05
     goal_shield: float | None = None
     rrt_method: RRTMethod = "connect"
@@ -166,6 +173,7 @@ class PlannerParams:
                 "goal_homing",
                 "takeoff_along_route",
                 "apf_probe",
+                "overflight",
             ):
                 if not isinstance(value, bool):
                     raise ParameterError(f.name, "must be true or false")

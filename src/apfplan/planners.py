@@ -54,6 +54,7 @@ from apfplan.rrt import (
     rrt_connect_measured,
     shortcut_path,
     taut_length,
+    taut_path,
 )
 from apfplan.rrt import prepare as prepare_preplan
 from apfplan.scenario import Scenario
@@ -80,7 +81,8 @@ class Strategy:
     def resolve(self, params: PlannerParams, world: World) -> PlannerParams:
         """``params`` with every derived default filled in for this planner on ``world``
         (``approach_repulsion``: on for the improved fields, off for the others;
-        ``takeoff_along_route``: on; ``apf_probe``: on for the improved fields)."""
+        ``takeoff_along_route``: on; ``apf_probe`` and ``overflight``: on for the
+        improved fields)."""
         out = params.resolve(
             world.bounds.extent,
             world.clearance,
@@ -94,6 +96,8 @@ class Strategy:
             out = dataclasses.replace(out, takeoff_along_route=True)
         if out.apf_probe is None:
             out = dataclasses.replace(out, apf_probe=self.improved_fields)
+        if out.overflight is None:
+            out = dataclasses.replace(out, overflight=self.improved_fields)
         return out
 
     def full_repulsion_gain(self, given: PlannerParams, resolved: PlannerParams) -> float:
@@ -395,7 +399,54 @@ def _probe(
     if not found:
         return None, 0.0, None
     parents = np.arange(-1, len(traj) - 1, dtype=np.intp)
-    return RRTResult(True, traj, parents, traj, route, wps, 0, probe=True), float(length), flight
+    return RRTResult(True, traj, parents, traj, route, wps, 0, "apf-probe"), float(length), flight
+
+
+#: corner-cutting rounds that pull the overflight taut (Reading 24)
+OVERFLIGHT_TAUT = 2
+
+
+def _overflight(
+    world: World,
+    start: FloatArray,
+    goal: FloatArray,
+    params: PlannerParams,
+    strategy: Strategy,
+    fly: FlyArgs | None,
+) -> tuple[RRTResult | None, float, Flight | None]:
+    """The overflight (Reading 24): straight up from ``start`` to the transit altitude
+    (the bounds' top less the fields' reach: ``2 rho0`` for the improved fields,
+    ``rho0`` for the others, so the level leg is out of the ceiling's repulsion), level
+    to above ``goal``, straight down onto it. Where the three edges are free, pulled
+    taut (``OVERFLIGHT_TAUT`` rounds) and cut into waypoints, it is a pre-plan. Returns
+    it (None: blocked, or an end at or above that altitude), its pulled length (m) and,
+    with ``fly`` (numba), its flight when no longer than ``fly[0]``."""
+    reach = _f(params.rho0) * (2.0 if strategy.improved_fields else 1.0)
+    level = world.bounds.hi[2] - reach
+    if level <= max(start[2], goal[2]):
+        return None, 0.0, None
+    spacing = _f(params.waypoint_spacing)
+    line = np.array([start, [start[0], start[1], level], [goal[0], goal[1], level], goal])
+    flight: Flight | None = None
+    if backend.NAME == "numba":
+        from apfplan import _rrt_kernels as RK
+
+        limit, prm, max_steps = (-1.0, np.zeros(0), 0) if fly is None else fly
+        found, route, wps, length, code, pos, vel = RK.overflight_flown(
+            start, goal, float(level), OVERFLIGHT_TAUT, spacing, world.geo, *edge_grid(world),
+            limit, prm, max_steps,
+        )  # fmt: skip
+        if code >= 0:
+            flight = (int(code), pos, vel)
+    else:
+        found = world.path_free(line)
+        route, length = taut_path(world, line, OVERFLIGHT_TAUT) if found else (line, 0.0)
+        wps = cut_waypoints(route, spacing)
+    if not found:
+        return None, 0.0, None
+    parents = np.arange(-1, len(line) - 1, dtype=np.intp)
+    result = RRTResult(True, line, parents, line, route, wps, 0, "overflight")
+    return result, float(length), flight
 
 
 def _preplan(
@@ -451,6 +502,13 @@ def _preplan(
             if length <= limit:
                 return probed, probe_flight
             best, best_length = probed, length
+    if params.overflight and strategy is not None:
+        over, length, over_flight = _overflight(world, start, goal, params, strategy, fly)
+        if over is not None:
+            if length <= limit:
+                return over, over_flight
+            if length < best_length:
+                best, best_length = over, length
     grown_so_far = 0
     while grown_so_far < tries:
         grown = (world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter)
@@ -464,7 +522,7 @@ def _preplan(
             return found, flight  # no length to compare (a probe's route was kept)
         if grown_so_far == 0 and 0 < params.rrt_hard_samples <= found.iterations:
             tries = max(tries, params.rrt_hard_tries)
-            if best is not None and best.probe and taut < HARD_TAUT:
+            if best is not None and best.source == "apf-probe" and taut < HARD_TAUT:
                 # the probe's route, gauged as the trees now are
                 best_length = taut_length(world, best.path, HARD_TAUT)
             taut = max(taut, HARD_TAUT)
@@ -508,6 +566,15 @@ def warm_up() -> None:
     # not (fleets' pre-plans)
     straight = dataclasses.replace(tiny, start=(0.5, 3.5, 0.5), goal=(3.5, 3.5, 0.5))
     plan(straight, "improved")
+    # a wall across the way: the probe stalls, the overflight is a candidate (Readings
+    # 23-24), in a plan and in the pre-plan alone
+    wall = dataclasses.replace(
+        tiny, start=(0.5, 2.0, 0.5), goal=(3.5, 2.0, 0.5),
+        obstacles=(Box((1.8, 0.0, 0.0), (2.2, 4.0, 2.5)),),
+    )  # fmt: skip
+    plan(wall, "improved")
+    resolved = PLANNERS["improved"].resolve(wall.planner_params(), wall.world)
+    preplan(wall.world, wall.start_array, wall.goal_array, resolved, np.random.default_rng(0))
     rrt_connect_measured(
         straight.world, straight.start_array, straight.goal_array, np.random.default_rng(0), 1.0
     )

@@ -73,8 +73,11 @@ class RRTResult:
     path : (Q, 3) shortcut path, m (empty on failure).
     waypoints : (W, 3) waypoints cut from ``path`` at the spacing; the last is the goal.
     iterations : samples drawn.
-    probe : the route is the APF probe's (``PlannerParams.apf_probe``): ``nodes`` and
-        ``raw_path`` are then the probe's trajectory, and no tree was grown.
+    source : where the route kept comes from: "rrt" (a tree, or the free straight
+        segment), "apf-probe" (``PlannerParams.apf_probe``: ``nodes`` and ``raw_path``
+        are the probe's trajectory) or "overflight" (``PlannerParams.overflight``:
+        ``raw_path`` is the climb, level leg and descent before pulling taut). Those two
+        draw no sample: ``iterations`` is 0 and no tree was grown.
     """
 
     success: bool
@@ -84,7 +87,7 @@ class RRTResult:
     path: FloatArray
     waypoints: FloatArray
     iterations: int
-    probe: bool = False
+    source: str = "rrt"
 
 
 @dataclass(frozen=True)

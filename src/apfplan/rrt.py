@@ -525,6 +525,22 @@ def taut_length(world: World, path: ArrayLike, rounds: int) -> float:
         from apfplan import _rrt_kernels as RK
 
         return float(RK.taut_length(np.ascontiguousarray(p), int(rounds), *_packed(world)))
+    return _taut_python(world, p, rounds)[1]
+
+
+def taut_path(world: World, path: ArrayLike, rounds: int) -> tuple[FloatArray, float]:
+    """The free polyline ``path`` pulled taut as :func:`taut_length` pulls it, and its
+    length (m); every edge of the result is free and it is never longer than ``path``."""
+    p = np.asarray(path, dtype=np.float64)
+    if backend.NAME == "numba":
+        from apfplan import _rrt_kernels as RK
+
+        q, length = RK.taut_path(np.ascontiguousarray(p), int(rounds), *_packed(world))
+        return np.asarray(q), float(length)
+    return _taut_python(world, p, rounds)
+
+
+def _taut_python(world: World, p: FloatArray, rounds: int) -> tuple[FloatArray, float]:
     length = path_length(p)
     for _ in range(rounds):
         if len(p) <= 2:
@@ -533,7 +549,7 @@ def taut_length(world: World, path: ArrayLike, rounds: int) -> float:
         before, length = length, path_length(p)
         if length > (1.0 - 1e-3) * before:
             break
-    return length
+    return p, length
 
 
 def _corner_cut(world: World, q: FloatArray) -> FloatArray:

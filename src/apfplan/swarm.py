@@ -219,8 +219,11 @@ def simulate(
         # waypoints separation (benchmarks/readings.py --fleets, Reading 21)
         params = dataclasses.replace(params, takeoff_along_route=False)
     if params.apf_probe is None:
-        # and with trees for their pre-plans: the probe is a single UAV's (Reading 23)
+        # and with trees for their pre-plans: the probe and the overflight are a single
+        # UAV's (Readings 23-24)
         params = dataclasses.replace(params, apf_probe=False)
+    if params.overflight is None:
+        params = dataclasses.replace(params, overflight=False)
     sep = resolve_separation(scenario.separation, params, world.bounds.extent, world.clearance)
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     fleet = scenario.fleet

@@ -795,13 +795,16 @@ def _new_axes(scenario: Scenario, figsize: tuple[float, float] = _FIGSIZE) -> tu
 
 def _draw_rrt(ax: Any, rrt: RRTResult) -> None:
     """Tree edges (one collection), raw and shortcut paths, waypoints; for the APF
-    probe's pre-plan (Reading 23) its trajectory and route instead (no tree)."""
+    probe's pre-plan (Reading 23) or the overflight (Reading 24) their raw and pulled
+    routes instead (no tree)."""
     from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
     child = np.flatnonzero(rrt.parents >= 0)
     raw_label, path_label = "RRT path (raw)", "RRT path (shortcut)"
-    if rrt.probe:
+    if rrt.source == "apf-probe":
         raw_label, path_label = "APF probe (flown)", "APF probe route (shortcut)"
+    elif rrt.source == "overflight":
+        raw_label, path_label = "overflight (climb, level, descent)", "overflight (taut)"
     elif len(child):
         segs = np.stack([rrt.nodes[child], rrt.nodes[rrt.parents[child]]], axis=1)
         tree = Line3DCollection(
