@@ -73,8 +73,9 @@ def test_no_overflight_where_an_end_is_at_the_transit_altitude() -> None:
 @pytest.mark.parametrize("index", range(4))
 def test_a_longer_overflight_competes_with_the_trees(index: int) -> None:
     """trap: the overflight is free but longer than the detour limit, so it is only a
-    candidate; the pre-plan kept is the shortest of it (pulled taut) and the trees (as
-    refined), grown while none is within the limit."""
+    candidate, and one route of the ``rrt_tries`` budget; the pre-plan kept is the
+    shortest of it (pulled taut) and the trees (as refined), grown while none is within
+    the limit."""
     import apfplan.planners as P
 
     sc = SETS["trap"](0)[index]
@@ -88,7 +89,7 @@ def test_a_longer_overflight_competes_with_the_trees(index: int) -> None:
         got = P.preplan(sc.world, start, goal, params, rng)
         hand = np.random.default_rng(seed)
         lengths = [over_length]
-        for _ in range(params.rrt_tries):
+        for _ in range(params.rrt_tries - 1):  # the overflight is one route
             tree = rrt_connect(
                 sc.world, start, goal, hand, step=float(params.rrt_step or 0),
                 max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,

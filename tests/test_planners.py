@@ -156,7 +156,7 @@ def test_rrt_tries_keeps_the_shortest_pre_plan() -> None:
     from apfplan.scenario_sets import urban
 
     sc = urban(1)
-    trees = {"apf_probe": False}  # the trees alone (urban's probe needs none)
+    trees = {"apf_probe": False, "overflight": False}  # the trees alone
     one = plan(sc, "improved", seed=0, rrt_tries=1, **trees)
     four = plan(sc, "improved", seed=0, rrt_tries=4, **trees)
     # shortest as refined (rrt_taut 0), or pulled taut (rrt_taut > 0)
@@ -208,7 +208,9 @@ def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float, taut: i
 
     sc = urban(1)
     params = STRATEGIES["improved"].resolve(
-        sc.planner_params(rrt_tries=5, rrt_detour=detour, rrt_taut=taut, apf_probe=False),
+        sc.planner_params(
+            rrt_tries=5, rrt_detour=detour, rrt_taut=taut, apf_probe=False, overflight=False
+        ),
         sc.world,
     )
     used = np.random.default_rng(3)

@@ -100,7 +100,8 @@ def test_a_plan_is_the_probes_the_overflights_or_the_trees_alone(
 
 def test_a_long_probe_route_competes_with_the_trees() -> None:
     """With no detour allowed (``rrt_detour`` 0) the probe's route is only the first
-    candidate: the trees are grown and the shortest of all is kept."""
+    candidate, and one route of the ``rrt_tries`` budget (3): two trees are grown and
+    the shortest of all is kept."""
     import apfplan.planners as P
     from apfplan.rrt import rrt_connect
 
@@ -117,7 +118,7 @@ def test_a_long_probe_route_competes_with_the_trees() -> None:
     got = P.preplan(sc.world, start, goal, params, rng)
     hand = np.random.default_rng(5)
     lengths = []
-    for _ in range(3):
+    for _ in range(2):
         r = rrt_connect(
             sc.world, start, goal, hand, step=float(params.rrt_step or 0),
             max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,
@@ -126,7 +127,7 @@ def test_a_long_probe_route_competes_with_the_trees() -> None:
         lengths.append(path_length(r.path))
     assert path_length(got.path) == min(probe_length, *lengths)
     assert (got.source == "apf-probe") is (probe_length <= min(lengths))
-    assert rng.random() == hand.random()  # all three trees were grown
+    assert rng.random() == hand.random()  # both trees were grown
 
 
 @pytest.mark.skipif(backend.NAME != "numba", reason="compares the compiled twin")

@@ -104,7 +104,9 @@ class PlannerParams:
     rrt_max_iter : RRT iteration budget (samples drawn).
     rrt_batch : samples extended per vectorised batch.
     rrt_tries : at most this many RRT-Connect pre-plans, grown one after the other from
-        the run's generator; the shortest (refined) path is kept. 1: a single tree.
+        the run's generator; the shortest (refined) path is kept. 1: a single tree. A
+        candidate route from ``apf_probe`` or ``overflight`` that was not kept outright
+        counts as one of them.
     rrt_detour : another pre-plan is grown only while the shortest so far is longer than
         (1 + rrt_detour) times the straight start-goal distance (0: until one is
         straight, i.e. all ``rrt_tries`` of them): a second tree where the route

@@ -509,8 +509,10 @@ def _preplan(
                 return over, over_flight
             if length < best_length:
                 best, best_length = over, length
+    # a candidate kept from those two counts as one route of the rrt_tries budget
     grown_so_far = 0
-    while grown_so_far < tries:
+    routes = 0 if best is None else 1
+    while routes < tries:
         grown = (world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter)
         tree = (_f(params.waypoint_spacing), True, params.rrt_refine)
         flight: Flight | None = None
@@ -527,6 +529,7 @@ def _preplan(
                 best_length = taut_length(world, best.path, HARD_TAUT)
             taut = max(taut, HARD_TAUT)
         grown_so_far += 1
+        routes += 1
         if found.success:
             if taut > 0:
                 length = taut_length(world, found.path, taut)
