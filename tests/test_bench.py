@@ -82,6 +82,21 @@ def test_certify_needs_start_goal_bounds_and_exact_clearance() -> None:
     assert not certify(PAPER, start[None], 0.2)
 
 
+def test_the_rrt_planner_is_the_trees_alone() -> None:
+    """``rrt`` measures apfplan's RRT-Connect pre-plan (shortcut), not the APF probe
+    or the overflight that come before it in the improved planner (Readings 23-24)."""
+    from apfplan.planners import PLANNERS, preplan
+    from apfplan.scenario_sets import SETS
+
+    for sc in (PAPER, SETS["city"](0)[0]):
+        params = PLANNERS["improved"].resolve(
+            sc.planner_params(apf_probe=False, overflight=False), sc.world
+        )
+        trees = preplan(sc.world, sc.start_array, sc.goal_array, params, np.random.default_rng(4))
+        assert trees.source == "rrt" and trees.iterations > 0
+        assert np.array_equal(run(sc, "rrt", 4, RunOptions()).path, trees.path)
+
+
 def test_a_claimed_success_through_an_obstacle_is_not_certified() -> None:
     task = Task(0, "paper", PAPER, "improved", 0, 0)
     fake = Outcome(True, "reached", np.array([PAPER.start, PAPER.goal]), 0.001)

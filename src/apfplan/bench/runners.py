@@ -85,7 +85,9 @@ def run(scenario: Scenario, planner: str, seed: int, options: RunOptions) -> Out
             params=result.params.to_dict(),
         )
     if planner == RRT_PLANNER:
-        params = resolved_params(scenario, options.overrides)
+        # the trees alone: no APF probe, no overflight (Readings 23-24), unless given
+        trees = {"apf_probe": False, "overflight": False, **options.overrides}
+        params = resolved_params(scenario, trees)
         rng = np.random.default_rng(seed)
         prepare_preplan(scenario.world)
         t0 = time.perf_counter()
