@@ -153,3 +153,19 @@ def test_the_compiled_and_numpy_probes_agree(
         assert np.allclose(compiled[0].path, python[0].path, atol=1e-9)
         assert np.allclose(compiled[0].waypoints, python[0].waypoints, atol=1e-9)
         assert compiled[1] == pytest.approx(python[1], abs=1e-9)
+
+
+def test_a_free_straight_segment_is_kept_without_a_probe() -> None:
+    """Where the straight segment is free it is the pre-plan (no sample), as without
+    the probe and the overflight: neither is flown."""
+    from apfplan.rrt import straight_free
+
+    free = [
+        sc for sc in SETS["forest-20"](1) if straight_free(sc.world, sc.start_array, sc.goal_array)
+    ]
+    assert free  # two of the three at this root seed
+    for sc in free:
+        got = plan(sc, "improved", seed=0)
+        trees = plan(sc, "improved", seed=0, apf_probe=False, overflight=False)
+        assert got.rrt is not None and got.rrt.source == "rrt" and got.rrt.iterations == 0
+        assert len(got.rrt.path) == 2 and np.array_equal(got.positions, trees.positions)

@@ -54,6 +54,7 @@ from apfplan.rrt import (
     rrt,
     rrt_connect_measured,
     shortcut_path,
+    straight_free,
     taut_length,
     taut_path,
 )
@@ -495,7 +496,11 @@ def _preplan(
     best: RRTResult | None = None
     best_length = math.inf
     tries, taut = params.rrt_tries, params.rrt_taut
-    if probe is not None and strategy is not None:
+    # the probe and the overflight first, but not where the straight segment is free:
+    # the trees' first test keeps it, the shortest route, with no sample
+    wanted = strategy is not None and (probe is not None or bool(params.overflight))
+    candidates = wanted and not straight_free(world, start, goal)
+    if candidates and probe is not None and strategy is not None:
         probed, length, probe_flight = _probe(world, start, goal, params, strategy, probe, fly)
         if probed is not None:
             if taut > 0:
@@ -503,7 +508,7 @@ def _preplan(
             if length <= limit:
                 return probed, probe_flight
             best, best_length = probed, length
-    if params.overflight and strategy is not None:
+    if candidates and params.overflight and strategy is not None:
         over, length, over_flight = _overflight(world, start, goal, params, strategy, fly)
         if over is not None:
             if length <= limit:

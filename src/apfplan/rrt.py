@@ -218,6 +218,16 @@ def rrt_connect_measured(
     return result, path_length(result.path) if result.success else 0.0
 
 
+def straight_free(world: World, p0: FloatArray, pg: FloatArray) -> bool:
+    """Whether the straight segment ``p0 -> pg`` (m) is the pre-plan: in the bounds and
+    free (the exact test with the clearance), the test RRT-Connect makes first."""
+    if backend.NAME == "numba":
+        from apfplan import _rrt_kernels as RK
+
+        return bool(RK.straight_free(p0, pg, *_packed(world)))
+    return bool(world.segments_free(p0, pg)[0])
+
+
 def _connect_python(
     world: World,
     p0: FloatArray,
