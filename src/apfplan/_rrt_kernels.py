@@ -27,7 +27,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from apfplan._kernels import _edge_free, _hint_blocks, _leaf, edge_free, rollout, scratch
+from apfplan._kernels import (
+    REACHED,
+    _edge_free,
+    _hint_blocks,
+    _leaf,
+    edge_free,
+    rollout,
+    scratch,
+)
 
 # _grow() outcome codes
 CONTINUE, CONNECTED, FULL = 0, 1, 2
@@ -458,7 +466,9 @@ def probe_flown(
     st, traj, _ = rollout(p0, pg, none, geo, fpar, ipar, cstart, citems, probe_prm, probe_steps)
     mark, work = scratch(geo.shape[0])
     n = traj.shape[0]
-    if st != 0 or not _edge_free(traj[n - 1], pg, geo, fpar, ipar, cstart, citems, mark, work):
+    end = traj[n - 1]
+    joins = st == REACHED and _edge_free(end, pg, geo, fpar, ipar, cstart, citems, mark, work)
+    if not joins:
         return False, traj, none, none.copy(), 0.0, -1, none.copy(), none.copy()
     line = np.empty((n + 1, 3))
     line[:n] = traj

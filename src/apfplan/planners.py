@@ -309,7 +309,8 @@ def preplan(
     planner: str = "improved",
 ) -> RRTResult:
     """The RRT pre-plan (shortcut, cut into waypoints) with the resolved ``params``;
-    with ``params.apf_probe``, the probe flies ``planner``'s field first (Reading 23)."""
+    with ``params.apf_probe``, the probe flies ``planner``'s field first, and with
+    ``params.overflight`` the overflight is tried (Readings 23-24)."""
     strategy = PLANNERS[planner]
     probe = _probe_setup(world, start, goal, params, strategy, compiled=False)
     return _preplan(world, start, goal, params, rng, None, strategy, probe)[0]
@@ -465,10 +466,12 @@ def _preplan(
     backend, RRT-Connect), the roll-out of the route it keeps when the growth's last
     compiled call knows that tree is the one kept -- the only tree, or one within the
     detour limit -- and flies it there: a compiled call less per plan. None: not flown
-    (an earlier tree was kept, or none succeeded, or no ``prm``). With ``probe``
-    (:func:`_probe_setup`), the APF probe flies ``strategy``'s field first (Reading
-    23): its route, within the detour limit, is kept with no tree grown (and flown in
-    its call); a longer one is the first candidate the trees are compared with."""
+    (an earlier tree was kept, or none succeeded, or no ``prm``). Unless the straight
+    segment is free, with ``probe`` (:func:`_probe_setup`) the APF probe flies
+    ``strategy``'s field first (Reading 23), then with ``params.overflight`` the
+    overflight is tried (Reading 24): a route of theirs within the detour limit is kept
+    with no tree grown (and flown in its call); the shorter longer one is a candidate
+    the trees are compared with, and counts as one route of ``rrt_tries``."""
     if params.rrt_method != "connect":
         return rrt(
             world,
@@ -527,7 +530,7 @@ def _preplan(
         else:
             found, length, flight = connect_flown(*grown, *tree, fly)
         if single:
-            return found, flight  # no length to compare (a probe's route was kept)
+            return found, flight  # no length to compare
         if grown_so_far == 0 and 0 < params.rrt_hard_samples <= found.iterations:
             tries = max(tries, params.rrt_hard_tries)
             if best is not None and best.source == "apf-probe" and taut < HARD_TAUT:
