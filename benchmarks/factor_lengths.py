@@ -1,22 +1,21 @@
 """Length and time of the improved planner with its derived defaults scaled by factors.
 
 Usage: ``python benchmarks/factor_lengths.py RUNS.csv [--sets a,b] [--factors k=v,...]
-[--params k=v,...]``
+[--params k=v,...] [--root-seed N]``
 
 ``RUNS.csv`` is an ``apfplan bench`` run (its ``reference_m`` column gives each scenario
-and seed's reference length). For every set, the improved planner plans each scenario
-with the run seeds of that CSV, once with the defaults and once with the factors
-(``apfplan.bench.tune.overrides_for``: the same factors ``apfplan tune`` searches; e.g.
-``rho0=0.55`` halves-ish the influence radius, with the turn radius following it).
-Prints a Markdown table of success, the median length over the reference, the median
-planning time (``plan()``'s clock, warm, serial), the median of the runs' least
-distance to an obstacle (m; the clearance is the floor) and how many runs needed the
-stuck retry with half the influence radius and how many were flown again with the full
-repulsion after the approach factor's flight crashed (Reading 18), for both.
-``--params`` (planner parameters, name=value, e.g. ``rrt_tries=1``) are set on top of
-the factors' overrides, so
-``--factors "" --params rrt_tries=1`` compares the defaults with one option changed.
-"""
+and seed's reference length; ``--root-seed``: the run's, which generated its scenarios).
+For every set, the improved planner plans each scenario with the run seeds of that CSV,
+once with the defaults and once with the factors (``apfplan.bench.tune.overrides_for``:
+the same factors ``apfplan tune`` searches; e.g. ``rho0=0.55`` halves-ish the influence
+radius, with the turn radius following it). Prints a Markdown table of success, the
+median length over the reference, the median planning time (``plan()``'s clock, warm,
+serial), the median of the runs' least distance to an obstacle (m; the clearance is the
+floor) and how many runs needed the stuck retry with half the influence radius and how
+many were flown again with the full repulsion after the approach factor's flight crashed
+(Reading 18), for both. ``--params`` (planner parameters, name=value, e.g.
+``rrt_tries=1``) are set on top of the factors' overrides, so ``--factors "" --params
+rrt_tries=1`` compares the defaults with one option changed."""
 
 from __future__ import annotations
 
@@ -42,6 +41,9 @@ def main() -> None:
         help="factors of the derived defaults, name=value,...",
     )
     ap.add_argument("--params", default="", help="planner parameters on top, name=value,...")
+    ap.add_argument(
+        "--root-seed", type=int, default=0, help="the bench run's --root-seed (default 0)"
+    )
     args = ap.parse_args()
     factors = {k: float(v) for k, v in (kv.split("=") for kv in args.factors.split(",") if kv)}
     params = {
@@ -76,7 +78,7 @@ def main() -> None:
             v: {"ok": [], "ratio": [], "time": [], "gap": [], "retry": [], "fallback": []}
             for v in ("defaults", "factors")
         }
-        for sc in SETS[name](0):
+        for sc in SETS[name](args.root_seed):
             prepare(sc.world)
             tuned = {**(overrides_for(sc, factors) if factors else {}), **params}
             for seed in sorted(seeds.get(sc.name, ())):
