@@ -26,7 +26,10 @@ def test_plan_writes_outputs_and_exits_0(
     assert res["status"] == "reached" and res["seed"] == 1 and res["version"]
     assert set(res["metrics"]) >= {"length", "min_clearance", "turns", "max_curvature"}
     assert (tmp_path / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert "reached" in capsys.readouterr().out
+    # the paper's room: the improved field alone reaches, so the probe's route is kept
+    assert res["rrt"]["source"] == "apf-probe" and res["rrt"]["iterations"] == 0
+    out = capsys.readouterr().out
+    assert "reached" in out and "pre-plan apf-probe" in out
 
 
 def test_plan_failure_exits_1(tmp_path: Path) -> None:

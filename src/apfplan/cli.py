@@ -244,10 +244,12 @@ def _cmd_plan(
     plot_plan(result, scenario, out / "plan.png")
     write_view_if_available(out)
     m = result.metrics
+    # where the route came from: a tree, the APF probe or the overflight (Readings 23-24)
+    source = "" if result.rrt is None else f", pre-plan {result.rrt.source}"
     print(
         f"{scenario.name}: {planner} {result.status.value} "
         f"length {m.length:.2f} m, min clearance {m.min_clearance:.3f} m, "
-        f"{m.turns} turns, {1e3 * m.planning_time:.1f} ms -> {out}"
+        f"{m.turns} turns, {1e3 * m.planning_time:.1f} ms{source} -> {out}"
     )
     return EXIT_OK if result.reached else EXIT_FAILED
 
