@@ -169,3 +169,37 @@ def test_a_free_straight_segment_is_kept_without_a_probe() -> None:
         trees = plan(sc, "improved", seed=0, apf_probe=False, overflight=False)
         assert got.rrt is not None and got.rrt.source == "rrt" and got.rrt.iterations == 0
         assert len(got.rrt.path) == 2 and np.array_equal(got.positions, trees.positions)
+
+
+@pytest.mark.parametrize("index", range(3))
+def test_a_hard_route_is_finished_by_the_probe_where_that_is_shorter(index: int) -> None:
+    """Reading 25: on the bug trap (a hard first tree) the kept route is the trees' own
+    or, where the probe flown from one of its vertices reaches and the joined route
+    pulls tauter, that joined route: the same trees, free, joining start and goal."""
+    from apfplan.planners import preplan
+    from apfplan.rrt import taut_length
+
+    sc = SETS["bug-trap"](0)[index]
+    strategy = PLANNERS["improved"]
+    start, goal = sc.start_array, sc.goal_array
+    finished = 0
+    for seed in range(3):
+        params = strategy.resolve(sc.planner_params(), sc.world)
+        trees = strategy.resolve(sc.planner_params(probe_finish=False), sc.world)
+        rng, hand = np.random.default_rng(seed), np.random.default_rng(seed)
+        got = preplan(sc.world, start, goal, params, rng)
+        own = preplan(sc.world, start, goal, trees, hand)
+        assert own.source == "rrt"
+        assert got.iterations == own.iterations and np.array_equal(got.raw_path, own.raw_path)
+        assert rng.random() == hand.random()  # the same trees; the probe draws nothing
+        if got.source == "rrt":
+            assert np.array_equal(got.path, own.path)
+            continue
+        finished += 1
+        assert got.source == "rrt+apf-probe"
+        assert np.array_equal(got.path[0], start) and np.array_equal(got.path[-1], goal)
+        assert sc.world.path_free(got.path)
+        assert taut_length(sc.world, got.path, 2) < taut_length(sc.world, own.path, 2)
+        assert np.array_equal(got.waypoints[-1], goal)
+    if index == 0:
+        assert finished > 0  # the case is exercised

@@ -86,6 +86,10 @@ class PlannerParams:
         is within the detour limit (``rrt_detour``). RRT-Connect is grown only where the
         field alone fails (docs/model.md, Reading 23). None: on for the improved
         planner's single UAV, off for the guided one and for fleets.
+    probe_finish : with ``apf_probe`` on, where the first tree was hard (``rrt_hard_samples``):
+        from each interior vertex of the route kept, the probe flies to the goal, and the
+        route up to that vertex plus the probe's route, where shorter pulled taut, is the
+        route (docs/model.md, Reading 25).
     overflight : guided planners with ``rrt_method`` "connect", where the probe's route
         was not kept: the route straight up from the start to the transit altitude (the
         bounds' top less the fields' reach), level, and straight down onto the goal;
@@ -146,6 +150,7 @@ class PlannerParams:
     goal_homing: bool = True
     takeoff_along_route: bool | None = None
     apf_probe: bool | None = None
+    probe_finish: bool = True
     overflight: bool | None = None
     force_floor: float = 0.05
     goal_shield: float | None = None
@@ -175,6 +180,7 @@ class PlannerParams:
                 "goal_homing",
                 "takeoff_along_route",
                 "apf_probe",
+                "probe_finish",
                 "overflight",
             ):
                 if not isinstance(value, bool):

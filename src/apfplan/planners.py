@@ -405,6 +405,40 @@ def _probe(
     return RRTResult(True, traj, parents, traj, route, wps, 0, "apf-probe"), float(length), flight
 
 
+def _finished_by_probe(
+    world: World,
+    goal: FloatArray,
+    params: PlannerParams,
+    strategy: Strategy,
+    probe: ProbeArgs,
+    route: RRTResult,
+    gauge: float,
+    taut: int,
+) -> RRTResult:
+    """A tree's route finished by the APF probe (Reading 25): from each interior
+    vertex of ``route.path`` in turn the probe flies to ``goal``; where it reaches, the
+    route up to that vertex plus the probe's route from it, greedily shortcut, is a
+    candidate, gauged pulled taut with ``taut`` rounds. Returns the shortest candidate
+    shorter than ``gauge`` (the route's own gauge, m), or ``route``."""
+    pp, pprm = probe
+    path = route.path
+    best, best_gauge = route, gauge
+    step = _f(pp.speed) * _f(pp.dt)
+    for k in range(1, len(path) - 1):
+        steps = math.ceil(PROBE_REACH * math.dist(path[k], goal) / step)
+        at_k = dataclasses.replace(pp, max_steps=max(1, min(int(_f(params.max_steps)), steps)))
+        probed, _, _ = _probe(world, path[k], goal, params, strategy, (at_k, pprm), None)
+        if probed is None:
+            continue
+        joined = shortcut_path(world, np.vstack([path[:k], probed.path]))
+        length = taut_length(world, joined, taut)
+        if length < best_gauge:
+            wps = cut_waypoints(joined, _f(params.waypoint_spacing))
+            best = dataclasses.replace(route, path=joined, waypoints=wps, source="rrt+apf-probe")
+            best_gauge = length
+    return best
+
+
 #: corner-cutting rounds that pull the overflight taut (Reading 24)
 OVERFLIGHT_TAUT = 2
 
@@ -521,6 +555,7 @@ def _preplan(
     # a candidate kept from those two counts as one route of the rrt_tries budget
     grown_so_far = 0
     routes = 0 if best is None else 1
+    hard = False
     while routes < tries:
         grown = (world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter)
         tree = (_f(params.waypoint_spacing), True, params.rrt_refine)
@@ -532,6 +567,7 @@ def _preplan(
         if single:
             return found, flight  # no length to compare
         if grown_so_far == 0 and 0 < params.rrt_hard_samples <= found.iterations:
+            hard = True
             tries = max(tries, params.rrt_hard_tries)
             if best is not None and best.source == "apf-probe" and taut < HARD_TAUT:
                 # the probe's route, gauged as the trees now are
@@ -549,6 +585,10 @@ def _preplan(
         elif best is None:
             best = found
     assert best is not None
+    finish = hard and params.probe_finish and best.source == "rrt"
+    if finish and probe is not None and strategy is not None:
+        # a hard map's route, finished by the field where it can (Reading 25)
+        best = _finished_by_probe(world, goal, params, strategy, probe, best, best_length, taut)
     return best, None
 
 

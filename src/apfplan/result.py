@@ -76,8 +76,9 @@ class RRTResult:
     source : where the route kept comes from: "rrt" (a tree, or the free straight
         segment), "apf-probe" (``PlannerParams.apf_probe``: ``nodes`` and ``raw_path``
         are the probe's trajectory) or "overflight" (``PlannerParams.overflight``:
-        ``raw_path`` is the climb, level leg and descent before pulling taut). Those two
-        draw no sample: ``iterations`` is 0 and no tree was grown.
+        ``raw_path`` is the climb, level leg and descent before pulling taut); those two
+        draw no sample: ``iterations`` is 0 and no tree was grown. "rrt+apf-probe": a
+        tree's route finished by the probe (``PlannerParams.probe_finish``).
     """
 
     success: bool

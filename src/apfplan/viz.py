@@ -806,6 +806,8 @@ def _draw_rrt(ax: Any, rrt: RRTResult) -> None:
     elif rrt.source == "overflight":
         raw_label, path_label = "overflight (climb, level, descent)", "overflight (taut)"
     elif len(child):
+        if rrt.source == "rrt+apf-probe":
+            path_label = "RRT path finished by the APF probe"
         segs = np.stack([rrt.nodes[child], rrt.nodes[rrt.parents[child]]], axis=1)
         tree = Line3DCollection(
             segs, colors="0.55", linewidths=0.4, alpha=0.6, label="RRT tree", zorder=1.5
