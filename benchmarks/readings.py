@@ -1,4 +1,4 @@
-"""The measurements behind docs/model.md's Readings 13-24 and the parameter table.
+"""The measurements behind docs/model.md's Readings 13-25 and the parameter table.
 
 Usage: ``python benchmarks/readings.py [--seeds N] [--fleets] [--only TEXT]``
 
@@ -51,6 +51,7 @@ VARIANTS: tuple[tuple[str, dict[str, Any], dict[str, Any]], ...] = (
     ("rrt_hard_samples (Reading 22)", {"rrt_hard_samples": 0}, {}),
     ("apf_probe (Reading 23)", {"apf_probe": False}, {}),
     ("overflight (Reading 24)", {"overflight": False}, {}),
+    ("probe_finish (Reading 25)", {"probe_finish": False}, {}),
     ("rrt_tries", {}, {"rrt_tries": 4}),
     ("fly_both", {}, {"fly_both": True}),
 )

@@ -22,7 +22,8 @@ vehicle's scale ``L`` (Reading 17); and its repulsion acts on the approach
 (``approach_repulsion``, with a full-repulsion flight when that one crashes, Reading 18).
 Before any tree, the improved single UAV's pre-plan asks its own field: a goal-first
 probe that reaches gives the route (``apf_probe``, Reading 23); then the overflight,
-straight up, level and down, where free (``overflight``, Reading 24).
+straight up, level and down, where free (``overflight``, Reading 24); and the probe
+finishes a hard map's route where that is shorter (``probe_finish``, Reading 25).
 
 A run ends with a :class:`~apfplan.result.Status`; a ``reached`` trajectory has passed
 the exact segment check with the clearance on every step.
