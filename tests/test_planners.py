@@ -387,10 +387,11 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_again(
 
 
 def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
-    """After ``warm_up`` no plan (with the paper's single-tree RRT too) and no exact
-    query of a map, small or above the k-d tree's threshold, compiles anything: plans
-    and the benchmark's OMPL checkers call them inside a clock. In a fresh interpreter,
-    so this session's earlier compilations do not count."""
+    """After ``warm_up`` no plan (with the paper's single-tree RRT too, and every kind
+    of pre-plan of Readings 23-25) and no exact query of a map, small or above the k-d
+    tree's threshold, compiles anything: plans and the benchmark's OMPL checkers call
+    them inside a clock. In a fresh interpreter, so this session's earlier
+    compilations do not count."""
     import subprocess
     import sys
     import textwrap
@@ -415,6 +416,13 @@ def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
         paper = load_scenario("paper")
         for options in ({}, {"rrt_method": "rrt"}, {"fly_both": True}):
             plan(paper, "improved", seed=0, **options)
+        # the probe kept (urban), failed with an overflight candidate (trap), finishing
+        # a hard route (bug trap); the overflight kept and flown in its call (a city)
+        from apfplan.hard_sets import city
+        from apfplan.scenario_sets import SETS
+        for name in ("urban", "trap", "bug-trap"):
+            plan(SETS[name](0)[0], "improved", seed=0)
+        plan(city(0, n_buildings=250), "improved", seed=0)
         import dataclasses
         from apfplan import simulate
         # a free straight line (no tree), and fleets

@@ -627,7 +627,9 @@ def warm_up() -> None:
     )  # fmt: skip
     plan(wall, "improved")
     resolved = PLANNERS["improved"].resolve(wall.planner_params(), wall.world)
-    preplan(wall.world, wall.start_array, wall.goal_array, resolved, np.random.default_rng(0))
+    pre = preplan(wall.world, wall.start_array, wall.goal_array, resolved, np.random.default_rng(0))
+    # and the taut gauge, which hard trees (Reading 22) and their finish (25) compare by
+    taut_length(wall.world, pre.path, HARD_TAUT)
     rrt_connect_measured(
         straight.world, straight.start_array, straight.goal_array, np.random.default_rng(0), 1.0
     )
