@@ -71,3 +71,19 @@ def test_the_papers_scenario_keeps_its_fields() -> None:
 
 def _world(extent: float, clearance: float) -> World:
     return World(Bounds((0.0, 0.0, 0.0), (extent, extent / 2, extent / 4)), (), clearance)
+
+
+def test_switches_and_counts_are_checked_by_their_annotation() -> None:
+    """Every ``bool`` field takes true or false only, every ``int`` one integers only;
+    the sets are read off the annotations, so a new field is checked too."""
+    from apfplan.params import _BOOLEAN, _INTEGER, ParameterError
+
+    assert {"fly_both", "apf_probe", "probe_finish", "overflight"} <= _BOOLEAN
+    assert {"rrt_tries", "max_steps", "rrt_hard_tries"} <= _INTEGER
+    for name in _BOOLEAN:
+        with pytest.raises(ParameterError, match=f"{name}.*true or false"):
+            PlannerParams(**{name: 1})
+    for name in _INTEGER:
+        with pytest.raises(ParameterError, match=f"{name}.*integer"):
+            PlannerParams(**{name: 2.5})
+    assert PlannerParams(rrt_tries=3.0).rrt_tries == 3  # an integral float is taken

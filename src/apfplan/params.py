@@ -173,16 +173,7 @@ class PlannerParams:
             value = getattr(self, f.name)
             if value is None:
                 continue
-            if f.name in (
-                "follow_waypoints",
-                "fly_both",
-                "approach_repulsion",
-                "goal_homing",
-                "takeoff_along_route",
-                "apf_probe",
-                "probe_finish",
-                "overflight",
-            ):
+            if f.name in _BOOLEAN:
                 if not isinstance(value, bool):
                     raise ParameterError(f.name, "must be true or false")
                 continue
@@ -307,18 +298,15 @@ def did_you_mean(word: str, choices: tuple[str, ...] | list[str]) -> str:
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
-_INTEGER = {
-    "max_steps",
-    "rrt_max_iter",
-    "rrt_batch",
-    "escape_reach",
-    "rrt_refine",
-    "rrt_tries",
-    "rrt_taut",
-    "rrt_hard_samples",
-    "rrt_hard_tries",
-    "stuck_retries",
-}
+def _annotated(kind: str) -> frozenset[str]:
+    """The parameters annotated ``kind`` or ``kind | None`` (the annotations are strings
+    under ``from __future__ import annotations``)."""
+    return frozenset(f.name for f in fields(PlannerParams) if str(f.type).split(" ")[0] == kind)
+
+
+# the switches and the counts, read off the annotations so a new field needs no entry
+_BOOLEAN = _annotated("bool")
+_INTEGER = _annotated("int")
 _PROBABILITY = {"rrt_goal_bias", "stuck_progress", "force_floor"}
 # (lower limit, exclusive?) -- everything else must be > 0
 _RANGES: dict[str, tuple[float, bool]] = {

@@ -395,11 +395,10 @@ def _probe(
             flight = (int(code), pos, vel)
     else:
         status, traj, _ = rollout_numpy(world, start, goal, np.zeros((0, 3)), pp, strategy)
-        line = np.vstack([traj, goal])
         found = status is Status.REACHED and bool(world.segments_free(traj[-1], goal)[0])
-        route = shortcut_path(world, line) if found else np.zeros((0, 3))
-        wps = cut_waypoints(route, spacing) if found else np.zeros((0, 3))
-        length = path_length(route)
+        if found:
+            route = shortcut_path(world, np.vstack([traj, goal]))
+            wps, length = cut_waypoints(route, spacing), path_length(route)
     if not found:
         return None, 0.0, None
     parents = np.arange(-1, len(traj) - 1, dtype=np.intp)
@@ -421,13 +420,11 @@ def _finished_by_probe(
     route up to that vertex plus the probe's route from it, greedily shortcut, is a
     candidate, gauged pulled taut with ``taut`` rounds. Returns the shortest candidate
     shorter than ``gauge`` (the route's own gauge, m), or ``route``."""
-    pp, pprm = probe
+    pprm = probe[1]  # its kernel vector holds no step budget: the same from any vertex
     path = route.path
     best, best_gauge = route, gauge
-    step = _f(pp.speed) * _f(pp.dt)
     for k in range(1, len(path) - 1):
-        steps = math.ceil(PROBE_REACH * math.dist(path[k], goal) / step)
-        at_k = dataclasses.replace(pp, max_steps=max(1, min(int(_f(params.max_steps)), steps)))
+        at_k = probe_params(params, path[k], goal)
         probed, _, _ = _probe(world, path[k], goal, params, strategy, (at_k, pprm), None)
         if probed is None:
             continue
@@ -478,8 +475,9 @@ def _overflight(
             flight = (int(code), pos, vel)
     else:
         found = world.path_free(line)
-        route, length = taut_path(world, line, OVERFLIGHT_TAUT) if found else (line, 0.0)
-        wps = cut_waypoints(route, spacing)
+        if found:
+            route, length = taut_path(world, line, OVERFLIGHT_TAUT)
+            wps = cut_waypoints(route, spacing)
     if not found:
         return None, 0.0, None
     parents = np.arange(-1, len(line) - 1, dtype=np.intp)
@@ -493,9 +491,9 @@ def _preplan(
     goal: FloatArray,
     params: PlannerParams,
     rng: np.random.Generator,
-    prm: FloatArray | None = None,
-    strategy: Strategy | None = None,
-    probe: ProbeArgs | None = None,
+    prm: FloatArray | None,
+    strategy: Strategy,
+    probe: ProbeArgs | None,
 ) -> tuple[RRTResult, Flight | None]:
     """:func:`preplan` and, with ``prm`` (the improved flight's kernel vector, numba
     backend, RRT-Connect), the roll-out of the route it keeps when the growth's last
@@ -536,9 +534,9 @@ def _preplan(
     tries, taut = params.rrt_tries, params.rrt_taut
     # the probe and the overflight first, but not where the straight segment is free:
     # the trees' first test keeps it, the shortest route, with no sample
-    wanted = strategy is not None and (probe is not None or bool(params.overflight))
+    wanted = probe is not None or bool(params.overflight)
     candidates = wanted and not straight_free(world, start, goal)
-    if candidates and probe is not None and strategy is not None:
+    if candidates and probe is not None:
         probed, length, probe_flight = _probe(world, start, goal, params, strategy, probe, fly)
         if probed is not None:
             if taut > 0:
@@ -546,7 +544,7 @@ def _preplan(
             if length <= limit:
                 return probed, probe_flight
             best, best_length = probed, length
-    if candidates and params.overflight and strategy is not None:
+    if candidates and params.overflight:
         over, length, over_flight = _overflight(world, start, goal, params, strategy, fly)
         if over is not None:
             if length <= limit:
@@ -555,9 +553,9 @@ def _preplan(
                 best, best_length = over, length
     # a candidate kept from those two counts as one route of the rrt_tries budget
     grown_so_far = 0
-    routes = 0 if best is None else 1
+    candidate = 0 if best is None else 1
     hard = False
-    while routes < tries:
+    while candidate + grown_so_far < tries:
         grown = (world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter)
         tree = (_f(params.waypoint_spacing), True, params.rrt_refine)
         flight: Flight | None = None
@@ -575,7 +573,6 @@ def _preplan(
                 best_length = taut_length(world, best.path, HARD_TAUT)
             taut = max(taut, HARD_TAUT)
         grown_so_far += 1
-        routes += 1
         if found.success:
             if taut > 0:
                 length = taut_length(world, found.path, taut)
@@ -587,7 +584,7 @@ def _preplan(
             best = found
     assert best is not None
     finish = hard and params.probe_finish and best.source == "rrt"
-    if finish and probe is not None and strategy is not None:
+    if finish and probe is not None:
         # a hard map's route, finished by the field where it can (Reading 25)
         best = _finished_by_probe(world, goal, params, strategy, probe, best, best_length, taut)
     return best, None
