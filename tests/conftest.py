@@ -1,4 +1,4 @@
-"""Shared test fixtures and hypothesis strategies."""
+"""Shared test fixtures, hypothesis strategies and helpers."""
 
 from __future__ import annotations
 
@@ -9,6 +9,8 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 from apfplan.geometry import Box, Cylinder, Obstacle, Sphere
+from apfplan.params import PlannerParams
+from apfplan.scenario import Scenario
 
 # `make test` (and CI) draws the same examples on every run, so a run's verdict does not
 # depend on luck; `HYPOTHESIS_PROFILE=explore make test` searches ten times as many,
@@ -100,3 +102,31 @@ def surface_samples(o: Obstacle, n: int = 60) -> np.ndarray:
             ).reshape(-1, 3)
         )
     return np.vstack([side, *caps])
+
+
+def trees_by_hand(
+    sc: Scenario, params: PlannerParams, seed: int, budget: int, taut: int
+) -> tuple[list[float], list[int], np.random.Generator]:
+    """What the pre-plan should do, by hand: RRT-Connect trees one by one from one
+    generator, up to ``budget``, stopping once one is within the detour limit; returns
+    each tree's gauge (pulled taut with ``taut`` rounds, or refined when 0), its sample
+    count, and the generator where the last tree left it."""
+    from apfplan.rrt import path_length, rrt_connect, taut_length
+
+    start, goal = sc.start_array, sc.goal_array
+    rng = np.random.default_rng(seed)
+    limit = (1 + params.rrt_detour) * float(np.linalg.norm(goal - start))
+    lengths: list[float] = []
+    samples: list[int] = []
+    while len(lengths) < budget:
+        r = rrt_connect(
+            sc.world, start, goal, rng, step=float(params.rrt_step or 0),
+            max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,
+            refine=params.rrt_refine,
+        )  # fmt: skip
+        assert r.success
+        samples.append(r.iterations)
+        lengths.append(taut_length(sc.world, r.path, taut) if taut else path_length(r.path))
+        if min(lengths) <= limit:
+            break
+    return lengths, samples, rng

@@ -10,9 +10,10 @@ import math
 
 import numpy as np
 import pytest
+from conftest import trees_by_hand
 
 from apfplan import PLANNERS, backend, plan
-from apfplan.rrt import path_length, rrt_connect, taut_length
+from apfplan.rrt import path_length, taut_length
 from apfplan.scenario import Scenario
 from apfplan.scenario_sets import SETS
 
@@ -87,18 +88,10 @@ def test_a_longer_overflight_competes_with_the_trees(index: int) -> None:
     for seed in range(3):
         rng = np.random.default_rng(seed)
         got = P.preplan(sc.world, start, goal, params, rng)
-        hand = np.random.default_rng(seed)
-        lengths = [over_length]
-        for _ in range(params.rrt_tries - 1):  # the overflight is one route
-            tree = rrt_connect(
-                sc.world, start, goal, hand, step=float(params.rrt_step or 0),
-                max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,
-                refine=params.rrt_refine,
-            )  # fmt: skip
-            assert tree.success and tree.iterations < params.rrt_hard_samples
-            lengths.append(path_length(tree.path))
-            if lengths[-1] <= limit:
-                break
+        # the overflight is one route of the budget
+        trees, samples, hand = trees_by_hand(sc, params, seed, params.rrt_tries - 1, 0)
+        assert all(n < params.rrt_hard_samples for n in samples)
+        lengths = [over_length, *trees]
         kept = over_length if got.source == "overflight" else path_length(got.path)
         assert got.source in ("overflight", "rrt")
         assert kept == min(lengths)

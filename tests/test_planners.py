@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from conftest import trees_by_hand
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -166,34 +167,6 @@ def test_rrt_tries_keeps_the_shortest_pre_plan() -> None:
     assert taut_length(sc.world, by_taut.rrt_path, 2) <= taut_length(sc.world, one.rrt_path, 2)
 
 
-def _trees_by_hand(
-    sc: Scenario, params: PlannerParams, seed: int, budget: int, taut: int
-) -> tuple[list[float], list[int], np.random.Generator]:
-    """What the pre-plan should do, by hand: RRT-Connect trees one by one from one
-    generator, up to ``budget``, stopping once one is within the detour limit; returns
-    each tree's gauge (pulled taut with ``taut`` rounds, or refined when 0), its sample
-    count, and the generator where the last tree left it."""
-    from apfplan.rrt import path_length, rrt_connect, taut_length
-
-    start, goal = sc.start_array, sc.goal_array
-    rng = np.random.default_rng(seed)
-    limit = (1 + params.rrt_detour) * float(np.linalg.norm(goal - start))
-    lengths: list[float] = []
-    samples: list[int] = []
-    while len(lengths) < budget:
-        r = rrt_connect(
-            sc.world, start, goal, rng, step=float(params.rrt_step or 0),
-            max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,
-            refine=params.rrt_refine,
-        )  # fmt: skip
-        assert r.success
-        samples.append(r.iterations)
-        lengths.append(taut_length(sc.world, r.path, taut) if taut else path_length(r.path))
-        if min(lengths) <= limit:
-            break
-    return lengths, samples, rng
-
-
 def _gauge(sc: Scenario, path: np.ndarray, taut: int) -> float:
     from apfplan.rrt import path_length, taut_length
 
@@ -215,7 +188,7 @@ def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float, taut: i
     )
     used = np.random.default_rng(3)
     got = preplan(sc.world, sc.start_array, sc.goal_array, params, used)
-    lengths, samples, rng = _trees_by_hand(sc, params, 3, 5, taut)
+    lengths, samples, rng = trees_by_hand(sc, params, 3, 5, taut)
     assert samples[0] < params.rrt_hard_samples  # no hard first tree here
     assert _gauge(sc, got.path, taut) == min(lengths)
     # as many trees: the generator is left where the last one left it
@@ -245,7 +218,7 @@ def test_a_hard_first_tree_raises_the_tree_budget(hard_samples: int) -> None:
     got = preplan(sc.world, sc.start_array, sc.goal_array, params, used)
     hard = hard_samples > 0
     taut = 2 if hard else 0
-    lengths, samples, rng = _trees_by_hand(sc, params, 1, 6 if hard else 2, taut)
+    lengths, samples, rng = trees_by_hand(sc, params, 1, 6 if hard else 2, taut)
     assert samples[0] >= 500  # a hard first tree
     assert _gauge(sc, got.path, taut) == min(lengths)
     assert len(lengths) == (6 if hard else 2)  # the floors' routes all detour

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import trees_by_hand
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -103,7 +104,6 @@ def test_a_long_probe_route_competes_with_the_trees() -> None:
     candidate, and one route of the ``rrt_tries`` budget (3): two trees are grown and
     the shortest of all is kept."""
     import apfplan.planners as P
-    from apfplan.rrt import rrt_connect
 
     sc = SETS["urban"](0)[1]
     strategy = PLANNERS["improved"]
@@ -116,15 +116,8 @@ def test_a_long_probe_route_competes_with_the_trees() -> None:
     assert probed is not None and probe_length > _limit(sc, 0.0)
     rng = np.random.default_rng(5)
     got = P.preplan(sc.world, start, goal, params, rng)
-    hand = np.random.default_rng(5)
-    lengths = []
-    for _ in range(2):
-        r = rrt_connect(
-            sc.world, start, goal, hand, step=float(params.rrt_step or 0),
-            max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,
-            refine=params.rrt_refine,
-        )  # fmt: skip
-        lengths.append(path_length(r.path))
+    # the probe's route is one route of the budget; with no detour allowed both trees grow
+    lengths, _, hand = trees_by_hand(sc, params, 5, 2, 0)
     assert path_length(got.path) == min(probe_length, *lengths)
     assert (got.source == "apf-probe") is (probe_length <= min(lengths))
     assert rng.random() == hand.random()  # both trees were grown
