@@ -10,13 +10,34 @@ KERNELS := src/apfplan/_kernels.py src/apfplan/_rrt_kernels.py
 KERNELS_HASH := $(shell $(PYTHON) -c "import hashlib, sys; print(hashlib.sha256(b''.join(open(f, 'rb').read() for f in sys.argv[1:])).hexdigest()[:16])" $(KERNELS))
 export NUMBA_CACHE_DIR := $(CURDIR)/$(VENV)/numba-cache/$(KERNELS_HASH)
 
-.PHONY: demo test lint typecheck bench clean numba-cache
+# uv installs the environment from uv.lock; uv itself comes, pinned by hash, from
+# tools/uv.txt into its own venv. No Python is downloaded: uv uses $(PYTHON).
+UV_DIR := .tools/uv
+UV := $(UV_DIR)/bin/uv
+export UV_PYTHON_DOWNLOADS := never
+export UV_PROJECT_ENVIRONMENT := $(VENV)
 
-$(STAMP): pyproject.toml
-	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+.PHONY: demo test lint typecheck bench clean numba-cache lock lock-check
+
+$(UV): tools/uv.txt
+	rm -rf $(UV_DIR)
+	$(PYTHON) -m venv $(UV_DIR)
+	$(UV_DIR)/bin/python -m pip install --quiet --require-hashes -r tools/uv.txt
+	touch $(UV)
+
+# exactly the locked versions (runtime, every extra, the dev group); --locked fails
+# when uv.lock is out of date with pyproject.toml instead of re-resolving
+$(STAMP): pyproject.toml uv.lock $(UV)
+	$(UV) sync --locked --all-extras --python $(PYTHON)
 	touch $(STAMP)
+
+# refresh the lock to the newest releases that pyproject.toml allows
+lock: $(UV)
+	$(UV) lock --upgrade --python $(PYTHON)
+
+# does uv.lock still match pyproject.toml?
+lock-check: $(UV)
+	$(UV) lock --check --python $(PYTHON)
 
 # the current kernels' cache, and no older one
 numba-cache: $(STAMP)
@@ -40,4 +61,4 @@ bench: $(STAMP) numba-cache
 	$(BIN)/python benchmarks/plan_speed.py
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .mypy_cache .hypothesis
+	rm -rf $(VENV) .tools out .pytest_cache .mypy_cache .hypothesis

@@ -141,9 +141,9 @@ def approach_factor(
     ...                 [1.0, 0, 0], 0.5).tolist()
     [1.0, 0.0, 0.5]
     """
-    d = np.asarray(d, dtype=np.float64)
+    dist = np.asarray(d, dtype=np.float64)
     facing = -(np.asarray(normals, dtype=np.float64) @ np.asarray(heading, dtype=np.float64))
-    near = 1.0 - d / rho0
+    near = 1.0 - dist / rho0
     return np.minimum(1.0, np.maximum(np.maximum(facing, near), 0.0))
 
 
