@@ -32,6 +32,7 @@ written.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -45,6 +46,7 @@ from numpy.typing import ArrayLike
 
 from apfplan.errors import ScenarioError
 from apfplan.geometry import FloatArray
+from apfplan.resultdir import ResultDir, ResultDirError, Trajectory, check_scenario, read_result
 from apfplan.scenario import Scenario
 from apfplan.world import World
 
@@ -267,6 +269,54 @@ def parse_geofence(value: object) -> Geofence | None:
         "geofence must be a circle {center_lat, center_lon, radius} or a polygon "
         f"[[lat, lon], ...], got {value!r}"
     )
+
+
+#: a geofence file larger than this is refused unread, bytes
+MAX_GEOFENCE_BYTES = 1024**2
+
+
+def load_geofence(text: str) -> Geofence:
+    """A geofence from inline JSON (``text`` starts with ``{`` or ``[``) or from a JSON or
+    YAML file named by ``text``: a circle ``{center_lat, center_lon, radius}`` (degrees,
+    m), a polygon ``[[lat, lon], ...]`` (degrees), or either in the scenario file's form
+    ``{circle: {...}}`` / ``{polygon: [...]}``. Raises :class:`MissionError` naming the
+    file (or ``inline JSON``)."""
+    import yaml
+
+    inline = text.lstrip().startswith(("{", "["))
+    where = "inline JSON" if inline else text
+    if inline:
+        source = text
+    else:
+        path = Path(text)
+        try:
+            if not path.is_file():
+                raise MissionError(f"{where}: no such file")
+            if path.stat().st_size > MAX_GEOFENCE_BYTES:
+                raise MissionError(f"{where}: more than {MAX_GEOFENCE_BYTES} bytes")
+            source = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise MissionError(f"{where}: cannot read: {exc}") from None
+    try:
+        value = json.loads(source) if inline else yaml.safe_load(source)
+    except json.JSONDecodeError as exc:
+        raise MissionError(
+            f"{where}: line {exc.lineno}, column {exc.colno}: not valid JSON ({exc.msg})"
+        ) from None
+    except (yaml.YAMLError, RecursionError) as exc:
+        problem = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise MissionError(f"{where}: not valid JSON or YAML ({problem})") from None
+    if isinstance(value, Mapping) and len(value) == 1:
+        (key, inner), *_ = value.items()
+        if key in ("circle", "polygon"):  # the scenario file's form
+            value = inner
+    try:
+        fence = parse_geofence(value)
+    except MissionError as exc:
+        raise MissionError(f"{where}: {exc}") from None
+    if fence is None:
+        raise MissionError(f"{where}: empty; expected a circle or a polygon")
+    return fence
 
 
 @dataclass(frozen=True)
@@ -966,53 +1016,25 @@ def read_wpl(path: str | Path, origin: Origin) -> FloatArray:
 
 
 def read_trajectories(result_dir: str | Path) -> list[FloatArray]:
-    """Positions (N, 3) per UAV from a result folder's ``trajectory.csv``.
+    """Positions (N, 3) per UAV from a ``plan`` or ``swarm`` result folder's
+    ``trajectory.csv`` (in UAV order), read and checked by
+    :func:`apfplan.resultdir.read_result`; raises :class:`MissionError`."""
+    traj = _read_run(Path(result_dir)).trajectories[0]
+    return [traj.positions[:, j].copy() for j in range(traj.uavs)]
 
-    A single-UAV file (``t,x,y,z,...``) gives one trajectory; a fleet file
-    (``t,uav,x,y,z,...``) one per UAV, in UAV order.
-    """
-    path = Path(result_dir) / "trajectory.csv"
-    if not path.is_file():
-        raise MissionError(
-            f"{path}: no such file; export needs a folder written by `apfplan plan` or "
-            "`apfplan swarm` (a `compare` folder holds one trajectory per planner: "
-            "run `apfplan plan` with the planner you want)"
-        )
-    with path.open(newline="", encoding="utf-8") as fh:
-        reader = csv.reader(fh)
-        header = next(reader, None)
-        rows = list(reader)
-    if header is None or not rows:
-        raise MissionError(f"{path}: empty trajectory")
+
+def _read_run(folder: Path) -> ResultDir:
+    """The ``plan`` or ``swarm`` result folder ``folder``, checked; MissionError else."""
     try:
-        values = np.array(rows, dtype=np.float64)
-    except ValueError:
-        raise MissionError(f"{path}: not a table of numbers") from None
-    if header[:4] == ["t", "x", "y", "z"]:
-        return [values[:, 1:4]]
-    if header[:5] == ["t", "uav", "x", "y", "z"]:
-        uav = values[:, 1].astype(np.intp)
-        return [values[uav == k, 2:5] for k in range(int(uav.max()) + 1)]
-    raise MissionError(f"{path}: unknown header {','.join(header)}")
-
-
-def _read_summary(result_dir: Path) -> dict[str, Any]:
-    path = result_dir / "result.json"
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
+        run = read_result(folder)
+    except ResultDirError as exc:
+        raise MissionError(str(exc)) from None
+    if run.kind == "compare":
         raise MissionError(
-            f"{path}: no such file; export needs a folder written by `apfplan plan` or "
-            "`apfplan swarm`"
-        ) from None
-    except (OSError, ValueError) as exc:
-        raise MissionError(f"{path}: cannot read: {exc}") from None
-    if not isinstance(data, dict) or "scenario" not in data:
-        raise MissionError(
-            f"{path}: not a `plan` or `swarm` result (a `compare` folder holds one result "
-            "per planner: run `apfplan plan` with the planner you want)"
+            f"{run.summary_path}: a `compare` result (one run per planner), not a `plan` "
+            "or `swarm` result: run `apfplan plan` with the planner you want and export that"
         )
-    return data
+    return run
 
 
 def _scenario_of(summary: dict[str, Any], scenario: Scenario | str | None) -> Scenario:
@@ -1057,12 +1079,6 @@ def _origin_of(origin: Origin | Mapping[str, Any] | str | None, scenario: Scenar
     return Origin.from_mapping(meta, "scenario meta.origin")
 
 
-def _statuses(summary: dict[str, Any], n: int) -> list[str]:
-    if "statuses" in summary:
-        return [str(s) for s in summary["statuses"]]
-    return [str(summary.get("status", "reached"))] * n
-
-
 def _paths(out: Path, n: int, fleet: bool) -> list[Path]:
     if not fleet:
         return [out]
@@ -1085,6 +1101,7 @@ def export_result(
     takeoff_alt: float | None = None,
     land: Land = True,
     allow_unreached: bool = False,
+    geofence: GeofenceLike | None = None,
 ) -> list[Path]:
     """Export the trajectories of an ``apfplan plan`` / ``swarm`` result folder as missions.
 
@@ -1099,54 +1116,57 @@ def export_result(
         default ``max_items``.
     origin : geodetic origin (``Origin``, ``{lat, lon, alt}`` or ``"LAT,LON,ALT"``);
         default: the scenario's ``meta.origin``.
-    limits : mission limits; default ``MissionLimits.for_firmware(firmware)`` with the
-        scenario's ``meta.geofence``.
+    limits : mission limits; default ``MissionLimits.for_firmware(firmware)``.
+    geofence : inclusion fence (see :class:`MissionLimits`); default ``limits.geofence``,
+        else the scenario's ``geofence`` (or ``meta.geofence``): a fence the scenario
+        gives is never dropped by giving other limits.
     scenario : the run's scenario (a Scenario, file or built-in name); default: loaded
         from what ``result.json`` names.
     cruise_speed : m/s; default the run's planner ``speed`` parameter.
     acceptance_radius, takeoff_alt, land : see :func:`build_mission`.
     allow_unreached : also export UAVs that did not reach their goal.
 
-    Every mission is simplified, built and checked before the first file is written;
-    raises :class:`MissionError` otherwise. Returns the written paths.
+    The folder is read and checked by :func:`apfplan.resultdir.read_result` and
+    :func:`apfplan.resultdir.check_scenario` (the trajectories must start at the
+    scenario's starts and, for UAVs that reached their goal, end within the planner's
+    ``goal_tolerance`` of it). Every mission is simplified, built and checked before
+    the first file is written; raises :class:`MissionError` otherwise. Returns the
+    written paths.
     """
     if fmt not in FORMATS:
         raise MissionError(f"unknown format {fmt!r}; expected one of {', '.join(FORMATS)}")
     _check_firmware(firmware)
     folder = Path(result_dir)
-    summary = _read_summary(folder)
-    trajectories = read_trajectories(folder)
-    fleet = "statuses" in summary or len(trajectories) > 1
-    statuses = _statuses(summary, len(trajectories))
-    if len(statuses) != len(trajectories):
-        raise MissionError(
-            f"{folder}: result.json lists {len(statuses)} UAVs, trajectory.csv {len(trajectories)}"
-        )
+    run = _read_run(folder)
+    flown = run.trajectories[0]
+    summary = run.summary
+    fleet = run.kind == "fleet"
+    statuses = flown.statuses
     failed = [k for k, s in enumerate(statuses) if s != "reached"]
     if failed and not allow_unreached:
         which = ", ".join(f"uav {k} ({statuses[k]})" for k in failed)
         raise MissionError(
-            f"{folder}: not every UAV reached its goal: {which}; a mission would fly a "
-            "failed run (allow_unreached to export it anyway)"
+            f"{run.summary_path}: not every UAV reached its goal: {which}; a mission would "
+            "fly a failed run (--allow-unreached, in Python allow_unreached=True, to export "
+            "it anyway)"
         )
     scen = _scenario_of(summary, scenario)
-    if len(scen.fleet) != len(trajectories):
-        raise MissionError(
-            f"scenario {scen.name!r} has {len(scen.fleet)} UAVs, the result "
-            f"{len(trajectories)}; pass the scenario the run was made with"
-        )
-    for k, (traj, uav) in enumerate(zip(trajectories, scen.fleet, strict=True)):
-        gap = float(np.linalg.norm(traj[0] - np.asarray(uav.start)))
-        if gap > 1e-6:
-            raise MissionError(
-                f"uav {k} starts at {traj[0].tolist()}, but scenario {scen.name!r} starts it "
-                f"at {list(uav.start)}: not the scenario of this run"
-            )
+    try:
+        check_scenario(run, scen)
+    except ResultDirError as exc:
+        raise MissionError(str(exc)) from None
+    trajectories = [flown.positions[:, j] for j in range(flown.uavs)]
     geo = _origin_of(origin, scen)
-    if limits is None:
+    fence = geofence
+    if fence is None and limits is not None:
+        fence = limits.geofence
+    if fence is None:
         fence = scen.geofence if scen.geofence is not None else scen.meta.get("geofence")
+    if limits is None:
         limits = MissionLimits.for_firmware(firmware, geofence=fence)
-    speed = cruise_speed if cruise_speed is not None else _run_speed(summary)
+    elif fence is not limits.geofence:
+        limits = dataclasses.replace(limits, geofence=fence)
+    speed = cruise_speed if cruise_speed is not None else _run_speed(run.summary_path, flown)
 
     missions: list[Mission] = []
     for k, traj in enumerate(trajectories):
@@ -1184,9 +1204,11 @@ def export_result(
     return paths
 
 
-def _run_speed(summary: dict[str, Any]) -> float:
-    """The run's planner speed (m/s) from ``result.json``."""
-    speed = summary.get("parameters", {}).get("speed")
-    if isinstance(speed, int | float) and not isinstance(speed, bool) and speed > 0:
-        return float(speed)
-    raise MissionError("result.json has no planner speed; give cruise_speed")
+def _run_speed(path: Path, flown: Trajectory) -> float:
+    """The run's planner speed (m/s) from ``result.json`` (checked when read)."""
+    if flown.speed is None:
+        raise MissionError(
+            f"{path}: parameters.speed: missing; give the cruise speed (--cruise-speed M/S, "
+            "in Python cruise_speed)"
+        )
+    return flown.speed

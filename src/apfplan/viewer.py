@@ -29,7 +29,6 @@ metres.
 
 from __future__ import annotations
 
-import csv
 import importlib
 import itertools
 import json
@@ -47,7 +46,7 @@ from numpy.typing import NDArray
 
 from apfplan.errors import ScenarioError
 from apfplan.geometry import Box, Cylinder, FloatArray, Obstacle, Sphere
-from apfplan.output import FLEET_HEADER, OBSTACLES_HEADER, TRAJECTORY_HEADER
+from apfplan.resultdir import ResultDir, ResultDirError, check_scenario, read_result
 from apfplan.scenario import Scenario
 
 __all__ = [
@@ -131,8 +130,11 @@ def build_figure(result_dir: str | Path, scenario: Scenario | str | Path | None 
     Raises
     ------
     ViewerUnavailable : plotly is not installed.
-    ViewerError : the dir lacks files, or its trajectories do not start at the
-        scenario's start(s).
+    ViewerError : a file of the dir is missing or bad (read and checked by
+        :func:`apfplan.resultdir.read_result`: the message names the file and the field
+        or line and column), or the trajectories are not the scenario's (they must
+        start at its starts and, where ``result.json`` says reached, end within the
+        planner's ``goal_tolerance`` of its goals).
     ScenarioError : ``scenario`` cannot be loaded.
     """
     go = _plotly()
@@ -260,114 +262,76 @@ class _Run:
 
 
 def _load(result_dir: Path, given: Scenario | str | Path | None) -> _Run:
-    if not result_dir.is_dir():
-        raise ViewerError(f"{result_dir}: no such result dir")
-    summary_path = result_dir / "result.json"
-    if not summary_path.is_file():
-        raise ViewerError(f"{result_dir}: no result.json (not a result dir of apfplan)")
-    summary = json.loads(summary_path.read_text())
-    compare = sorted(result_dir.glob("trajectory-*.csv"))
-    single = result_dir / "trajectory.csv"
-    if compare:
-        return _load_compare(result_dir, summary, compare, given)
-    if not single.is_file():
-        raise ViewerError(f"{result_dir}: no trajectory.csv or trajectory-PLANNER.csv")
-    header = _header(single)
-    if header == list(FLEET_HEADER):
-        return _load_fleet(result_dir, summary, single, given)
-    if header != list(TRAJECTORY_HEADER):
-        raise ViewerError(f"{single}: unexpected columns {','.join(header)}")
-    return _load_plan(result_dir, summary, single, given)
+    """The result dir read and checked (:mod:`apfplan.resultdir`), against its scenario."""
+    try:
+        result = read_result(result_dir)
+    except ResultDirError as exc:
+        raise ViewerError(str(exc)) from None
+    first = result.trajectories[0]
+    scenario = _resolve_scenario(result_dir, first.summary, given)
+    try:
+        check_scenario(result, scenario)
+        if result.kind == "compare":
+            return _load_compare(result, scenario)
+        if result.kind == "fleet":
+            return _load_fleet(result, scenario)
+        return _load_plan(result, scenario)
+    except ResultDirError as exc:
+        raise ViewerError(str(exc)) from None
 
 
-def _load_plan(
-    result_dir: Path, summary: Any, path: Path, given: Scenario | str | Path | None
-) -> _Run:
-    if not isinstance(summary, dict) or "status" not in summary:
-        raise ViewerError(f"{result_dir / 'result.json'}: not the summary of a plan run")
-    scenario = _resolve_scenario(result_dir, summary, given)
-    t, p, v = _read_trajectory(path)
-    _check_starts(scenario, p[:1], path)
+def _load_plan(result: ResultDir, scenario: Scenario) -> _Run:
+    traj = result.trajectories[0]
+    t, p, v = traj.times, traj.positions[:, 0], traj.velocities[:, 0]
     idx = _decimate(len(t), MAX_TRACK_POINTS)
+    summary = result.summary
     legend = f"trajectory ({_status_text(summary)})"
     tracks = [_Track("trajectory", legend, t[idx], p[idx], v[idx], _PLAN_COLOR)]
-    saved, notes = _saved_paths(result_dir, "", summary.get("rrt") is not None, "")
+    saved, notes = _saved_paths(result, "", summary.get("rrt") is not None, "")
     return _Run("plan", scenario, summary, tracks, saved, notes=notes)
 
 
-def _load_compare(
-    result_dir: Path, summary: Any, files: list[Path], given: Scenario | str | Path | None
-) -> _Run:
+def _load_compare(result: ResultDir, scenario: Scenario) -> _Run:
     from apfplan.viz import PLANNER_COLORS, PLANNER_STYLES
 
-    by_name = {f.stem.removeprefix("trajectory-"): f for f in files}
-    if not isinstance(summary, dict):
-        raise ViewerError(f"{result_dir / 'result.json'}: not the summary of a compare run")
-    # result.json keeps the planners in run order; files it does not know come after
-    names = [n for n in summary if n in by_name] + [n for n in by_name if n not in summary]
-    infos: dict[str, dict[str, Any]] = {
-        n: summary[n] if isinstance(summary.get(n), dict) else {} for n in names
-    }
-    first = next((i for i in infos.values() if i), {})
-    scenario = _resolve_scenario(result_dir, first, given)
-    limit = _points_per_track(len(names))
+    limit = _points_per_track(len(result.trajectories))
     tracks: list[_Track] = []
     saved: list[_Saved] = []
     notes: list[str] = []
     extra = itertools.cycle(_EXTRA_COLORS)
     missing_rrt: list[str] = []
-    for rank, name in enumerate(names):
-        t, p, v = _read_trajectory(by_name[name])
-        _check_starts(scenario, p[:1], by_name[name])
+    for rank, traj in enumerate(result.trajectories):  # result.json's run order
+        name, info = traj.name, traj.summary
+        t, p, v = traj.times, traj.positions[:, 0], traj.velocities[:, 0]
         color = _hex(PLANNER_COLORS[name]) if name in PLANNER_COLORS else next(extra)
         dash = _LINE_DASH.get(PLANNER_STYLES.get(name, "-"), "solid")
-        legend = f"{name} ({_status_text(infos[name])})"
+        legend = f"{name} ({_status_text(info)})"
         idx = _decimate(len(t), limit)
         tracks.append(_Track(name, legend, t[idx], p[idx], v[idx], color, dash, rank=rank))
-        had_rrt = infos[name].get("rrt") is not None
-        found, missing = _saved_paths(result_dir, f"-{name}", had_rrt, f" ({name})", color)
+        had_rrt = info.get("rrt") is not None
+        found, missing = _saved_paths(result, name, had_rrt, f" ({name})", color)
         saved += found
         if missing:
             missing_rrt.append(name)
     if missing_rrt:
         notes.append(_missing_note(", ".join(missing_rrt)))
     tracks.sort(key=lambda tr: _DASH_ORDER.get(tr.dash, 0))  # stable
-    return _Run("compare", scenario, summary, tracks, saved, notes=notes)
+    return _Run("compare", scenario, result.summary, tracks, saved, notes=notes)
 
 
-def _load_fleet(
-    result_dir: Path, summary: Any, path: Path, given: Scenario | str | Path | None
-) -> _Run:
-    if not isinstance(summary, dict) or "statuses" not in summary:
-        raise ViewerError(f"{result_dir / 'result.json'}: not the summary of a swarm run")
-    scenario = _resolve_scenario(result_dir, summary, given)
-    rows = _read_rows(path, len(FLEET_HEADER))
-    times, values = _time_major(rows, path)
-    positions, velocities = values[..., :3], values[..., 3:6]
-    n_uav = positions.shape[1]
-    if n_uav != len(scenario.fleet):
-        raise ViewerError(
-            f"{path}: {n_uav} UAVs, but scenario {scenario.name!r} has {len(scenario.fleet)}; "
-            "pass the run's scenario"
-        )
-    _check_starts(scenario, positions[0], path)
+def _load_fleet(result: ResultDir, scenario: Scenario) -> _Run:
+    traj = result.trajectories[0]
+    times, positions, velocities = traj.times, traj.positions, traj.velocities
+    n_uav = traj.uavs
     notes: list[str] = []
-    obstacles_path = result_dir / "obstacles.csv"
-    if obstacles_path.is_file():
-        obs_rows = _read_rows(obstacles_path, len(OBSTACLES_HEADER), OBSTACLES_HEADER)
-    else:
-        obs_rows = np.zeros((0, len(OBSTACLES_HEADER)))
-        if scenario.moving_obstacles:
-            notes.append("obstacles.csv is missing: moving obstacles are not drawn")
-    if len(obs_rows):
-        obs_times, obs_values = _time_major(obs_rows, obstacles_path)
-        if len(obs_times) != len(times) or not np.allclose(obs_times, times):
-            raise ViewerError(f"{obstacles_path}: its times differ from {path}'s")
-        centres, radius = obs_values[..., :3], obs_values[0, :, 3]
+    moving = result.obstacles()
+    if moving is not None:
+        centres, radius = moving.centres, moving.radius
     else:
         centres, radius = np.zeros((len(times), 0, 3)), np.zeros(0)
-    statuses = [str(s) for s in summary.get("statuses", [])]
-    statuses += ["?"] * (n_uav - len(statuses))
+        if scenario.moving_obstacles:
+            notes.append("obstacles.csv is missing: moving obstacles are not drawn")
+    statuses = list(traj.statuses)
     colors = _uav_colors(n_uav)
     limit = _points_per_track(n_uav)
     stop = _stop_index(velocities)
@@ -389,64 +353,23 @@ def _load_fleet(
                 scenario, positions[idx, j], centres[idx], radius
             )
         tracks.append(track)
-    any_rrt = bool(summary.get("rrt"))
-    saved, missing = _saved_paths(result_dir, "", any_rrt, "")
+    any_rrt = bool(result.summary.get("rrt"))
+    saved, missing = _saved_paths(result, "", any_rrt, "")
     notes += missing
     fleet = _Fleet(times, positions, centres, radius, colors, statuses)
-    return _Run("fleet", scenario, summary, tracks, saved, fleet, notes)
-
-
-def _header(path: Path) -> list[str]:
-    with path.open(newline="") as fh:
-        return [c.strip() for c in next(csv.reader(fh), [])]
-
-
-def _read_rows(path: Path, width: int, header: Sequence[str] | None = None) -> FloatArray:
-    """Numeric rows (R, width) of a CSV file with a header line."""
-    if header is not None and _header(path) != list(header):
-        raise ViewerError(f"{path}: expected columns {','.join(header)}")
-    with path.open(newline="") as fh:
-        reader = csv.reader(fh)
-        next(reader, None)
-        try:
-            rows = [[float(x) for x in row] for row in reader if row]
-        except ValueError as exc:
-            raise ViewerError(f"{path}: {exc}") from None
-    if any(len(r) != width for r in rows):
-        raise ViewerError(f"{path}: every row must have {width} numbers")
-    return np.array(rows, dtype=np.float64).reshape(len(rows), width)
-
-
-def _read_trajectory(path: Path) -> tuple[FloatArray, FloatArray, FloatArray]:
-    rows = _read_rows(path, len(TRAJECTORY_HEADER), TRAJECTORY_HEADER)
-    if not len(rows):
-        raise ViewerError(f"{path}: no samples")
-    return rows[:, 0], rows[:, 1:4], rows[:, 4:7]
-
-
-def _time_major(rows: FloatArray, path: Path) -> tuple[FloatArray, FloatArray]:
-    """``t, index, values...`` rows (time-major) -> times (T,) and values (T, K, V)."""
-    if not len(rows):
-        raise ViewerError(f"{path}: no samples")
-    index = rows[:, 1].astype(np.int64)
-    k = int(index.max()) + 1
-    if len(rows) % k or not np.array_equal(index, np.tile(np.arange(k), len(rows) // k)):
-        raise ViewerError(f"{path}: rows are not time-major (every index at every time)")
-    table = rows.reshape(len(rows) // k, k, rows.shape[1])
-    return table[:, 0, 0].copy(), table[:, :, 2:].copy()
+    return _Run("fleet", scenario, result.summary, tracks, saved, fleet, notes)
 
 
 def _saved_paths(
-    result_dir: Path, suffix: str, had_rrt: bool, label: str, color: str = "#ff7f0e"
+    result: ResultDir, name: str, had_rrt: bool, label: str, color: str = "#ff7f0e"
 ) -> tuple[list[_Saved], list[str]]:
     """Saved RRT path / waypoints of one run; a note when the run had them but the dir not."""
     out: list[_Saved] = []
-    for stem, (name, markers) in SAVED_PATHS.items():
-        path = result_dir / f"{stem}{suffix}.csv"
-        if path.is_file():
-            out.append(
-                _Saved(name + label, _read_points(path), markers, "#000000" if markers else color)
-            )
+    for stem, (legend, markers) in SAVED_PATHS.items():
+        found = result.saved_points(stem, name)
+        if found is not None:
+            points = _polylines(*found)
+            out.append(_Saved(legend + label, points, markers, "#000000" if markers else color))
     notes = [] if out or not had_rrt else [_missing_note("")]
     return out, notes
 
@@ -459,17 +382,11 @@ def _missing_note(which: str) -> str:
     )
 
 
-def _read_points(path: Path) -> FloatArray:
-    """``x,y,z`` rows, or ``uav,x,y,z`` rows (one polyline per UAV, NaN rows between)."""
-    header = _header(path)
-    if header not in (["x", "y", "z"], ["uav", "x", "y", "z"]):
-        raise ViewerError(f"{path}: expected columns x,y,z or uav,x,y,z")
-    rows = _read_rows(path, len(header))
-    if header[0] != "uav":
-        return rows
+def _polylines(points: FloatArray, uav: IntArray) -> FloatArray:
+    """Points (K, 3) of one polyline per UAV index, NaN rows between the UAVs."""
     parts: list[FloatArray] = []
-    for uav in np.unique(rows[:, 0]):
-        parts += [rows[rows[:, 0] == uav, 1:], np.full((1, 3), np.nan)]
+    for j in np.unique(uav):
+        parts += [points[uav == j], np.full((1, 3), np.nan)]
     return np.concatenate(parts[:-1]) if parts else np.zeros((0, 3))
 
 
@@ -528,17 +445,6 @@ def _generated(name: str) -> Scenario | None:
     except (TypeError, ValueError):
         return None
     return scenario if isinstance(scenario, Scenario) and scenario.name == name else None
-
-
-def _check_starts(scenario: Scenario, first: FloatArray, path: Path) -> None:
-    """The trajectories must start at the scenario's start(s): else the wrong scenario."""
-    expected = np.array([u.start for u in scenario.fleet[: len(first)]])
-    tol = 1e-6 * max(1.0, scenario.bounds.extent)
-    if expected.shape != first.shape or not np.allclose(first, expected, rtol=0.0, atol=tol):
-        raise ViewerError(
-            f"{path}: the trajectory does not start at the start of scenario "
-            f"{scenario.name!r} ({scenario.source}); pass the run's scenario"
-        )
 
 
 # --------------------------------------------------------------------------- data helpers
