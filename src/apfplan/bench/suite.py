@@ -11,9 +11,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from apfplan.bench.executors import run_tasks
+from apfplan.bench.executors import DaskScheduler, run_tasks
 from apfplan.bench.report import box_plots, summary_markdown, write_csv
-from apfplan.bench.runners import OMPL_NAMES, RunOptions, check_planners
+from apfplan.bench.runners import (
+    OMPL_NAMES,
+    RRT_PLANNER,
+    RunOptions,
+    check_planners,
+    resolved_params,
+)
 from apfplan.bench.tasks import attach_references, known_optimal, make_tasks
 from apfplan.scenario import Scenario
 from apfplan.scenario_sets import SETS
@@ -55,7 +61,7 @@ def benchmark(
     options: RunOptions | None = None,
     executor: str = "process",
     workers: int | None = None,
-    scheduler: str | None = None,
+    scheduler: str | DaskScheduler | None = None,
     reference: str = "auto",
     reference_time: float = 5.0,
     progress: bool = False,
@@ -87,6 +93,7 @@ def benchmark(
     elif missing is not None:
         notes.append(f"OMPL not available ({missing}); references come from the runs")
     scenario_sets: dict[str, list[Scenario]] = {s: SETS[s](root_seed) for s in expand_sets(sets)}
+    check_overrides(scenario_sets, planners, options)
     use_ompl_reference = reference == "auto" and missing is None
     tasks = make_tasks(
         scenario_sets,
@@ -113,6 +120,24 @@ def benchmark(
     if out_dir is not None:
         files = write_outputs(rows, scenario_sets, out_dir, command, notes)
     return BenchResult(rows, files, notes)
+
+
+def check_overrides(
+    scenario_sets: dict[str, list[Scenario]], planners: list[str], options: RunOptions
+) -> None:
+    """Resolve the overrides on every scenario for every apfplan planner before any run,
+    so a parameter that cannot work on some map (a step too short to cross it, ...)
+    fails at once with :class:`~apfplan.params.ParameterError`, not from a worker."""
+    from apfplan.planners import PLANNERS
+
+    for scenarios in scenario_sets.values():
+        for scenario in scenarios:
+            given = scenario.planner_params(**options.overrides)
+            for name in planners:
+                if name in PLANNERS:
+                    PLANNERS[name].resolve(given, scenario.world)
+                elif name == RRT_PLANNER:
+                    resolved_params(scenario, options.overrides)
 
 
 def write_outputs(

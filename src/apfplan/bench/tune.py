@@ -64,7 +64,7 @@ from typing import Any, Literal
 import numpy as np
 import yaml
 
-from apfplan.bench.executors import Pool, map_ordered
+from apfplan.bench.executors import DaskScheduler, Pool, map_ordered
 from apfplan.bench.runners import RunOptions, resolved_params, run
 from apfplan.bench.tasks import _warmed_up, certify, run_seeds
 from apfplan.geometry import FloatArray
@@ -352,7 +352,7 @@ class _Runs:
     seeds: dict[str, tuple[int, ...]]
     executor: str
     workers: int | None
-    scheduler: str | None
+    scheduler: str | DaskScheduler | None
     progress: bool
     pool: Pool | None = None
 
@@ -385,7 +385,7 @@ def _runs(
     root_seed: int,
     executor: str,
     workers: int | None,
-    scheduler: str | None,
+    scheduler: str | DaskScheduler | None,
     progress: bool,
 ) -> _Runs:
     if not scenarios:
@@ -413,7 +413,7 @@ def evaluate(
     root_seed: int = 0,
     executor: str = "process",
     workers: int | None = None,
-    scheduler: str | None = None,
+    scheduler: str | DaskScheduler | None = None,
     progress: bool = False,
 ) -> Score:
     """Run the improved planner with ``candidate`` on every (scenario, seed) and score it.
@@ -572,7 +572,7 @@ def random_search(
     root_seed: int = 0,
     executor: str = "process",
     workers: int | None = None,
-    scheduler: str | None = None,
+    scheduler: str | DaskScheduler | None = None,
     progress: bool = False,
 ) -> TuneResult:
     """Random search: the default candidate, then log-uniform draws, in one batch.
@@ -648,7 +648,7 @@ def genetic(
     root_seed: int = 0,
     executor: str = "process",
     workers: int | None = None,
-    scheduler: str | None = None,
+    scheduler: str | DaskScheduler | None = None,
     progress: bool = False,
 ) -> TuneResult:
     """Genetic algorithm over the log factors.
@@ -779,7 +779,7 @@ def tune(
     out_dir: str | Path | None = None,
     executor: str = "process",
     workers: int | None = None,
-    scheduler: str | None = None,
+    scheduler: str | DaskScheduler | None = None,
     progress: bool = False,
     space: SearchSpace | None = None,
 ) -> TuneResult:
