@@ -2,9 +2,10 @@
 
 A case is the ``apfplan`` argument list (``{tmp}`` stands for the case's own folder), an
 optional setup that writes the files it needs there, and the words its one-line message
-must contain. Each case runs in a child process, as a user's shell would run it, under a
-wall-clock limit and an address-space limit, so a case that hangs or allocates without
-bound fails the test instead of the machine. The contract checked for every case:
+must contain. Each case runs in a child process (forked from the test process, so the
+package is imported once), under a wall-clock limit and an address-space limit, so a
+case that hangs or allocates without bound fails the test instead of the machine.
+The contract checked for every case:
 
 * exit status 2 (bad input), never 1 or a crash;
 * stderr is one line, ``apfplan: error: ...``, naming the file or flag and the field
@@ -19,13 +20,16 @@ from __future__ import annotations
 import os
 import re
 import resource
+import signal
 import subprocess
 import sys
+import time
+import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-#: per case: seconds of wall time and bytes of address space (numba and LLVM need ~1.5 GB)
+#: per case: seconds of wall time, and bytes of address space beyond the test process's
 TIME_LIMIT_S = 120.0
 MEMORY_LIMIT = 4 * 1024**3
 
@@ -51,22 +55,72 @@ class Accepted:
     codes: tuple[int, ...] = field(default=(0, 1))
 
 
-def _limit() -> None:  # runs in the child before exec
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
-
-
 def run_apfplan(argv: Sequence[str], tmp: Path) -> subprocess.CompletedProcess[str]:
-    """Run ``python -m apfplan.cli ARGV`` in ``tmp`` under the time and memory limits."""
+    """Run ``apfplan ARGV`` in ``tmp`` under the time and memory limits.
+
+    The command runs in a forked child of the test process (``apfplan.cli.main``, the
+    console script's function, with its exit status and its stdout and stderr): the
+    same code path as a user's shell, without paying the package's imports (seconds)
+    per case. The child's address space may grow by :data:`MEMORY_LIMIT` at most.
+    """
+    from apfplan.cli import main
+
     args = [a.replace("{tmp}", str(tmp)) for a in argv]
-    env = {**os.environ, "MPLBACKEND": "Agg", "PYTHONFAULTHANDLER": "0"}
+    out_path, err_path = tmp / ".stdout", tmp / ".stderr"
+    pid = os.fork()
+    if pid == 0:  # the child: never returns into pytest
+        code = 1
+        try:
+            os.chdir(tmp)
+            with out_path.open("w") as out, err_path.open("w") as err:
+                os.dup2(out.fileno(), 1)
+                os.dup2(err.fileno(), 2)
+            # pytest's capture has replaced sys.stdout / sys.stderr: write to the fds
+            sys.stdout = open(1, "w", closefd=False)  # noqa: SIM115
+            sys.stderr = open(2, "w", closefd=False)  # noqa: SIM115
+            page = os.sysconf("SC_PAGE_SIZE")
+            in_use = int(Path("/proc/self/statm").read_text().split()[0]) * page
+            limit = in_use + MEMORY_LIMIT
+            resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+            try:
+                code = main(args)
+            except SystemExit as exc:  # argparse's own errors
+                code = exc.code if isinstance(exc.code, int) else 1
+            except BaseException:
+                traceback.print_exc()
+                code = 1
+        finally:
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code)
+    deadline = time.monotonic() + TIME_LIMIT_S
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        if time.monotonic() > deadline:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            raise subprocess.TimeoutExpired(["apfplan", *args], TIME_LIMIT_S)
+        time.sleep(0.01)
+    return subprocess.CompletedProcess(
+        ["apfplan", *args],
+        os.waitstatus_to_exitcode(status),
+        out_path.read_text(errors="replace"),
+        err_path.read_text(errors="replace"),
+    )
+
+
+def run_entry_point(argv: Sequence[str], tmp: Path) -> subprocess.CompletedProcess[str]:
+    """Run ``python -m apfplan.cli ARGV`` in a fresh process in ``tmp`` (the real start-up)."""
+    env = {**os.environ, "MPLBACKEND": "Agg"}
     return subprocess.run(
-        [sys.executable, "-m", "apfplan.cli", *args],
+        [sys.executable, "-m", "apfplan.cli", *argv],
         cwd=tmp,
         env=env,
         capture_output=True,
         text=True,
         timeout=TIME_LIMIT_S,
-        preexec_fn=_limit,
         check=False,
     )
 

@@ -124,8 +124,20 @@ def test_unknown_name_lists_builtins_with_hint() -> None:
 
 
 def test_missing_file_is_a_scenario_error(tmp_path: Path) -> None:
-    with pytest.raises(ScenarioError, match="no such file or built-in"):
+    with pytest.raises(ScenarioError, match="no such file$"):
         load_scenario(tmp_path / "nope.yaml")
+
+
+def test_missing_file_suggests_a_file_beside_it(tmp_path: Path) -> None:
+    dump(tmp_path, VALID, "yaml")  # scenario.yaml
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(tmp_path / "scenaro.yaml")
+    assert info.value.problem == f"no such file (did you mean '{tmp_path / 'scenario.yaml'}'?)"
+
+
+def test_directory_is_not_a_scenario(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError, match="is a directory, not a scenario file"):
+        load_scenario(tmp_path)
 
 
 # --------------------------------------------------------------------------- field problems
@@ -273,9 +285,78 @@ def test_bad_field(
     expect_error(dump(tmp_path, data, fmt), field, *fragments)
 
 
-def test_yaml_exponent_without_dot_is_explained(tmp_path: Path) -> None:
-    text = yaml.safe_dump(VALID, sort_keys=False).replace("clearance: 0.1", "clearance: 1e-1")
-    expect_error(write(tmp_path, "exp.yaml", text), "clearance", "1.0e3")
+@pytest.mark.parametrize("spelling", ["1e-1", "1.0e-1", "1E-1", "+1.0e-1", ".1e0", "1.0e-01"])
+def test_yaml_exponent_reads_as_yaml_1_2(tmp_path: Path, spelling: str) -> None:
+    # YAML 1.1 (PyYAML) reads these as text; a scenario file reads them as numbers
+    text = yaml.safe_dump(VALID, sort_keys=False).replace("clearance: 0.1", f"clearance: {spelling}")
+    assert load_scenario(write(tmp_path, "exp.yaml", text)).clearance == 0.1
+
+
+def test_quoted_number_says_remove_the_quotes(tmp_path: Path) -> None:
+    text = yaml.safe_dump(VALID, sort_keys=False).replace("clearance: 0.1", "clearance: '1.0e3'")
+    err = expect_error(write(tmp_path, "q.yaml", text), "clearance", "remove the quotes")
+    assert "'1.0e3'" in err.problem
+
+
+def test_text_that_is_no_number_gets_no_quote_hint(tmp_path: Path) -> None:
+    text = yaml.safe_dump(VALID, sort_keys=False).replace("clearance: 0.1", "clearance: 1e")
+    err = expect_error(write(tmp_path, "t.yaml", text), "clearance", "must be a number")
+    assert "quotes" not in err.problem
+
+
+def test_two_merge_keys_are_refused(tmp_path: Path) -> None:
+    text = (
+        "name: m\na: &a {min: [0, 0, 0]}\nb: &b {max: [10, 10, 10]}\n"
+        "bounds:\n  <<: *a\n  <<: *b\n"
+    )
+    expect_error(write(tmp_path, "m.yaml", text), "", "more than one '<<' merge key")
+
+
+def test_one_merge_key_of_several_anchors_is_read(tmp_path: Path) -> None:
+    text = yaml.safe_dump(VALID, sort_keys=False).replace(
+        "bounds:\n  min:\n  - 0\n  - 0\n  - 0\n  max:\n  - 10\n  - 10\n  - 10\n",
+        "bounds:\n  <<: [{min: [0, 0, 0]}, {max: [10, 10, 10]}]\n",
+    )
+    assert "<<" in text
+    assert load_scenario(write(tmp_path, "m.yaml", text)).world.bounds.extent == 10.0
+
+
+@pytest.mark.parametrize("fmt", ["yaml", "json"])
+def test_deep_nesting_is_refused(tmp_path: Path, fmt: str) -> None:
+    deep = "[" * 50_000 + "]" * 50_000
+    text = f"meta: {deep}\n" if fmt == "yaml" else '{"meta": ' + deep + "}"
+    expect_error(write(tmp_path, f"deep.{fmt}", text), "", "nesting deeper than 64 levels")
+
+
+@pytest.mark.parametrize("fmt", ["yaml", "json"])
+def test_nesting_at_the_limit_is_read(tmp_path: Path, fmt: str) -> None:
+    data = copy.deepcopy(VALID)
+    inner: list[Any] = []
+    data["meta"] = {"deep": inner}
+    for _ in range(60):  # meta (2), deep (3) ... 63 levels with the scalar
+        inner.append([])
+        inner = inner[0]
+    inner.append(1)
+    assert load_scenario(dump(tmp_path, data, fmt)).meta["deep"]
+
+
+def test_many_keys_are_checked_in_linear_time(tmp_path: Path) -> None:
+    # 50k distinct keys: a quadratic duplicate check (the old one) takes minutes
+    text = "name: k\nmeta:\n" + "".join(f"  k{i}: 1\n" for i in range(50_000)) + "  k7: 2\n"
+    expect_error(write(tmp_path, "keys.yaml", text), "", "duplicate key 'k7'")
+
+
+def test_coordinates_beyond_the_limit_are_refused(tmp_path: Path) -> None:
+    data = copy.deepcopy(VALID)
+    data["bounds"] = {"min": [-1e308, 0, 0], "max": [1e308, 10, 10]}
+    expect_error(dump(tmp_path, data, "json"), "bounds.min[0]", "within +-1e+07 m")
+
+
+def test_oversized_file_is_refused_before_reading(tmp_path: Path) -> None:
+    path = tmp_path / "huge.yaml"
+    with path.open("wb") as fh:  # a sparse file: no disk used
+        fh.truncate(65 * 1024**2)
+    expect_error(path, "", "more than the 64 MiB")
 
 
 def test_yaml_nan_literal(tmp_path: Path) -> None:

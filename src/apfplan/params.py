@@ -17,6 +17,14 @@ VEHICLES: tuple[str, ...] = ("gradient", "heading")
 RRTMethod = Literal["connect", "rrt"]
 RRT_METHODS: tuple[str, ...] = ("connect", "rrt")
 
+#: the most steps one flight may take (its trajectory, 2 x 240 MB, is allocated up
+#: front); a fleet's budget is its duration over dt when that is smaller
+MAX_STEPS = 10**7
+#: largest length a parameter (or a scenario coordinate) may have, m: 10 000 km
+MAX_LENGTH = 1e7
+#: largest value of any other real parameter (gains, speed, time step, turn rate)
+MAX_REAL = 1e9
+
 
 @dataclass(frozen=True)
 class PlannerParams:
@@ -196,6 +204,9 @@ class PlannerParams:
                 raise ParameterError(f.name, f"must be {'>' if lo_open else '>='} {lo:g}")
             if f.name in _PROBABILITY and value > 1:
                 raise ParameterError(f.name, "must be <= 1")
+            top = _CEILINGS.get(f.name, MAX_LENGTH if f.name in _LENGTHS else MAX_REAL)
+            if value > top:
+                raise ParameterError(f.name, f"must be <= {top:g}, got {value:g}")
             if f.name in _INTEGER:
                 object.__setattr__(self, f.name, int(value))
 
@@ -257,6 +268,15 @@ class PlannerParams:
         dt = self.dt if self.dt is not None else scale / (10.0 * speed)
         rrt_step = self.rrt_step if self.rrt_step is not None else max(scale, extent / 5.0)
         step_len = speed * dt
+        if self.max_steps is not None:
+            max_steps = self.max_steps
+        else:  # a float first: a tiny step must not overflow math.ceil
+            steps = 10.0 * math.sqrt(3.0) * extent / step_len if step_len > 0 else math.inf
+            if not steps <= 2**62:
+                raise ParameterError(
+                    "dt", f"a step of speed x dt = {step_len:g} m is too short to cross the map"
+                )
+            max_steps = math.ceil(steps)
         return replace(
             self,
             scale=scale,
@@ -266,13 +286,33 @@ class PlannerParams:
             dt=dt,
             max_turn_rate=self.max_turn_rate or 2.0 * speed / scale,
             vehicle=self.vehicle or default_vehicle,
-            max_steps=self.max_steps or math.ceil(10.0 * math.sqrt(3.0) * extent / step_len),
+            max_steps=max_steps,
             stuck_window=self.stuck_window or 4.0 * scale,
             goal_shield=self.goal_shield or 2.0 * rho0,
             rrt_step=rrt_step,
             rrt_goal_range=self.rrt_goal_range or rrt_step,
             waypoint_spacing=self.waypoint_spacing or 2.0 * scale,
         )
+
+    def check_budget(self, steps: float | None = None, what: str = "max_steps") -> None:
+        """Refuse a resolved run too large to allocate: its step budget (``steps``, default
+        ``max_steps``; ``what`` names the field it came from) or its stuck window over
+        :data:`MAX_STEPS`. Raises :class:`ParameterError`."""
+        budget = _resolved(self.max_steps) if steps is None else steps
+        dt = _resolved(self.dt)
+        if not budget <= MAX_STEPS:
+            raise ParameterError(
+                what,
+                f"a flight of {budget:.3g} steps of dt {dt:g} s is more than the "
+                f"{MAX_STEPS:.0e} one run may take",
+            )
+        window = _resolved(self.stuck_window) / (_resolved(self.speed) * dt)
+        if not window <= MAX_STEPS:
+            raise ParameterError(
+                "stuck_window",
+                f"{_resolved(self.stuck_window):g} m is {window:.3g} steps of "
+                f"speed x dt, more than {MAX_STEPS:.0e}",
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form (for result files)."""
@@ -308,6 +348,24 @@ def _annotated(kind: str) -> frozenset[str]:
 _BOOLEAN = _annotated("bool")
 _INTEGER = _annotated("int")
 _PROBABILITY = {"rrt_goal_bias", "stuck_progress", "force_floor"}
+# upper limits of the counts: each sizes an array or a loop
+_CEILINGS: dict[str, float] = {
+    "max_steps": float(2**62),  # the budget in effect is checked by check_budget
+    "rrt_max_iter": 1e6,
+    "rrt_batch": 1e4,
+    "rrt_hard_samples": 1e6,
+    "escape_reach": 1e6,
+    "rrt_tries": 1000,
+    "rrt_hard_tries": 1000,
+    "rrt_refine": 1000,
+    "rrt_taut": 1000,
+    "stuck_retries": 1000,
+}
+# the lengths, m (MAX_LENGTH); every other real is bounded by MAX_REAL
+_LENGTHS = {
+    "scale", "rho0", "goal_tolerance", "stuck_window", "goal_shield", "rrt_step",
+    "rrt_goal_range", "waypoint_spacing",
+}  # fmt: skip
 # (lower limit, exclusive?) -- everything else must be > 0
 _RANGES: dict[str, tuple[float, bool]] = {
     "k_att": (0.0, False),
@@ -320,3 +378,10 @@ _RANGES: dict[str, tuple[float, bool]] = {
     "stuck_retries": (0.0, False),
     "stuck_progress": (0.0, False),
 }
+
+
+def _resolved(value: float | None) -> float:
+    """A field :meth:`PlannerParams.resolve` has set (never None after it)."""
+    if value is None:
+        raise ValueError("parameters are not resolved")
+    return value

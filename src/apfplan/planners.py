@@ -145,6 +145,7 @@ def plan(
     world = scenario.world
     given = scenario.planner_params(**overrides)
     params = strategy.resolve(given, world)
+    params.check_budget()
     full_k_rep = strategy.full_repulsion_gain(given, params)
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     rng = np.random.default_rng(run_seed)

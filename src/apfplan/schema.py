@@ -20,9 +20,11 @@ To add a top-level key, add one field to :class:`ScenarioSpec` (and use it in
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 import os
+import re
 from collections.abc import Mapping, Sequence
 from functools import partial
 from importlib.resources import files
@@ -49,11 +51,18 @@ from apfplan import generators
 from apfplan.errors import ScenarioError
 from apfplan.fleet import MOTIONS, Comms, Motion, MovingObstacleSpec, Sensing, Separation, UAVSpec
 from apfplan.geometry import Box, Cylinder, Obstacle, Sphere
-from apfplan.params import ParameterError, PlannerParams, did_you_mean
+from apfplan.params import MAX_LENGTH, ParameterError, PlannerParams, did_you_mean
 from apfplan.scenario import Scenario
 from apfplan.world import Bounds, World
 
 _YAML_SUFFIXES = (".yaml", ".yml")
+#: largest coordinate or length a scenario may hold, m: a local frame 10 000 km across
+#: (the planner parameters' limit too)
+MAX_COORD = MAX_LENGTH
+#: largest scenario file read, bytes (a city of 10^5 obstacles takes about 10 MB)
+MAX_FILE_BYTES = 64 * 1024**2
+#: deepest nesting of lists and mappings a scenario file may have (the format needs 4)
+MAX_DEPTH = 64
 _JSON_SUFFIXES = (".json",)
 _AXES = "xyz"
 
@@ -80,8 +89,20 @@ def _vector(n: int) -> BeforeValidator:
     return BeforeValidator(check)
 
 
-Vec3 = Annotated[tuple[float, float, float], _vector(3)]
-Vec2 = Annotated[tuple[float, float], _vector(2)]
+def _check_metres(value: float) -> float:
+    if not abs(value) <= MAX_COORD:
+        raise PydanticCustomError(
+            "coordinate_range",
+            "must be within +-{limit} m, got {got}",
+            {"limit": f"{MAX_COORD:g}", "got": _show(value)},
+        )
+    return value
+
+
+#: a coordinate or length, m, within +-MAX_COORD
+Metres = Annotated[float, AfterValidator(_check_metres)]
+Vec3 = Annotated[tuple[Metres, Metres, Metres], _vector(3)]
+Vec2 = Annotated[tuple[Metres, Metres], _vector(2)]
 
 
 class _Spec(BaseModel):
@@ -127,7 +148,7 @@ class SphereSpec(_Spec):
 
     type: Literal["sphere"]
     center: Vec3
-    radius: float = Field(gt=0)
+    radius: Metres = Field(gt=0)
 
     def to_obstacle(self) -> Sphere:
         return Sphere(self.center, self.radius)
@@ -154,9 +175,9 @@ class CylinderSpec(_Spec):
 
     type: Literal["cylinder"]
     center: Vec2
-    radius: float = Field(gt=0)
-    z_min: float
-    z_max: float
+    radius: Metres = Field(gt=0)
+    z_min: Metres
+    z_max: Metres
 
     @model_validator(mode="after")
     def _ordered(self) -> CylinderSpec:
@@ -197,9 +218,9 @@ class UAVSpecModel(_Spec):
 class SeparationSpec(_Spec):
     """``separation``: the safe distance interval between UAV centres, m (see fleet.Separation)."""
 
-    d_min: float = Field(gt=0)
-    d_max: float
-    collision: float | None = Field(default=None, gt=0)
+    d_min: Metres = Field(gt=0)
+    d_max: Metres
+    collision: Metres | None = Field(default=None, gt=0)
     k_rep: float | None = Field(default=None, ge=0)
     k_att: float | None = Field(default=None, ge=0)
 
@@ -276,7 +297,7 @@ def _check_half(value: tuple[float, float, float]) -> tuple[float, float, float]
     return value
 
 
-Velocity = Annotated[Vec3, AfterValidator(_check_speed)]
+Velocity = Annotated[tuple[float, float, float], _vector(3), AfterValidator(_check_speed)]
 MotionName = Annotated[str, AfterValidator(_check_motion)]
 PathPoints = Annotated[list[Vec3], AfterValidator(_check_path)]
 HalfExtents = Annotated[Vec3, AfterValidator(_check_half)]
@@ -287,7 +308,7 @@ class MovingSphereSpec(_Spec):
 
     type: Literal["sphere"]
     center: Vec3 | None = None
-    radius: float = Field(gt=0)
+    radius: Metres = Field(gt=0)
     velocity: Velocity
     motion: MotionName = "random"
     turn_interval: float = Field(default=2.0, gt=0)
@@ -330,7 +351,7 @@ class OriginSpec(_Spec):
 
     lat: float = Field(ge=-90, le=90)
     lon: float = Field(ge=-180, le=180)
-    alt: float
+    alt: Metres
 
 
 class CircleFenceSpec(_Spec):
@@ -338,7 +359,7 @@ class CircleFenceSpec(_Spec):
 
     center_lat: float = Field(ge=-90, le=90)
     center_lon: float = Field(ge=-180, le=180)
-    radius: float = Field(gt=0)
+    radius: Metres = Field(gt=0)
 
 
 class GeofenceSpec(_Spec):
@@ -378,7 +399,7 @@ class ScenarioSpec(_Spec):
     start: Vec3 | None = None
     goal: Vec3 | None = None
     uavs: list[UAVSpecModel] | None = Field(default=None, min_length=1)
-    clearance: float = Field(default=0.0, ge=0)
+    clearance: Metres = Field(default=0.0, ge=0)
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
     separation: SeparationSpec | None = None
     moving_obstacles: list[MovingSpec] = Field(default_factory=list)
@@ -428,14 +449,34 @@ def load_scenario(path_or_name: str | os.PathLike[str]) -> Scenario:
     if text in files_:
         source = f"builtin:{text}"
         return parse_scenario(_parse_yaml(files_[text].read_text(encoding="utf-8"), source), source)
+    if path.is_dir():
+        raise ScenarioError(text, "", "is a directory, not a scenario file")
     names = builtin_names()
+    if len(path.parts) > 1 or path.suffix.lower() in _YAML_SUFFIXES + _JSON_SUFFIXES:
+        hint = did_you_mean(text, _scenario_files_beside(path))
+        raise ScenarioError(text, "", "no such file" + hint)
     raise ScenarioError(
         text,
         "",
         "no such file or built-in scenario"
-        + did_you_mean(text, names)
+        + did_you_mean(text, [*names, *_scenario_files_beside(path)])
         + f"; built-ins: {', '.join(names)}",
     )
+
+
+def _scenario_files_beside(path: Path, limit: int = 10_000) -> list[str]:
+    """Scenario files in ``path``'s folder, spelled as ``path`` is (for did-you-mean)."""
+    folder = path.parent
+    try:
+        entries = list(itertools.islice(folder.iterdir(), limit))
+    except OSError:
+        return []
+    suffixes = _YAML_SUFFIXES + _JSON_SUFFIXES
+    return [
+        os.fspath(folder / e.name) if len(path.parts) > 1 else e.name
+        for e in entries
+        if e.suffix.lower() in suffixes
+    ]
 
 
 def parse_scenario(data: object, source: str) -> Scenario:
@@ -492,6 +533,14 @@ def _read(path: Path, source: str) -> object:
     if suffix not in _YAML_SUFFIXES + _JSON_SUFFIXES:
         raise ScenarioError(source, "", _unsupported(suffix))
     try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ScenarioError(
+                source,
+                "",
+                f"file is {size / 1024**2:.0f} MiB, more than the "
+                f"{MAX_FILE_BYTES // 1024**2} MiB a scenario file may have",
+            )
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise ScenarioError(source, "", "not a UTF-8 text file") from None
@@ -503,29 +552,82 @@ def _read(path: Path, source: str) -> object:
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """SafeLoader that rejects duplicate keys (PyYAML silently keeps the last one)."""
+    """SafeLoader for scenario files and ``--set`` values.
+
+    On top of PyYAML's safe subset it rejects duplicate keys (PyYAML silently keeps the
+    last one) and more than one ``<<`` merge key in a mapping, refuses nesting deeper
+    than :data:`MAX_DEPTH` (PyYAML composes recursively), and reads numbers as YAML 1.2
+    does: ``1e3`` and ``1.0e3`` are floats, not text as in YAML 1.1.
+    """
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+
+    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None,
+                    None,
+                    f"nesting deeper than {MAX_DEPTH} levels",
+                    self.peek_event().start_mark,  # type: ignore[no-untyped-call]
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+# YAML 1.2's core schema float (exponent without a dot or sign); the int and YAML 1.1
+# float resolvers are tried first, so this only adds what 1.1 read as text
+_UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
 
 
 def _unique_mapping(loader: yaml.SafeLoader, node: yaml.MappingNode) -> dict[Any, Any]:
-    seen: list[object] = []
+    seen: set[object] = set()
+    merges = 0
     for key_node, _ in node.value:
         if key_node.tag == "tag:yaml.org,2002:merge":
-            continue  # `<<: *anchor` merges may be overridden by the node's own keys
+            merges += 1  # `<<: *anchor` merges may be overridden by the node's own keys
+            if merges > 1:
+                raise yaml.MarkedYAMLError(
+                    problem="more than one '<<' merge key in a mapping "
+                    "(merge several anchors with '<<: [*a, *b]')",
+                    problem_mark=key_node.start_mark,
+                )
+            continue
         key = loader.construct_object(key_node)
-        if key in seen:
+        try:
+            duplicate = key in seen
+        except TypeError:  # an unhashable key: construct_mapping reports it
+            continue
+        if duplicate:
             raise yaml.MarkedYAMLError(
                 problem=f"duplicate key {_show(key)}", problem_mark=key_node.start_mark
             )
-        seen.append(key)
+        seen.add(key)
     return loader.construct_mapping(node)
 
 
 _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _unique_mapping)
 
 
+def parse_yaml_value(text: str) -> object:
+    """Plain data from YAML text, read as scenario files are (also ``--set`` values).
+
+    Raises :class:`yaml.YAMLError` when ``text`` is not valid YAML.
+    """
+    return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass: safe
+
+
 def _parse_yaml(text: str, source: str) -> object:
     try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)  # a SafeLoader subclass: safe
+        return parse_yaml_value(text)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
@@ -537,11 +639,32 @@ def _parse_yaml(text: str, source: str) -> object:
 
 def _parse_json(text: str, source: str) -> object:
     try:
-        return json.loads(text, object_pairs_hook=partial(_unique_pairs, source))
+        data = json.loads(text, object_pairs_hook=partial(_unique_pairs, source))
     except json.JSONDecodeError as exc:
         raise ScenarioError(
             source, "", f"invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
         ) from None
+    except RecursionError:  # deeper than Python's stack, so deeper than MAX_DEPTH too
+        raise ScenarioError(
+            source, "", f"invalid JSON: nesting deeper than {MAX_DEPTH} levels"
+        ) from None
+    _check_depth(data, source)
+    return data
+
+
+def _check_depth(data: object, source: str) -> None:
+    """Refuse lists and mappings nested deeper than :data:`MAX_DEPTH` (linear in size)."""
+    level: list[object] = [data]
+    for _ in range(MAX_DEPTH):
+        level = [
+            child
+            for item in level
+            if isinstance(item, dict | list)
+            for child in (item.values() if isinstance(item, dict) else item)
+        ]
+        if not level:
+            return
+    raise ScenarioError(source, "", f"invalid JSON: nesting deeper than {MAX_DEPTH} levels")
 
 
 def _unique_pairs(source: str, pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -920,18 +1043,16 @@ def _problem(err: ErrorDetails) -> str:
 
 
 def _yaml_number_hint(kind: str, value: object) -> str:
-    """Explain a number that arrived as text (quoted, or YAML 1.1 reading ``1e3`` as text)."""
+    """Explain a number that arrived as text: it was quoted in the file."""
     if kind not in ("float_type", "int_type") or not isinstance(value, str):
         return ""
     try:
-        number = float(value)
-    except ValueError:
+        unquoted = parse_yaml_value(value)
+    except yaml.YAMLError:
         return ""
-    if not math.isfinite(number):
-        return ""
-    if "e" in value.lower() and "." not in value:
-        return " (text, not a number: YAML needs a dot in exponent form, e.g. 1.0e3)"
-    return " (text, not a number: remove the quotes)"
+    if isinstance(unquoted, int | float) and not isinstance(unquoted, bool):
+        return " (text, not a number: remove the quotes)"
+    return ""
 
 
 def _show(value: object) -> str:

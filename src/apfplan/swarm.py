@@ -33,7 +33,7 @@ from apfplan.comms import Network
 from apfplan.fleet import Separation
 from apfplan.geometry import FloatArray
 from apfplan.moving import MovingState, advance, initial_state, model_of
-from apfplan.params import PlannerParams
+from apfplan.params import MAX_STEPS, ParameterError, PlannerParams
 from apfplan.planners import PLANNERS, _f, kernel_params, prepare, preplan
 from apfplan.result import RRTResult, Status, plain_fields
 from apfplan.rrt import edge_grid, path_length
@@ -224,6 +224,22 @@ def simulate(
         params = dataclasses.replace(params, apf_probe=False)
     if params.overflight is None:
         params = dataclasses.replace(params, overflight=False)
+    # the step budget: the duration's steps when given (whatever max_steps says), checked
+    # before anything is planned or allocated
+    if duration is None:
+        steps = _f(params.max_steps)
+    else:
+        if not (math.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration must be a number of seconds > 0, got {duration!r}")
+        steps = duration / _f(params.dt) - 1e-9
+        if not steps <= MAX_STEPS:
+            raise ParameterError(
+                "duration",
+                f"{duration:g} s is {steps:.3g} steps of dt {_f(params.dt):g} s, more than "
+                f"the {MAX_STEPS:.0e} one run may take",
+            )
+    params.check_budget(steps, "max_steps" if duration is None else "duration")
+    max_steps = math.ceil(steps)
     sep = resolve_separation(scenario.separation, params, world.bounds.extent, world.clearance)
     run_seed = seed if seed is not None else (scenario.seed if scenario.seed is not None else 0)
     fleet = scenario.fleet
@@ -243,7 +259,6 @@ def simulate(
     wblock = np.full(len(wps), -1, dtype=np.int64)
 
     dt, speed = _f(params.dt), _f(params.speed)
-    max_steps = int(_f(params.max_steps)) if duration is None else math.ceil(duration / dt - 1e-9)
     prm = kernel_params(params, strategy, world)
     window = int(prm[K.P_WINDOW])
     F, Z, CAND = K.new_uav_state(starts, goals, len(world.shapes), window)
