@@ -204,7 +204,7 @@ def test_wrong_scenario_is_refused(plan_dir: Path) -> None:
     with pytest.raises(viewer.ViewerError, match="does not start at the start"):
         viewer.build_figure(plan_dir, scenario="sealed")
     # same start, other goal: the run's end (reached) is not at this scenario's goal
-    with pytest.raises(viewer.ViewerError, match="from the goal .* says reached"):
+    with pytest.raises(viewer.ViewerError, match=r"from the goal .* says reached"):
         viewer.build_figure(plan_dir, scenario="forest-20")
     with pytest.raises(viewer.ViewerError, match=r"1 UAV\(s\), but scenario 'crossing'"):
         viewer.build_figure(plan_dir, scenario="crossing")

@@ -418,7 +418,7 @@ def _read_json(path: Path) -> Any:
             _fail(path, "", f"{size} bytes, more than the {MAX_SUMMARY_BYTES} a summary may have")
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
-        _fail(path, "", f"not UTF-8 text (byte {exc.start})")
+        _fail(path, "", f"not UTF-8 text (byte {exc.start}): not a summary written by apfplan")
     except OSError as exc:
         _fail(path, "", f"cannot read: {exc.strerror or exc}")
     try:
@@ -520,7 +520,7 @@ def _rows(
     try:
         fh = path.open(encoding="utf-8", newline="")
     except FileNotFoundError:
-        _fail(path, "", f"no such file; expected {_WHO}")
+        _fail(path, "", f"no such file, but {SUMMARY} describes a run that writes it")
     except OSError as exc:
         _fail(path, "", f"cannot read: {exc.strerror or exc}")
     with fh:
@@ -563,8 +563,8 @@ def _rows(
                         _fail(path, f"line {line}, column {name}", f"{cell!r} is not finite")
                     values.append(x)
                 yield line, values
-        except UnicodeDecodeError as exc:
-            _fail(path, f"line {reader.line_num + 1}", f"not UTF-8 text (byte {exc.start})")
+        except UnicodeDecodeError:
+            _fail(path, "", "not UTF-8 text: not a CSV file written by apfplan")
         except csv.Error as exc:
             _fail(path, f"line {reader.line_num}", f"not a CSV row: {exc}")
         except OSError as exc:
