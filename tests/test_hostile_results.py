@@ -337,6 +337,8 @@ CASES = [
             ["--min-alt 50", "--max-alt 10"], plan()),
     Hostile("export-geofence-missing-file", [*EXPORT, "--geofence", "{tmp}/fence.yaml"],
             ["--geofence {tmp}/fence.yaml", "no such file"], plan()),
+    Hostile("export-geofence-is-a-folder", [*EXPORT, "--geofence", "{tmp}"],
+            ["--geofence {tmp}: a folder"], plan()),
     Hostile("export-geofence-bad-keys", [*EXPORT, "--geofence", '{"center_lat": 47.4}'],
             ["--geofence inline JSON", "center_lat, center_lon, radius"], plan()),
     Hostile("export-geofence-excludes-path",

@@ -290,6 +290,8 @@ def load_geofence(text: str) -> Geofence:
     else:
         path = Path(text)
         try:
+            if path.is_dir():
+                raise MissionError(f"{where}: a folder, not a geofence file")
             if not path.is_file():
                 raise MissionError(f"{where}: no such file")
             if path.stat().st_size > MAX_GEOFENCE_BYTES:
