@@ -124,7 +124,7 @@ def test_unknown_name_lists_builtins_with_hint() -> None:
 
 
 def test_missing_file_is_a_scenario_error(tmp_path: Path) -> None:
-    with pytest.raises(ScenarioError, match="no such file$"):
+    with pytest.raises(ScenarioError, match=r"no such file$"):
         load_scenario(tmp_path / "nope.yaml")
 
 
@@ -288,7 +288,9 @@ def test_bad_field(
 @pytest.mark.parametrize("spelling", ["1e-1", "1.0e-1", "1E-1", "+1.0e-1", ".1e0", "1.0e-01"])
 def test_yaml_exponent_reads_as_yaml_1_2(tmp_path: Path, spelling: str) -> None:
     # YAML 1.1 (PyYAML) reads these as text; a scenario file reads them as numbers
-    text = yaml.safe_dump(VALID, sort_keys=False).replace("clearance: 0.1", f"clearance: {spelling}")
+    text = yaml.safe_dump(VALID, sort_keys=False).replace(
+        "clearance: 0.1", f"clearance: {spelling}"
+    )
     assert load_scenario(write(tmp_path, "exp.yaml", text)).clearance == 0.1
 
 
@@ -306,8 +308,7 @@ def test_text_that_is_no_number_gets_no_quote_hint(tmp_path: Path) -> None:
 
 def test_two_merge_keys_are_refused(tmp_path: Path) -> None:
     text = (
-        "name: m\na: &a {min: [0, 0, 0]}\nb: &b {max: [10, 10, 10]}\n"
-        "bounds:\n  <<: *a\n  <<: *b\n"
+        "name: m\na: &a {min: [0, 0, 0]}\nb: &b {max: [10, 10, 10]}\nbounds:\n  <<: *a\n  <<: *b\n"
     )
     expect_error(write(tmp_path, "m.yaml", text), "", "more than one '<<' merge key")
 

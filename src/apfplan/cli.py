@@ -29,7 +29,7 @@ from apfplan.params import ParameterError, PlannerParams, did_you_mean
 from apfplan.planners import PLANNERS, plan, warm_up
 from apfplan.result import PlanResult
 from apfplan.scenario import Scenario
-from apfplan.schema import load_scenario
+from apfplan.schema import load_scenario, parse_yaml_value
 
 if TYPE_CHECKING:
     from apfplan.swarm import FleetResult
@@ -44,10 +44,11 @@ class InputError(Exception):
 
 
 def parse_set(items: Sequence[str], flag: str = "--set") -> dict[str, Any]:
-    """``key=value`` strings -> overrides; values are read as YAML scalars.
+    """``key=value`` strings -> overrides; values are read as a scenario file reads them
+    (YAML, numbers as in YAML 1.2: ``1e3`` is a float).
 
-    >>> parse_set(["k_att=2.5", "vehicle=gradient"])
-    {'k_att': 2.5, 'vehicle': 'gradient'}
+    >>> parse_set(["k_att=2.5", "vehicle=gradient", "speed=1e3"])
+    {'k_att': 2.5, 'vehicle': 'gradient', 'speed': 1000.0}
     """
     out: dict[str, Any] = {}
     names = PlannerParams.names()
@@ -59,10 +60,31 @@ def parse_set(items: Sequence[str], flag: str = "--set") -> dict[str, Any]:
         if key not in names:
             raise InputError(f"{flag} {key}: unknown planner parameter{did_you_mean(key, names)}")
         try:
-            out[key] = yaml.safe_load(raw) if raw.strip() else None
+            out[key] = parse_yaml_value(raw) if raw.strip() else None
         except yaml.YAMLError as exc:
             raise InputError(f"{flag} {key}: cannot read value {raw!r}") from exc
     return out
+
+
+def seed_arg(text: str) -> int:
+    """``--seed``: an integer >= 0 of any size (a ``numpy.random.SeedSequence`` entropy)."""
+    try:
+        value = int(text, 10)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {value}")
+    return value
+
+
+def planner_arg(text: str) -> str:
+    """``--planner``: one of :data:`~apfplan.planners.PLANNERS`, with a did-you-mean hint."""
+    if text not in PLANNERS:
+        raise argparse.ArgumentTypeError(
+            f"unknown planner {text!r}{did_you_mean(text, tuple(PLANNERS))}; "
+            f"choose from {', '.join(PLANNERS)}"
+        )
+    return text
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -76,7 +98,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     def common(p: argparse.ArgumentParser) -> None:
         p.add_argument("scenario", help="scenario file (.yaml/.yml/.json) or built-in name")
-        p.add_argument("--seed", type=int, default=None, help="random seed (default: scenario's)")
+        p.add_argument(
+            "--seed", type=seed_arg, default=None, metavar="N",
+            help="random seed, an integer >= 0 (default: the scenario's)",
+        )  # fmt: skip
         p.add_argument("--out", type=Path, default=None, help="output folder (default: out/NAME)")
         p.add_argument(
             "--set",
@@ -91,7 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
     common(p_plan)
     p_plan.add_argument(
         "--planner",
-        choices=tuple(PLANNERS),
+        type=planner_arg,
+        metavar="{" + ",".join(PLANNERS) + "}",
         default="improved",
         help="planner (default: %(default)s)",
     )
@@ -135,6 +161,51 @@ def build_parser() -> argparse.ArgumentParser:
     p_exp.add_argument(
         "--origin", default=None, metavar="LAT,LON,ALT",
         help="geodetic origin of the local ENU frame (deg, deg, m AMSL); default: the scenario's",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--scenario", default=None, metavar="FILE",
+        help="the run's scenario (file or built-in name); default: the one result.json names",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--allow-unreached", action="store_true",
+        help="also export UAVs that did not reach their goal (a mission of a failed run)",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--cruise-speed", type=float, default=None, metavar="M/S",
+        help="horizontal speed between waypoints, m/s (default: the run's planner speed)",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--acceptance-radius", type=float, default=0.5, metavar="M",
+        help="waypoint acceptance radius, m (default %(default)s)",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--takeoff-alt", type=float, default=None, metavar="M",
+        help="take-off altitude above home, m (default: the first waypoint's)",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--end", choices=("land", "rtl", "hold"), default="land",
+        help="after the last waypoint: land there, return to launch, or hold (default land)",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--min-alt", type=float, default=0.0, metavar="M",
+        help="lowest allowed altitude above home, m (default %(default)s)",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--max-alt", type=float, default=120.0, metavar="M",
+        help="highest allowed altitude above home, m (default %(default)s)",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--max-leg", type=float, default=None, metavar="M",
+        help="longest allowed leg between waypoints, m (default: no limit)",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--max-items", type=int, default=None, metavar="N",
+        help="most mission items, home included (default: px4 500, ardupilot 700)",
+    )  # fmt: skip
+    p_exp.add_argument(
+        "--geofence", default=None, metavar="FILE|JSON",
+        help="inclusion fence replacing the scenario's: a JSON/YAML file or inline JSON, "
+        "{center_lat, center_lon, radius} or [[lat, lon], ...]",
     )  # fmt: skip
     add_bench_parser(sub)
     add_tune_parser(sub)
@@ -191,11 +262,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return cmd_bench(args, params)
     if args.command == "tune":
         return cmd_tune(args)
+    scenario: Scenario | None = None
+    overrides: dict[str, Any] = {}
     try:
         scenario = load_scenario(args.scenario)
         overrides = parse_set(args.overrides)
         scenario.planner_params(**overrides)  # validate before running anything
         out = args.out if args.out is not None else Path("out") / scenario.name
+        prepare_out(out, "--out" if args.out is not None else "output folder")
         if args.command == "swarm":
             from apfplan.swarm import InfeasibleSeparation
 
@@ -219,8 +293,38 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"apfplan: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except ParameterError as exc:
-        print(f"apfplan: error: --set {exc}", file=sys.stderr)
+        print(f"apfplan: error: {_parameter_origin(exc, scenario, overrides)}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except OSError as exc:  # writing the results
+        print(f"apfplan: error: cannot write {exc.filename}: {exc.strerror}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def prepare_out(out: Path, flag: str) -> None:
+    """Create the output folder ``out`` before any work, or raise :class:`InputError`
+    naming ``flag`` (an existing file there, no permission, ...)."""
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{flag} {out}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{flag} {out}: cannot create the folder: {exc.strerror}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise InputError(f"{flag} {out}: the folder is not writable")
+
+
+def _parameter_origin(
+    exc: ParameterError, scenario: Scenario | None, overrides: dict[str, Any]
+) -> str:
+    """Where a bad planner parameter came from: a flag, the scenario file, or derived."""
+    if exc.field == "duration":
+        return f"--duration {exc.problem}"
+    if exc.field in overrides:
+        return f"--set {exc}"
+    if scenario is not None and exc.field in scenario.planner:
+        return f"{scenario.source}: planner.{exc}"
+    source = scenario.source if scenario is not None else "parameters"
+    return f"{source}: planner.{exc.field} (derived): {exc.problem}"
 
 
 def _cmd_plan(
@@ -237,7 +341,6 @@ def _cmd_plan(
 
     warm_up()
     result = plan(scenario, planner, seed=seed, **overrides)
-    out.mkdir(parents=True, exist_ok=True)
     write_trajectory_csv(result, out / "trajectory.csv")
     write_preplan_csvs(result, out)
     write_json(result_summary(result), out / "result.json")
@@ -267,9 +370,43 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from apfplan.export import MissionError, export_result
+    from apfplan.export import Land, MissionError, MissionLimits, export_result, load_geofence
 
+    # flag -> (value, bound, the bound itself allowed, unit); every number must be finite
+    numbers = {
+        "--tolerance": (args.tolerance, 0.0, True, "m"),
+        "--acceptance-radius": (args.acceptance_radius, 0.0, False, "m"),
+        "--takeoff-alt": (args.takeoff_alt, 0.0, False, "m"),
+        "--cruise-speed": (args.cruise_speed, 0.0, False, "m/s"),
+        "--min-alt": (args.min_alt, -math.inf, False, "m"),
+        "--max-alt": (args.max_alt, -math.inf, False, "m"),
+        "--max-leg": (args.max_leg, 0.0, False, "m"),
+    }
     try:
+        for flag, (value, lo, inclusive, unit) in numbers.items():
+            if value is None:
+                continue
+            if not math.isfinite(value):
+                raise InputError(f"{flag} {value}: must be a finite number ({unit})")
+            if value < lo or (value == lo and not inclusive):
+                side = ">=" if inclusive else ">"
+                raise InputError(f"{flag} {value:g}: must be {side} {lo:g} {unit}")
+        if args.min_alt >= args.max_alt:
+            raise InputError(
+                f"--min-alt {args.min_alt:g} must be below --max-alt {args.max_alt:g} (m)"
+            )
+        if args.max_items is not None and args.max_items < 2:
+            raise InputError(f"--max-items {args.max_items}: must be >= 2 (home and one more)")
+        try:
+            fence = None if args.geofence is None else load_geofence(args.geofence)
+        except MissionError as exc:
+            raise InputError(f"--geofence {exc}") from None
+        extra = {} if args.max_items is None else {"max_items": args.max_items}
+        limits = MissionLimits.for_firmware(
+            args.firmware, min_alt=args.min_alt, max_alt=args.max_alt, max_leg=args.max_leg,
+            **extra,
+        )  # fmt: skip
+        land: Land = "rtl" if args.end == "rtl" else args.end == "land"
         paths = export_result(
             args.result_dir,
             args.fmt,
@@ -277,8 +414,16 @@ def _cmd_export(args: argparse.Namespace) -> int:
             tolerance=args.tolerance,
             firmware=args.firmware,
             origin=args.origin,
+            limits=limits,
+            scenario=args.scenario,
+            cruise_speed=args.cruise_speed,
+            acceptance_radius=args.acceptance_radius,
+            takeoff_alt=args.takeoff_alt,
+            land=land,
+            allow_unreached=args.allow_unreached,
+            geofence=fence,
         )
-    except (MissionError, OSError) as exc:
+    except (InputError, MissionError, OSError) as exc:
         print(f"apfplan: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     for p in paths:
@@ -322,7 +467,6 @@ def _cmd_compare(scenario: Scenario, seed: int | None, overrides: dict[str, Any]
 
     warm_up()  # keep numba's one-off compilation out of the first planner's time
     results = {name: plan(scenario, name, seed=seed, **overrides) for name in PLANNERS}
-    out.mkdir(parents=True, exist_ok=True)
     rows = compare_rows(results)
     with (out / "compare.csv").open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=COMPARE_COLUMNS)
@@ -366,7 +510,6 @@ def _cmd_swarm(
 
     warm_up()  # keep numba's one-off compilation out of the simulation time
     result = simulate(scenario, seed=seed, duration=duration, **overrides)
-    out.mkdir(parents=True, exist_ok=True)
     write_fleet_csv(result, out / "trajectory.csv")
     write_fleet_preplan_csvs(result, out)
     write_obstacles_csv(result, out / "obstacles.csv")
