@@ -43,6 +43,9 @@ class Hostile:
     expect: Sequence[str]
     setup: Callable[[Path], None] | None = None
     code: int = 2
+    #: run in a new interpreter: for cases that depend on what the environment held when
+    #: a package was imported (Dask reads its ``DASK_*`` config once, at import)
+    fresh: bool = False
 
 
 @dataclass(frozen=True)
@@ -115,7 +118,7 @@ def run_entry_point(argv: Sequence[str], tmp: Path) -> subprocess.CompletedProce
     """Run ``python -m apfplan.cli ARGV`` in a fresh process in ``tmp`` (the real start-up)."""
     env = {**os.environ, "MPLBACKEND": "Agg"}
     return subprocess.run(
-        [sys.executable, "-m", "apfplan.cli", *argv],
+        [sys.executable, "-m", "apfplan.cli", *[a.replace("{tmp}", str(tmp)) for a in argv]],
         cwd=tmp,
         env=env,
         capture_output=True,
@@ -129,7 +132,8 @@ def check_hostile(case: Hostile, tmp: Path) -> None:
     """Run ``case`` and assert the bad-input contract (exit 2, one clear line)."""
     if case.setup is not None:
         case.setup(tmp)
-    proc = run_apfplan(case.argv, tmp)
+    run = run_entry_point if case.fresh else run_apfplan
+    proc = run(case.argv, tmp)
     err = proc.stderr.strip()
     assert "Traceback" not in err, err
     assert proc.returncode == case.code, (proc.returncode, err)

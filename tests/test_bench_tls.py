@@ -16,7 +16,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from hostile import run_apfplan
+from hostile import run_apfplan, run_entry_point
 
 distributed = pytest.importorskip("distributed")
 if shutil.which("openssl") is None:
@@ -95,7 +95,8 @@ def test_bench_runs_on_a_tls_cluster_with_dasks_config(
     monkeypatch.setenv("DASK_DISTRIBUTED__COMM__TLS__CLIENT__CERT", str(files["cert"]))
     monkeypatch.setenv("DASK_DISTRIBUTED__COMM__TLS__CLIENT__KEY", str(files["key"]))
     monkeypatch.setenv("DASK_DISTRIBUTED__COMM__REQUIRE_ENCRYPTION", "True")
-    proc = run_apfplan(
+    # a new interpreter: Dask reads DASK_* variables once, at import
+    proc = run_entry_point(
         [*TINY, "--scheduler", address, "--out", "{tmp}/b", "--no-progress"], tmp_path
     )
     assert proc.returncode == 0, proc.stderr

@@ -165,14 +165,15 @@ def test_a_server_that_is_not_dask_is_refused(not_dask: str, tmp_path: Path) -> 
     check_hostile(case, tmp_path)
 
 
-# Kept before the no-workers test: run after it (after a LocalCluster in this process),
-# the child process has been seen to ignore the DASK_ variable (not understood yet)
+# a new interpreter: Dask reads DASK_* variables once, when it is imported, and the
+# forked children of the other rows share this process's Dask
 def test_required_encryption_needs_a_tls_address(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setenv("DASK_DISTRIBUTED__COMM__REQUIRE_ENCRYPTION", "True")
     case = Hostile("require-encryption", _bench("--scheduler", "tcp://127.0.0.1:8786"),
-                   ["--scheduler", "distributed.comm.require-encryption", "tls://"])  # fmt: skip
+                   ["--scheduler", "distributed.comm.require-encryption", "tls://"],
+                   fresh=True)  # fmt: skip
     check_hostile(case, tmp_path)
 
 
