@@ -80,7 +80,7 @@ HOSTILE = [
     # --set
     Hostile("set-unknown", ["plan", "paper", "--set", "spead=1"], ["--set spead", "'speed'"]),
     Hostile("set-no-value", ["plan", "paper", "--set", "speed"], ["--set 'speed'", "key=value"]),
-    Hostile("set-text", ["plan", "paper", "--set", "speed=fast"], ["--set speed", "number"]),
+    Hostile("set-text", ["plan", "paper", "--set", "speed=fast"], ["--set speed", "got 'fast'"]),
     Hostile("set-nan", ["plan", "paper", "--set", "k_att=.nan"], ["--set k_att", "finite"]),
     Hostile(
         "set-max-steps-huge",

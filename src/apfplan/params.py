@@ -194,7 +194,8 @@ class PlannerParams:
                     raise ParameterError(f.name, f"must be one of {', '.join(RRT_METHODS)}")
                 continue
             if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ParameterError(f.name, f"must be a number, got {type(value).__name__}")
+                got = repr(value) if isinstance(value, str | bool) else type(value).__name__
+                raise ParameterError(f.name, f"must be a number, got {got[:40]}")
             if not math.isfinite(value):
                 raise ParameterError(f.name, "must be finite")
             if f.name in _INTEGER and (not float(value).is_integer()):
