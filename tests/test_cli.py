@@ -146,7 +146,9 @@ def test_export_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
 
 def test_view_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("plotly")
-    assert main(["plan", "paper", "--out", str(tmp_path / "run")]) == 0
+    assert main(["plan", "paper", "--out", str(tmp_path / "bare")]) == 0
+    assert not (tmp_path / "bare" / "view.html").exists()  # only when asked for
+    assert main(["plan", "paper", "--view", "--out", str(tmp_path / "run")]) == 0
     assert (tmp_path / "run" / "view.html").exists()  # written next to the PNG
     assert (tmp_path / "run" / "rrt_path.csv").read_text().startswith("x,y,z\n")
     assert main(["view", str(tmp_path / "run"), "--out", str(tmp_path / "v.html")]) == 0
@@ -154,3 +156,17 @@ def test_view_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
     assert "plotly" in html.lower() and '<script src="http' not in html
     assert main(["view", str(tmp_path / "nothing-here")]) == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_view_flag_without_the_viewer_extra_is_refused_before_planning(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "plotly" else real(name, *a)
+    )
+    assert main(["plan", "paper", "--view", "--out", str(tmp_path / "run")]) == 2
+    assert "--view: the viewer needs plotly" in capsys.readouterr().err
+    assert not (tmp_path / "run" / "trajectory.csv").exists()

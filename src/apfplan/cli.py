@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import importlib.util
 import math
 import os
 import sys
@@ -111,6 +112,11 @@ def build_parser() -> argparse.ArgumentParser:
             metavar="KEY=VALUE",
             help="override a planner parameter (repeatable), e.g. --set vehicle=gradient",
         )
+        p.add_argument(
+            "--view", action="store_true",
+            help="also write view.html, the interactive 3D viewer (extra `viewer`; "
+            "`apfplan view DIR` writes it later)",
+        )  # fmt: skip
 
     p_plan = sub.add_parser("plan", help="plan one path and write trajectory, result, figure")
     common(p_plan)
@@ -270,6 +276,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         scenario.planner_params(**overrides)  # validate before running anything
         out = args.out if args.out is not None else Path("out") / scenario.name
         prepare_out(out, "--out" if args.out is not None else "output folder")
+        if args.view and importlib.util.find_spec("plotly") is None:
+            raise InputError("--view: the viewer needs plotly: pip install 'apfplan[viewer]'")
         if args.command == "swarm":
             from apfplan.swarm import InfeasibleSeparation
 
@@ -277,7 +285,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             if duration is not None and not (math.isfinite(duration) and duration > 0):
                 raise InputError(f"--duration {duration:g}: must be a number of seconds > 0")
             try:
-                return _cmd_swarm(scenario, args.seed, duration, overrides, out)
+                return _cmd_swarm(scenario, args.seed, duration, overrides, out, args.view)
             except InfeasibleSeparation as exc:  # an input error found when resolving
                 raise ScenarioError(scenario.source, "", str(exc)) from None
         if scenario.is_fleet:
@@ -287,8 +295,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"fleet scenario ({len(scenario.uavs)} UAVs): use `apfplan swarm`",
             )
         if args.command == "plan":
-            return _cmd_plan(scenario, args.planner, args.seed, overrides, out)
-        return _cmd_compare(scenario, args.seed, overrides, out)
+            return _cmd_plan(scenario, args.planner, args.seed, overrides, out, args.view)
+        return _cmd_compare(scenario, args.seed, overrides, out, args.view)
     except (ScenarioError, InputError) as exc:
         print(f"apfplan: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
@@ -328,14 +336,18 @@ def _parameter_origin(
 
 
 def _cmd_plan(
-    scenario: Scenario, planner: str, seed: int | None, overrides: dict[str, Any], out: Path
+    scenario: Scenario,
+    planner: str,
+    seed: int | None,
+    overrides: dict[str, Any],
+    out: Path,
+    view: bool,
 ) -> int:
     from apfplan.output import (
         result_summary,
         write_json,
         write_preplan_csvs,
         write_trajectory_csv,
-        write_view_if_available,
     )
     from apfplan.viz import plot_plan
 
@@ -345,7 +357,8 @@ def _cmd_plan(
     write_preplan_csvs(result, out)
     write_json(result_summary(result), out / "result.json")
     plot_plan(result, scenario, out / "plan.png")
-    write_view_if_available(out)
+    if view:
+        _write_view(out)
     m = result.metrics
     # where the route came from: a tree, the APF probe or the overflight (Readings 23-24)
     source = "" if result.rrt is None else f", pre-plan {result.rrt.source}"
@@ -355,6 +368,12 @@ def _cmd_plan(
         f"{m.turns} turns, {1e3 * m.planning_time:.1f} ms{source} -> {out}"
     )
     return EXIT_OK if result.reached else EXIT_FAILED
+
+
+def _write_view(out: Path) -> None:
+    from apfplan.viewer import write_view
+
+    write_view(out)
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
@@ -455,13 +474,14 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def _cmd_compare(scenario: Scenario, seed: int | None, overrides: dict[str, Any], out: Path) -> int:
+def _cmd_compare(
+    scenario: Scenario, seed: int | None, overrides: dict[str, Any], out: Path, view: bool
+) -> int:
     from apfplan.output import (
         result_summary,
         write_json,
         write_preplan_csvs,
         write_trajectory_csv,
-        write_view_if_available,
     )
     from apfplan.viz import plot_compare, plot_field_slice
 
@@ -483,7 +503,8 @@ def _cmd_compare(scenario: Scenario, seed: int | None, overrides: dict[str, Any]
         results["traditional"].params,
         {n: r.positions for n, r in results.items()},
     )
-    write_view_if_available(out)
+    if view:
+        _write_view(out)
     print(f"scenario {scenario.name}, seed {next(iter(results.values())).seed}")
     print(format_table(rows))
     print(f"wrote {out / 'compare.png'}, {out / 'field.png'}, {out / 'compare.csv'}")
@@ -496,6 +517,7 @@ def _cmd_swarm(
     duration: float | None,
     overrides: dict[str, Any],
     out: Path,
+    view: bool,
 ) -> int:
     from apfplan.output import (
         fleet_summary,
@@ -503,7 +525,6 @@ def _cmd_swarm(
         write_fleet_preplan_csvs,
         write_json,
         write_obstacles_csv,
-        write_view_if_available,
     )
     from apfplan.swarm import simulate
     from apfplan.viz import animate_fleet, plot_fleet
@@ -516,7 +537,8 @@ def _cmd_swarm(
     write_json(fleet_summary(result), out / "result.json")
     plot_fleet(result, scenario, out / "swarm.png")
     animate_fleet(result, scenario, out / "swarm.gif")
-    write_view_if_available(out)
+    if view:
+        _write_view(out)
     print(swarm_report(result))
     print(f"wrote {out / 'swarm.png'}, {out / 'swarm.gif'}, {out / 'trajectory.csv'}")
     return EXIT_OK if result.metrics.reached == len(result.statuses) else EXIT_FAILED

@@ -201,15 +201,3 @@ def write_fleet_preplan_csvs(result: FleetResult, folder: str | Path) -> None:
         parts = [getattr(r, pick).reshape(-1, 3) for r in result.rrt]
         ids = np.concatenate([np.full(len(p), i, dtype=int) for i, p in enumerate(parts)])
         write_points_csv(np.concatenate(parts), Path(folder) / f"{name}.csv", ids)
-
-
-def write_view_if_available(folder: str | Path) -> Path | None:
-    """``view.html`` (interactive 3D viewer) when the ``viewer`` extra is installed."""
-    try:
-        from apfplan.viewer import write_view
-    except ImportError:
-        return None
-    try:
-        return write_view(folder)
-    except ImportError:  # plotly itself missing
-        return None
