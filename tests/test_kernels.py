@@ -403,3 +403,26 @@ def test_a_followed_flight_takes_off_along_its_route_in_both_twins(along: bool) 
     (s1, p1, v1), (s2, p2, v2) = _both_twins(sc, ref)
     assert s1 == s2 and p1.shape == p2.shape
     assert np.allclose(p1, p2, atol=1e-9) and np.allclose(v1, v2, atol=1e-9)
+
+
+def test_parameter_slots_tile_the_vector_in_declaration_order() -> None:
+    from apfplan import _kernels as K
+
+    ends = 0
+    for start, width in K.PARAM_SLOTS.values():
+        assert start == ends and width >= 1
+        ends += width
+    assert ends == K.N_PARAMS
+    slots = K.PARAM_SLOTS
+    assert [slots["lo"][0], slots["hi"][0], K.N_PARAMS - 1] == [K.P_LO, K.P_HI, K.P_TAKEOFF]
+
+
+def test_pack_params_refuses_a_missing_or_unknown_slot() -> None:
+    from apfplan import _kernels as K
+
+    full = {name: [1.0] * w if w > 1 else 1.0 for name, (_, w) in K.PARAM_SLOTS.items()}
+    assert K.pack_params(full).tolist() == [1.0] * K.N_PARAMS
+    with pytest.raises(ValueError, match=r"missing \['takeoff'\], unknown \[\]"):
+        K.pack_params({k: v for k, v in full.items() if k != "takeoff"})
+    with pytest.raises(ValueError, match=r"unknown \['typo'\]"):
+        K.pack_params({**full, "typo": 0.0})

@@ -11,6 +11,8 @@ All arrays are float64; shapes use the packed records of
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -772,32 +774,83 @@ def edge_free(a, b, geo, fpar, ipar, cstart, citems):
 # measured), which at a few hundred steps per plan weighed more than a step's
 # arithmetic: so the per-UAV state travels in three packed arrays, the small helpers
 # are inlined (numba IR), and one call of uav_fly flies a whole single-UAV roll-out.
-# Parameter vector layout shared by the single roll-out and the fleet step.
-P_K_ATT, P_K_REP, P_RHO0, P_FLOOR, P_SHIELD, P_SPEED, P_DT, P_TURN = 0, 1, 2, 3, 4, 5, 6, 7
-P_GOAL_TOL, P_WINDOW, P_PROGRESS, P_REACH_WP, P_IMPROVED, P_GUIDED, P_HEADING = (
-    8,
-    9,
-    10,
-    11,
-    12,
-    13,
-    14,
-)
-P_ESCAPE = 15
-P_FOLLOW = 16
+# Parameter vector layout shared by the single roll-out and the fleet step: declared
+# once, slot by slot in order; ``planners.kernel_params`` fills it by name (pack_params).
+
+
+class _Slots:
+    """Consecutive slots of a packed float vector, each declared once with its width."""
+
+    def __init__(self) -> None:
+        self.size = 0
+        self.slots: dict[str, tuple[int, int]] = {}
+
+    def __call__(self, name: str, width: int = 1) -> int:
+        start = self.size
+        self.slots[name] = (start, width)
+        self.size += width
+        return start
+
+
+_P = _Slots()
+P_K_ATT = _P("k_att")
+P_K_REP = _P("k_rep")
+P_RHO0 = _P("rho0")
+#: the force floor, m: force_floor * rho0
+P_FLOOR = _P("floor")
+P_SHIELD = _P("shield")
+P_SPEED = _P("speed")
+P_DT = _P("dt")
+P_TURN = _P("turn")
+P_GOAL_TOL = _P("goal_tol")
+#: the stuck window in steps
+P_WINDOW = _P("window")
+P_PROGRESS = _P("progress")
+#: a waypoint is reached within this distance, m (half the spacing)
+P_REACH_WP = _P("reach_wp")
+P_IMPROVED = _P("improved")
+P_GUIDED = _P("guided")
+P_HEADING = _P("heading")
+P_ESCAPE = _P("escape")
+P_FOLLOW = _P("follow")
 #: the world: bounds lo (3) and hi (3), clearance, quick-test pad (``_exact_clear``)
-P_LO, P_HI, P_CLEAR, P_QPAD = 17, 20, 23, 24
+P_LO = _P("lo", 3)
+P_HI = _P("hi", 3)
+P_CLEAR = _P("clear")
+P_QPAD = _P("qpad")
 #: the vehicle's scale L: how far the bounds' faces repel
-P_SCALE = 25
+P_SCALE = _P("scale")
 #: 1: the improved repulsion of static shapes scaled by the approach factor (Reading 18)
-P_APPROACH = 26
+P_APPROACH = _P("approach")
 #: 1: homing on the goal at the full rate, with the turning circle's margin (Reading 19)
-P_HOMING = 27
+P_HOMING = _P("homing")
 # 1: free-flight steps take the short path (exact; 0 only to test that it is)
-P_CRUISE = 28
+P_CRUISE = _P("cruise")
 #: 1: a UAV following its waypoints from take-off heads for the first one (Reading 21)
-P_TAKEOFF = 29
-N_PARAMS = 30
+P_TAKEOFF = _P("takeoff")
+N_PARAMS = _P.size
+#: slot name -> (start, width) in the parameter vector
+PARAM_SLOTS = dict(_P.slots)
+
+
+def pack_params(
+    values: Mapping[str, float | Sequence[float]],
+) -> np.ndarray[Any, np.dtype[np.float64]]:
+    """The kernels' parameter vector (N_PARAMS floats) from one value per slot name of
+    :data:`PARAM_SLOTS` (a sequence for a slot wider than one); ValueError when a name
+    is missing or unknown."""
+    if values.keys() != PARAM_SLOTS.keys():
+        missing = sorted(PARAM_SLOTS.keys() - values.keys())
+        extra = sorted(values.keys() - PARAM_SLOTS.keys())
+        raise ValueError(f"parameter slots: missing {missing}, unknown {extra}")
+    out = np.empty(N_PARAMS)
+    for name, (start, width) in PARAM_SLOTS.items():
+        if width == 1:
+            out[start] = values[name]
+        else:
+            out[start : start + width] = values[name]
+    return out
+
 
 # Per-UAV float state ``F`` (n, F_HIST + window + 1): position, heading, attractor, the
 # step's end point and new heading (written by the step), goal, an extra force (other

@@ -726,39 +726,38 @@ def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> Fl
     rho0 = _f(params.rho0)
     speed, dt = _f(params.speed), _f(params.dt)
     lo, hi = world.bounds.min, world.bounds.max  # tuples: no array per call
-    # one list in the layout's order (a plain list and one array: this runs every plan)
-    values = [
-        params.k_att,  # P_K_ATT
-        _f(params.k_rep),  # P_K_REP
-        rho0,  # P_RHO0
-        params.force_floor * rho0,  # P_FLOOR
-        _f(params.goal_shield),  # P_SHIELD
-        speed,  # P_SPEED
-        dt,  # P_DT
-        _f(params.max_turn_rate),  # P_TURN
-        params.goal_tolerance,  # P_GOAL_TOL
-        max(2, math.ceil(_f(params.stuck_window) / (speed * dt))),  # P_WINDOW
-        params.stuck_progress,  # P_PROGRESS
-        0.5 * _f(params.waypoint_spacing),  # P_REACH_WP
-        float(strategy.improved_fields),  # P_IMPROVED
-        float(strategy.guided),  # P_GUIDED
-        float(params.vehicle == "heading"),  # P_HEADING
-        # None: search every waypoint (a bound larger than any path)
-        2.0**31 if params.escape_reach is None else float(params.escape_reach),  # P_ESCAPE
-        float(LOOKAHEAD) if follows_from_start(params, strategy) else 0.0,  # P_FOLLOW
-        lo[0], lo[1], lo[2],  # P_LO
-        hi[0], hi[1], hi[2],  # P_HI
-        float(world.clearance),  # P_CLEAR
-        # the pad of the exact tests' quick accept (``_kernels._exact_clear``)
-        1e-5 * (1.0 + world.scene_size),  # P_QPAD
-        _f(params.scale),  # P_SCALE
-        float(approach_active(params, strategy)),  # P_APPROACH
-        float(params.goal_homing),  # P_HOMING
-        1.0,  # P_CRUISE
-        float(bool(params.takeoff_along_route)),  # P_TAKEOFF
-    ]  # fmt: skip
-    assert len(values) == K.N_PARAMS
-    return np.array(values, dtype=np.float64)
+    return K.pack_params(
+        {
+            "k_att": params.k_att,
+            "k_rep": _f(params.k_rep),
+            "rho0": rho0,
+            "floor": params.force_floor * rho0,
+            "shield": _f(params.goal_shield),
+            "speed": speed,
+            "dt": dt,
+            "turn": _f(params.max_turn_rate),
+            "goal_tol": params.goal_tolerance,
+            "window": max(2, math.ceil(_f(params.stuck_window) / (speed * dt))),
+            "progress": params.stuck_progress,
+            "reach_wp": 0.5 * _f(params.waypoint_spacing),
+            "improved": float(strategy.improved_fields),
+            "guided": float(strategy.guided),
+            "heading": float(params.vehicle == "heading"),
+            # None: search every waypoint (a bound larger than any path)
+            "escape": 2.0**31 if params.escape_reach is None else float(params.escape_reach),
+            "follow": float(LOOKAHEAD) if follows_from_start(params, strategy) else 0.0,
+            "lo": lo,
+            "hi": hi,
+            "clear": float(world.clearance),
+            # the pad of the exact tests' quick accept (``_kernels._exact_clear``)
+            "qpad": 1e-5 * (1.0 + world.scene_size),
+            "scale": _f(params.scale),
+            "approach": float(approach_active(params, strategy)),
+            "homing": float(params.goal_homing),
+            "cruise": 1.0,
+            "takeoff": float(bool(params.takeoff_along_route)),
+        }
+    )
 
 
 def follows_from_start(params: PlannerParams, strategy: Strategy) -> bool:
