@@ -1,7 +1,8 @@
 """Inter-UAV forces over the safe distance interval [d_min, d_max] (paper 5.2).
 
-Pure vectorised functions; the fleet simulation evaluates the same formulas in its
-compiled step (``_kernels.fleet_step``), and ``tests/test_swarm.py`` checks both agree.
+The numpy reference of the formulas the fleet simulation evaluates in its compiled step
+(``_kernels.fleet_step``): pure vectorised functions, which ``tests/test_swarm.py``
+checks the engine against.
 
 * Repulsion below ``d_min``: ``U = k_rep (1/g - 1/G)^2`` with ``g = d - d_c`` the gap
   beyond the hard collision distance ``d_c`` and ``G = d_min - d_c``; the force

@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 import pytest
+import separation as S
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import minimum_spanning_tree
 
 from apfplan import _kernels as K
-from apfplan import separation as S
 from apfplan.comms import Network, true_beliefs
 from apfplan.fleet import Comms, MovingObstacleSpec, Separation, UAVSpec
 from apfplan.moving import advance, initial_state, model_of

@@ -3,8 +3,9 @@
 All UAVs take off together; each runs the improved planner towards its own goal with
 its own RRT pre-plan over the static map, plus
 
-* the inter-UAV interval forces (:mod:`apfplan.separation`) computed from what it
-  *believes* of the others (:mod:`apfplan.comms`), never from their true state;
+* the inter-UAV interval forces (``fleet.Separation``; the numpy reference of their
+  formulas is ``tests/separation.py``) computed from what it *believes* of the others
+  (:mod:`apfplan.comms`), never from their true state;
 * repulsion from the moving obstacles within its sensing range (static obstacles are
   known from the map).
 
