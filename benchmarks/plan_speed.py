@@ -7,9 +7,9 @@ Usage: ``python benchmarks/plan_speed.py [--repeats N] [--out DIR]``
   each planned twice (20 warm runs per planner and size).
 
 Writes a tidy CSV (one row per run, with machine info) and prints a Markdown table of
-medians. Ratios are against the traditional planner measured in the same run, and the
-compiled-over-numpy roll-out speed-up is measured in the same run too, since these
-machines are shared and noisy. Targets (issue 2): improved on paper <= 20 ms median,
+medians, and the median compiled roll-out time on paper. Ratios are against the
+traditional planner measured in the same run, since these machines are shared and
+noisy. Targets (issue 2): improved on paper <= 20 ms median,
 forest-150 <= 100 ms median, improved success 100 % on the forests.
 """
 
@@ -23,8 +23,9 @@ import statistics
 import time
 from pathlib import Path
 
-from apfplan import PLANNERS, __version__, backend, plan
+from apfplan import PLANNERS, __version__, plan
 from apfplan.generators import forest
+from apfplan.output import ENGINE
 from apfplan.planners import rollout, warm_up
 from apfplan.schema import load_scenario
 
@@ -60,7 +61,7 @@ def main() -> None:
                         "time_ms": 1e3 * r.metrics.planning_time,
                         "length_m": r.metrics.length,
                         "turns": r.metrics.turns,
-                        "backend": backend.NAME,
+                        "backend": ENGINE,
                         "version": __version__,
                         "machine": machine(),
                     }
@@ -71,7 +72,7 @@ def main() -> None:
         w.writeheader()
         w.writerows(rows)
 
-    print(f"apfplan {__version__}, backend {backend.NAME}, {machine()}")
+    print(f"apfplan {__version__}, {machine()}")
     print(
         "| set | planner | runs | success | median time (ms) | vs traditional | median length (m) |"
     )
@@ -105,7 +106,7 @@ def main() -> None:
                         (f"{set_name} improved success 100 %", rate == 100.0, f"{rate:.0f} %")
                     )
 
-    # compiled vs numpy roll-out on paper, same run
+    # the compiled roll-out alone on paper
     sc = load_scenario("paper")
     ref = plan(sc, "improved", seed=0)
     roll_args = (
@@ -116,18 +117,12 @@ def main() -> None:
         ref.params,
         PLANNERS["improved"],
     )
-    timings = {}
-    for compiled in (True, False):
-        ts = []
-        for _ in range(7):
-            t0 = time.perf_counter()
-            rollout(*roll_args, compiled=compiled)
-            ts.append(time.perf_counter() - t0)
-        timings[compiled] = statistics.median(ts)
-    print(
-        f"\nroll-out on paper (improved): compiled {1e3 * timings[True]:.3f} ms, "
-        f"numpy {1e3 * timings[False]:.2f} ms, speed-up x{timings[False] / timings[True]:.0f}"
-    )
+    ts = []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        rollout(*roll_args)
+        ts.append(time.perf_counter() - t0)
+    print(f"\nroll-out on paper (improved): {1e3 * statistics.median(ts):.3f} ms")
     print("\ntargets:")
     for what, ok, value in verdicts:
         print(f"  [{'PASS' if ok else 'FAIL'}] {what}: {value}")

@@ -19,7 +19,6 @@ import time
 
 import numpy as np
 
-from apfplan import backend
 from apfplan.planners import PLANNERS, prepare, preplan, warm_up
 from apfplan.scenario_sets import SETS
 from apfplan.world import World
@@ -34,7 +33,7 @@ def main() -> None:
     args = ap.parse_args()
     warm_up()
     vehicle = PLANNERS["improved"].default_vehicle
-    print(f"backend {backend.NAME}; {args.runs} runs x scenarios x 5 seeds per set")
+    print(f"{args.runs} runs x scenarios x 5 seeds per set")
     print("| set | runs | success | median (ms) | p90 (ms) | map preprocessing (ms) |")
     print("|---|---|---|---|---|---|")
     for name in args.sets.split(","):

@@ -18,7 +18,6 @@ import time
 
 import numpy as np
 
-from apfplan import backend
 from apfplan.planners import PLANNERS, preplan, rollout, warm_up
 from apfplan.scenario_sets import SETS
 
@@ -32,7 +31,7 @@ def main() -> None:
     args = ap.parse_args()
     warm_up()
     strategy = PLANNERS["improved"]
-    print(f"backend {backend.NAME}; {args.runs} runs x scenarios x 3 seeds per set")
+    print(f"{args.runs} runs x scenarios x 3 seeds per set")
     print("| set | runs | median roll-out (ms) | median steps | median per step (us) |")
     print("|---|---|---|---|---|")
     for name in args.sets.split(","):

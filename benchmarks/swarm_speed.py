@@ -25,7 +25,8 @@ import statistics
 from pathlib import Path
 from typing import Any
 
-from apfplan import __version__, backend, simulate
+from apfplan import __version__, simulate
+from apfplan.output import ENGINE
 from apfplan.planners import warm_up
 from apfplan.result import Status
 from apfplan.schema import load_scenario
@@ -58,7 +59,7 @@ def run(name: str, scenario: Any, seed: int, duration: float, label: str) -> dic
         "sim_time_s": m.simulation_time,
         "rrt_time_s": m.planning_time,
         "uav_steps_per_s": m.uav_steps / m.simulation_time,
-        "backend": backend.NAME,
+        "backend": ENGINE,
         "version": __version__,
         "machine": machine(),
     }
@@ -89,7 +90,7 @@ def main() -> None:
         w.writeheader()
         w.writerows(rows)
 
-    print(f"apfplan {__version__}, backend {backend.NAME}, {machine()}")
+    print(f"apfplan {__version__}, {machine()}")
     speed = [r for r in rows if r["variant"] == "speed"]
     central = [r for r in rows if r["variant"] == "speed-centralised"]
     med = statistics.median(r["uav_steps_per_s"] for r in speed)

@@ -1,4 +1,4 @@
-"""The compiled backend agrees with the numpy reference."""
+"""The compiled engine agrees with the numpy references (``tests/reference.py``)."""
 
 from __future__ import annotations
 
@@ -6,46 +6,60 @@ from typing import Any
 
 import numpy as np
 import pytest
+import reference as ref_np
 from conftest import obstacles
 from hypothesis import given
 from hypothesis import strategies as st
 
-from apfplan import Status, backend
+from apfplan import Status
+from apfplan import _kernels as K
+from apfplan import world as W
 from apfplan.geometry import Obstacle, pack
 from apfplan.planners import PLANNERS, plan, rollout
 from apfplan.schema import load_scenario
 
-pytest.importorskip("numba")
-NB, NP = backend.NumbaBackend, backend.NumpyBackend
-
 
 @given(st.lists(obstacles(), min_size=1, max_size=6), st.integers(0, 2**31))
 def test_point_and_segment_kernels_agree(obs: list[Obstacle], seed: int) -> None:
+    """The world's compiled shape queries (``apfplan.world``'s brute-force scans) and
+    the point kernel against their numpy references."""
     shapes = pack(obs)
     rng = np.random.default_rng(seed)
     p = rng.uniform(-3, 3, 3)
-    d1, g1 = NB.sd_grad_point(p, shapes)
-    d2, g2 = NP.sd_grad_point(p, shapes)
+    d1, g1 = K.sd_grad_point(p, shapes.center, shapes.half, shapes.rounding, shapes.radial)
+    d2, g2 = ref_np.sd_grad_point(p, shapes)
     assert np.allclose(d1, d2, atol=1e-12) and np.allclose(g1, g2, atol=1e-12)
     k = len(shapes)
     a, b = rng.uniform(-3, 3, (k, 3)), rng.uniform(-3, 3, (k, 3))
     assert np.allclose(
-        NB.segment_distance_pairs(a, b, shapes), NP.segment_distance_pairs(a, b, shapes), atol=1e-9
+        W._segment_distance_pairs(a, b, shapes),
+        ref_np.segment_distance_pairs(a, b, shapes),
+        atol=1e-9,
     )
     brad = shapes.bounding_radius
     a, b = rng.uniform(-3, 3, (5, 3)), rng.uniform(-3, 3, (5, 3))
-    m1 = NB.segments_min_distance(a, b, shapes, brad, 0.3)
-    m2 = NP.segments_min_distance(a, b, shapes, brad, 0.3)
+    m1 = W._segments_min_distance(a, b, shapes, brad, 0.3)
+    m2 = ref_np.segments_min_distance(a, b, shapes, brad, 0.3)
     assert np.array_equal(np.isinf(m1), np.isinf(m2))
     assert np.allclose(m1[np.isfinite(m1)], m2[np.isfinite(m2)], atol=1e-9)
-    assert set(NB.near_point(p, shapes, brad, 0.5)) == set(NP.near_point(p, shapes, brad, 0.5))
+    assert set(W._near_point(p, shapes, brad, 0.5)) == set(ref_np.near_point(p, shapes, brad, 0.5))
+    points = rng.uniform(-3, 3, (8, 3))
+    s1, i1 = W._nearest_shape(points, shapes)
+    s2, _ = ref_np.nearest_shape(points, shapes)
+    assert np.allclose(s1, s2, atol=1e-12)
+    # the index names a nearest shape (the same one, or one as near to rounding)
+    for q, j, d in zip(points, i1, s2, strict=True):
+        assert abs(ref_np.sd_grad_point(q, shapes)[0][j] - d) <= 1e-12
+    nodes = rng.uniform(-3, 3, (12, 3))
+    n = int(rng.integers(1, 13))
+    assert np.array_equal(K.nearest_nodes(points, nodes, n), ref_np.nearest_nodes(points, nodes, n))
 
 
 def _both_twins(sc: Any, ref: Any) -> tuple[Any, Any]:
     """The compiled and the numpy roll-out of ``ref``'s waypoints and parameters."""
     args = (sc.world, sc.start_array, sc.goal_array, ref.waypoints, ref.params)
     strategy = PLANNERS[ref.planner]
-    return rollout(*args, strategy, compiled=True), rollout(*args, strategy, compiled=False)
+    return rollout(*args, strategy), ref_np.rollout_numpy(*args, strategy)
 
 
 @pytest.mark.parametrize("name", ["paper", "forest-60"])
@@ -98,8 +112,6 @@ def test_step_segment_test_gives_the_exact_verdict(
 ) -> None:
     """The roll-out's segment test (bounding-sphere prefilter, quick accept, early
     exit) clears ``margin`` exactly when the exact distance to every shape exceeds it."""
-    from apfplan import _kernels as K
-
     shapes = pack(obs)
     geo = _geo(obs)
     rng = np.random.default_rng(seed)
@@ -107,7 +119,7 @@ def test_step_segment_test_gives_the_exact_verdict(
     work = np.empty(16)
     for _ in range(10):
         a, b = rng.uniform(-3, 3, 3), rng.uniform(-3, 3, 3)
-        exact = NP.segment_distance_pairs(
+        exact = ref_np.segment_distance_pairs(
             np.broadcast_to(a, (len(shapes), 3)), np.broadcast_to(b, (len(shapes), 3)), shapes
         ).min()
         if abs(exact - margin) < 1e-9:
@@ -121,8 +133,6 @@ def test_step_segment_test_gives_the_exact_verdict(
 def test_segment_shape_lists_are_supersets(obs: list[Obstacle], seed: int) -> None:
     """The list the roll-out keeps for its goal-line test holds every shape the
     brute-force prefilter would keep for any segment it is used for."""
-    from apfplan import _kernels as K
-
     geo = _geo(obs)
     rng = np.random.default_rng(seed)
     q, goal = rng.uniform(-3, 3, 3), rng.uniform(-3, 3, 3)
@@ -148,7 +158,6 @@ def test_segment_shape_lists_are_supersets(obs: list[Obstacle], seed: int) -> No
 def _grid_world(obs: list[Obstacle]) -> tuple[Any, Any, Any, Any]:
     """An 8 m box world of ``obs`` (clearance 0.1 m), its edge-test grid, a scratch
     ``mark`` and a shape-index list for the grid kernels."""
-    from apfplan import _kernels as K
     from apfplan.rrt import edge_grid
     from apfplan.world import Bounds, World
 
@@ -167,19 +176,16 @@ def test_grid_neighbour_list_holds_every_shape_within_the_radius(
 ) -> None:
     """The roll-out's force list, read from the edge-test grid: every shape whose
     surface comes within ``radius`` of the point is in it, in increasing order."""
-    from apfplan import _kernels as K
-
     w, (fpar, ipar, cstart, citems), mark, out = _grid_world(obs)
     rng = np.random.default_rng(seed)
     for p in rng.uniform(-4, 4, (5, 3)):
         n = K._near_grid_into(out, p, w.geo, radius, fpar, ipar, cstart, citems, mark)
         got = out[:n].tolist()
         assert got == sorted(got)
-        sd, _ = NP.sd_grad_point(p, w.shapes)
+        sd, _ = ref_np.sd_grad_point(p, w.shapes)
         assert set(np.flatnonzero(sd <= radius).tolist()) <= set(got)
 
 
-@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
 @given(
     st.lists(obstacles(), min_size=1, max_size=40),
     st.integers(0, 2**31),
@@ -191,19 +197,16 @@ def test_free_flight_look_is_a_lower_bound_of_the_distance(
     """Free flight's look ahead (``_near_grid_min``): never more than the least exact
     distance (less the clearance) to any shape, equal to it when a shape is within the
     radius, and ``radius - clearance`` at most."""
-    from apfplan import _kernels as K
-
     w, (fpar, ipar, cstart, citems), mark, out = _grid_world(obs)
     for p in np.random.default_rng(seed).uniform(-4, 4, (5, 3)):
         low = K._near_grid_min(out, p, w.geo, radius, 0.1, fpar, ipar, cstart, citems, mark)
-        sd, _ = NP.sd_grad_point(p, w.shapes)
+        sd, _ = ref_np.sd_grad_point(p, w.shapes)
         true = float(np.min(sd)) - 0.1
         assert low <= true + 1e-12 and low <= radius - 0.1
         if float(np.min(sd)) <= radius:
             assert low == pytest.approx(true, abs=1e-12)
 
 
-@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
 @given(
     st.lists(obstacles(), min_size=1, max_size=40),
     st.integers(0, 2**31),
@@ -214,7 +217,6 @@ def test_path_least_distance_on_the_grid_is_the_brute_force_one(
 ) -> None:
     """The metrics' least distance of a polyline, read from the grid, is the least of
     every segment's exact distance to every shape."""
-    from apfplan import _kernels as K
     from apfplan.rrt import edge_grid
     from apfplan.world import Bounds, World
 
@@ -229,7 +231,6 @@ def test_path_least_distance_on_the_grid_is_the_brute_force_one(
     assert w.path_free(p) == bool(np.all(w.segments_free(p[:-1], p[1:])))
 
 
-@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
 @given(
     st.lists(obstacles(), min_size=1, max_size=6),
     st.integers(0, 2**31),
@@ -241,8 +242,6 @@ def test_scalar_blocker_tests_only_say_blocked_when_the_exact_distance_agrees(
     """``_surely_blocks`` (after the prefilter) and the hint test built on it decide
     "blocked" only for a shape within ``margin`` of the segment; segments aimed through
     the shapes' centres make them say so often."""
-    from apfplan import _kernels as K
-
     shapes = pack(obs)
     geo = _geo(obs)
     rng = np.random.default_rng(seed)
@@ -257,7 +256,7 @@ def test_scalar_blocker_tests_only_say_blocked_when_the_exact_distance_agrees(
         ab = b - a
         den = max(float(ab @ ab), 1e-300)
         for k in range(len(shapes)):
-            exact = NP.segment_distance_pairs(a[None], b[None], shapes.take(np.array([k])))[0]
+            exact = ref_np.segment_distance_pairs(a[None], b[None], shapes.take(np.array([k])))[0]
             near = K._near(a[0], a[1], a[2], ab[0], ab[1], ab[2], den, geo, k, margin)
             if near and K._surely_blocks(a[0], a[1], a[2], ab[0], ab[1], ab[2], geo, k, margin):
                 assert exact <= margin + 1e-9
@@ -267,9 +266,7 @@ def test_scalar_blocker_tests_only_say_blocked_when_the_exact_distance_agrees(
         assert not K._hint_blocks(a, b, geo, -1, margin)
 
 
-@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
 def test_scalar_blocker_test_decides_segments_through_each_kind_of_shape() -> None:
-    from apfplan import _kernels as K
     from apfplan.geometry import Box, Cylinder, Sphere
 
     geo = _geo([Sphere((0, 0, 0), 1.0), Box((2, -1, -1), (4, 1, 1)), Cylinder((6, 0), 1, -1, 1)])
@@ -293,7 +290,6 @@ def test_scalar_blocker_test_decides_segments_through_each_kind_of_shape() -> No
 def _without_cruise(sc: Any, ref: Any) -> tuple[Any, Any]:
     """The compiled roll-out of ``ref``'s waypoints and parameters, with free flight's
     short path (``_kernels._cruise_step``, the default) and without it."""
-    from apfplan import _kernels as K
     from apfplan.planners import kernel_params
 
     strategy = PLANNERS[ref.planner]
@@ -302,7 +298,7 @@ def _without_cruise(sc: Any, ref: Any) -> tuple[Any, Any]:
     off = prm.copy()
     off[K.P_CRUISE] = 0.0
     args = (sc.world, sc.start_array, sc.goal_array, ref.waypoints, ref.params, strategy)
-    return rollout(*args, compiled=True, prm=prm), rollout(*args, compiled=True, prm=off)
+    return rollout(*args, prm=prm), rollout(*args, prm=off)
 
 
 def _same_bits(a: Any, b: Any) -> None:
@@ -362,8 +358,6 @@ def test_goal_out_of_reach_only_where_the_goal_test_fails(
 ) -> None:
     """The goal test's skip: whenever it says out of reach, no point of the step from
     p comes within the tolerance, also at the edge of reach."""
-    from apfplan import _kernels as K
-
     u = np.array(heading) / np.linalg.norm(heading)
     p = np.array([3.0, -2.0, 1.0])
     d = np.array(goal_dir)
@@ -406,8 +400,6 @@ def test_a_followed_flight_takes_off_along_its_route_in_both_twins(along: bool) 
 
 
 def test_parameter_slots_tile_the_vector_in_declaration_order() -> None:
-    from apfplan import _kernels as K
-
     ends = 0
     for start, width in K.PARAM_SLOTS.values():
         assert start == ends and width >= 1
@@ -418,8 +410,6 @@ def test_parameter_slots_tile_the_vector_in_declaration_order() -> None:
 
 
 def test_pack_params_refuses_a_missing_or_unknown_slot() -> None:
-    from apfplan import _kernels as K
-
     full = {name: [1.0] * w if w > 1 else 1.0 for name, (_, w) in K.PARAM_SLOTS.items()}
     assert K.pack_params(full).tolist() == [1.0] * K.N_PARAMS
     with pytest.raises(ValueError, match=r"missing \['takeoff'\], unknown \[\]"):

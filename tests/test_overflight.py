@@ -10,9 +10,10 @@ import math
 
 import numpy as np
 import pytest
+import reference as ref_np
 from conftest import trees_by_hand
 
-from apfplan import PLANNERS, backend, plan
+from apfplan import PLANNERS, plan
 from apfplan.rrt import path_length, taut_length
 from apfplan.scenario import Scenario
 from apfplan.scenario_sets import SETS
@@ -98,15 +99,13 @@ def test_a_longer_overflight_competes_with_the_trees(index: int) -> None:
         assert rng.random() == hand.random()  # as many trees
 
 
-@pytest.mark.skipif(backend.NAME != "numba", reason="compares the compiled twin")
 @pytest.mark.parametrize(("name", "index"), [("city", 0), ("trap", 1), ("floors", 0)])
-def test_the_compiled_and_numpy_overflights_agree(
-    name: str, index: int, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_the_compiled_and_numpy_overflights_agree(name: str, index: int) -> None:
     sc = SETS[name](0)[index]
-    (compiled, c_length, _), _ = _overflight(sc)
-    monkeypatch.setattr(backend, "NAME", "numpy")
-    (python, p_length, _), _ = _overflight(sc)
+    (compiled, c_length, _), params = _overflight(sc)
+    python, p_length = ref_np.overflight(
+        sc.world, sc.start_array, sc.goal_array, params, PLANNERS["improved"]
+    )
     assert (compiled is None) == (python is None) == (name == "floors")
     if compiled is not None and python is not None:
         assert np.array_equal(compiled.raw_path, python.raw_path)

@@ -10,7 +10,7 @@ from conftest import trees_by_hand
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apfplan import PLANNERS, Status, backend, plan
+from apfplan import PLANNERS, Status, plan
 from apfplan.generators import forest
 from apfplan.geometry import Sphere
 from apfplan.params import PlannerParams
@@ -320,20 +320,19 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_again(
         return status, pos, vel
 
     monkeypatch.setattr(P, "rollout", crashing)
-    if P.backend.NAME == "numba":
-        # the first flight is flown inside the pre-plan's last compiled call
-        from apfplan import _kernels as K
+    # the first flight is flown inside the pre-plan's last compiled call
+    from apfplan import _kernels as K
 
-        real_preplan = P._preplan
+    real_preplan = P._preplan
 
-        def crashing_preplan(*args: Any, **kwargs: Any) -> Any:
-            pre, flown = real_preplan(*args, **kwargs)
-            prm = args[5] if len(args) > 5 else None
-            if flown is not None and prm is not None and prm[K.P_APPROACH] > 0.5:
-                return pre, (K.COLLIDED, flown[1][:3], flown[2][:3])
-            return pre, flown
+    def crashing_preplan(*args: Any, **kwargs: Any) -> Any:
+        pre, flown = real_preplan(*args, **kwargs)
+        prm = args[5] if len(args) > 5 else None
+        if flown is not None and prm is not None and prm[K.P_APPROACH] > 0.5:
+            return pre, (K.COLLIDED, flown[1][:3], flown[2][:3])
+        return pre, flown
 
-        monkeypatch.setattr(P, "_preplan", crashing_preplan)
+    monkeypatch.setattr(P, "_preplan", crashing_preplan)
     fell_back = P.plan(sc, "improved", seed=0)
     default = P.PLANNERS["improved"].resolve(sc.planner_params(), sc.world)
     factor = 1.0 if name == "paper" else P.PLANNERS["improved"].k_rep_factor
@@ -417,7 +416,6 @@ def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
     assert out.stdout.strip().splitlines()[-1] == "0", out.stdout + out.stderr
 
 
-@pytest.mark.skipif(backend.NAME != "numba", reason="the compiled path only")
 @pytest.mark.parametrize("name", ["paper", "forest-20", "urban", "trap", "window"])
 @pytest.mark.parametrize(("tries", "taut"), [(1, 0), (2, 0), (3, 0), (3, 2)])
 def test_pre_plan_flown_in_its_last_call_is_the_pre_plan_then_the_roll_out(

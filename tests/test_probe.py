@@ -11,11 +11,12 @@ import math
 
 import numpy as np
 import pytest
+import reference as ref_np
 from conftest import trees_by_hand
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apfplan import PLANNERS, Status, backend, plan
+from apfplan import PLANNERS, Status, plan
 from apfplan.generators import forest
 from apfplan.rrt import path_length
 from apfplan.scenario import Scenario
@@ -112,7 +113,7 @@ def test_a_long_probe_route_competes_with_the_trees() -> None:
     start, goal = sc.start_array, sc.goal_array
     probe = P._probe_setup(sc.world, start, goal, params, strategy)
     assert probe is not None
-    probed, probe_length, _ = P._probe(sc.world, start, goal, params, strategy, probe, None)
+    probed, probe_length, _ = P._probe(sc.world, start, goal, params, probe, None)
     assert probed is not None and probe_length > _limit(sc, 0.0)
     rng = np.random.default_rng(5)
     got = P.preplan(sc.world, start, goal, params, rng)
@@ -123,11 +124,8 @@ def test_a_long_probe_route_competes_with_the_trees() -> None:
     assert rng.random() == hand.random()  # both trees were grown
 
 
-@pytest.mark.skipif(backend.NAME != "numba", reason="compares the compiled twin")
 @pytest.mark.parametrize(("name", "index"), [("urban", 0), ("forest-60", 0), ("trap", 0)])
-def test_the_compiled_and_numpy_probes_agree(
-    name: str, index: int, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_the_compiled_and_numpy_probes_agree(name: str, index: int) -> None:
     import apfplan.planners as P
 
     sc = SETS[name](0)[index]
@@ -136,9 +134,8 @@ def test_the_compiled_and_numpy_probes_agree(
     start, goal = sc.start_array, sc.goal_array
     probe = P._probe_setup(sc.world, start, goal, params, strategy)
     assert probe is not None
-    compiled = P._probe(sc.world, start, goal, params, strategy, probe, None)
-    monkeypatch.setattr(backend, "NAME", "numpy")
-    python = P._probe(sc.world, start, goal, params, strategy, (probe[0], None), None)
+    compiled = P._probe(sc.world, start, goal, params, probe, None)
+    python = ref_np.probe(sc.world, start, goal, params, strategy, probe[0])
     assert (compiled[0] is None) == (python[0] is None) == (name == "trap")
     if compiled[0] is not None and python[0] is not None:
         assert compiled[0].raw_path.shape == python[0].raw_path.shape

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import reference as ref_np
 from conftest import obstacles
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apfplan import backend
 from apfplan.geometry import Box, Cylinder, Obstacle
 from apfplan.rrt import cut_waypoints, path_length, rrt, rrt_connect, shortcut_path
 from apfplan.scenario_sets import SETS
@@ -98,23 +98,22 @@ def test_rrt_connect_edges_free_and_path_certified(obs: list[Obstacle], seed: in
 @pytest.mark.parametrize(
     "name", ["paper", "trap", "urban", "bug-trap", "floors", "forest-150", "voxel", "city"]
 )
-def test_rrt_connect_compiled_and_python_grow_the_same_trees(
-    name: str, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_rrt_connect_compiled_and_python_grow_the_same_trees(name: str) -> None:
     sc = SETS[name](0)[0]
     w, args = sc.world, (sc.start_array, sc.goal_array)
     step = sc.world.bounds.extent / 5
     compiled = rrt_connect(w, *args, np.random.default_rng(3), step=step, max_iter=3000, refine=3)
-    monkeypatch.setattr(backend, "NAME", "numpy")
-    python = rrt_connect(w, *args, np.random.default_rng(3), step=step, max_iter=3000, refine=3)
+    python = ref_np.rrt_connect(
+        w, *args, np.random.default_rng(3), step=step, max_iter=3000, refine=3
+    )
     assert compiled.iterations == python.iterations
     assert np.array_equal(compiled.nodes, python.nodes)
     assert np.array_equal(compiled.parents, python.parents)
     assert np.array_equal(compiled.raw_path, python.raw_path)
     assert np.allclose(compiled.path, python.path, atol=1e-12)
+    assert np.allclose(compiled.waypoints, python.waypoints, atol=1e-12)
 
 
-@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
 def test_compiled_segment_verdicts_are_those_of_the_kernels_distances() -> None:
     # the edge and roll-out tests use allocation-free, early-leaving verdicts of the
     # exact distances
@@ -137,7 +136,6 @@ def test_compiled_segment_verdicts_are_those_of_the_kernels_distances() -> None:
             assert K._cylinder_clear(a, b, c, h[0], h[2], r, m, work) == (cyl > m)
 
 
-@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
 @pytest.mark.parametrize("name", ["paper", "forest-150", "urban", "voxel", "city"])
 def test_compiled_edge_test_on_the_grid_agrees_with_the_world(name: str) -> None:
     from apfplan import _rrt_kernels as RK
@@ -181,7 +179,6 @@ def test_rrt_connect_takes_the_straight_line_when_it_is_free_and_fails_as_a_stat
     assert not r.success and r.iterations == 500 and len(r.waypoints) == 0
 
 
-@pytest.mark.skipif(backend.NAME != "numba", reason="compiled kernels only")
 @pytest.mark.parametrize("far", [1.0, 1e4])
 def test_compiled_edge_test_near_the_clearance_agrees_with_the_world(far: float) -> None:
     # segments along a box face or past a cylinder at about the clearance, where the
@@ -228,7 +225,7 @@ def test_compiled_edge_test_near_the_clearance_agrees_with_the_world(far: float)
 def test_taut_length_is_a_free_path_between_the_line_and_the_route(
     obs: list[Obstacle], seed: int, rounds: int
 ) -> None:
-    from apfplan.rrt import _corner_cut, _greedy_shortcut, taut_length
+    from apfplan.rrt import taut_length
 
     w = _world(obs)
     if w is None:
@@ -242,14 +239,14 @@ def test_taut_length_is_a_free_path_between_the_line_and_the_route(
         assert length == path_length(r.path)
     # one pass by hand: every edge of the cut path is free (the invariant the gauge
     # rests on: it measures paths the UAV could take)
-    cut = _corner_cut(w, r.path)
+    cut = ref_np.corner_cut(w, r.path)
     assert np.array_equal(cut[0], START) and np.array_equal(cut[-1], GOAL)
-    assert w.path_free(cut) and w.path_free(_greedy_shortcut(w, cut))
+    assert w.path_free(cut) and w.path_free(ref_np.greedy_shortcut(w, cut))
     assert path_length(cut) <= path_length(r.path) + 1e-9
 
 
 @pytest.mark.parametrize("name", ["trap", "urban", "bug-trap", "floors", "forest-150", "city"])
-def test_taut_length_compiled_and_python_agree(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_taut_length_compiled_and_python_agree(name: str) -> None:
     from apfplan.rrt import taut_length
 
     sc = SETS[name](0)[0]
@@ -260,8 +257,7 @@ def test_taut_length_compiled_and_python_agree(name: str, monkeypatch: pytest.Mo
     )  # fmt: skip
     assert r.success
     compiled = [taut_length(w, r.path, k) for k in (0, 1, 2, 8)]
-    monkeypatch.setattr(backend, "NAME", "numpy")
-    python = [taut_length(w, r.path, k) for k in (0, 1, 2, 8)]
+    python = [ref_np.taut_length(w, r.path, k) for k in (0, 1, 2, 8)]
     assert np.allclose(compiled, python, rtol=1e-12, atol=0)
     assert compiled[0] >= compiled[1] >= compiled[2] >= compiled[3]
     if name in ("trap", "urban", "bug-trap"):

@@ -1,8 +1,9 @@
 """Compiled hot loops (numba), behind the same maths as :mod:`apfplan.geometry`.
 
-The planners call these through :mod:`apfplan.backend`; with numba missing, or with
-``APFPLAN_BACKEND=numpy``, the pure-numpy functions of :mod:`apfplan.geometry` are used
-instead. ``tests/test_kernels.py`` checks that both agree.
+The one engine of the hot paths: the world's queries (:mod:`apfplan.world`), the
+roll-outs and the fleet step call these. The pure-numpy references of the same maths
+(:mod:`apfplan.geometry`, ``tests/reference.py``) are tested against them
+(``tests/test_kernels.py``).
 
 All arrays are float64; shapes use the packed records of
 :class:`~apfplan.geometry.ShapeArrays` (centre, half extents, rounding, radial flag).
@@ -1298,7 +1299,7 @@ def uav_fly(
         wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, wall_reach, floor)
         wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, wall_reach, floor)
         wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, wall_reach, floor)
-        # component by component, in the numpy twin's order of operations
+        # component by component, in the numpy reference's order of operations
         sensed = nc + ne > 0
         if improved:
             e = _eta(dmin, rho0) if sensed else 1.0
@@ -1560,8 +1561,8 @@ def start_following(F, Z, wps, wp_off, prm):
 
 @njit(cache=True)
 def rollout(start, goal, waypoints, geo, fpar, ipar, cstart, citems, prm, max_steps):
-    """Single-UAV roll-out (the compiled twin of ``planners.rollout_numpy``) on the
-    shapes ``geo`` and their edge-test grid (``rrt._packed``).
+    """Single-UAV roll-out on the shapes ``geo`` and their edge-test grid
+    (``rrt._packed``); its numpy reference is ``rollout_numpy`` of ``tests/reference.py``.
 
     Returns ``(status_code, positions, velocities)``.
     """

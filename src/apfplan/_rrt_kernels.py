@@ -1,7 +1,7 @@
-"""Compiled (numba) twins of the RRT-Connect pre-planner and the path shortcut.
+"""The compiled (numba) RRT-Connect pre-planner and path shortcut.
 
-Private: called by :mod:`apfplan.rrt`, which holds the pure-Python reference of the
-same steps (``APFPLAN_BACKEND=numpy``); ``tests/test_rrt.py`` checks the two agree.
+Private: called by :mod:`apfplan.rrt`. The pure-Python reference of the same steps is
+in ``tests/reference.py``; ``tests/test_rrt.py`` checks the two agree.
 Edges are tested exactly: every shape whose bounding sphere comes within the clearance
 of the segment is measured with the exact segment distance (``_kernels``).
 
@@ -213,8 +213,8 @@ def _shortcut(p, refine, spacing, geo, fpar, ipar, cstart, citems, mark, work):
 
 @njit(cache=True)
 def shortcut(p, refine, spacing, geo, fpar, ipar, cstart, citems):
-    """Greedy shortcut, then up to ``refine`` densify-and-shortcut rounds (the compiled
-    twin of ``rrt.shortcut_path``)."""
+    """Greedy shortcut, then up to ``refine`` densify-and-shortcut rounds (behind
+    ``rrt.shortcut_path``)."""
     mark, work = scratch(geo.shape[0])
     return _shortcut(p, refine, spacing, geo, fpar, ipar, cstart, citems, mark, work)
 
@@ -226,7 +226,7 @@ def _corner_cut(q, geo, fpar, ipar, cstart, citems, mark, work):
     -> c`` is free, else replaced by the two points a fraction 1/2, 1/4, 1/8 or 1/16 of
     the way from ``v`` to ``a`` and to ``c`` when the edge between them is free, else
     kept. The new points lie on free edges, so every edge of the result is free.
-    The compiled twin of ``rrt._corner_cut``."""
+    The reference is ``corner_cut`` of ``tests/reference.py``."""
     n = q.shape[0]
     out = np.empty((2 * n, 3))
     out[0] = q[0]
@@ -278,23 +278,23 @@ def _taut(p, rounds, geo, fpar, ipar, cstart, citems, mark, work):
 def taut_length(p, rounds, geo, fpar, ipar, cstart, citems):
     """Length (m) of the free polyline ``p`` pulled taut (:func:`_taut`): a gauge of the
     shortest path in its homotopy class, which the pre-plan's trees are compared by.
-    The compiled twin of ``rrt.taut_length``."""
+    Behind ``rrt.taut_length``."""
     mark, work = scratch(geo.shape[0])
     return _taut(p, rounds, geo, fpar, ipar, cstart, citems, mark, work)[1]
 
 
 @njit(cache=True)
 def taut_path(p, rounds, geo, fpar, ipar, cstart, citems):
-    """The free polyline ``p`` pulled taut (:func:`_taut`), and its length (m): the
-    compiled twin of ``rrt.taut_path``."""
+    """The free polyline ``p`` pulled taut (:func:`_taut`), and its length (m):
+    behind ``rrt.taut_path``."""
     mark, work = scratch(geo.shape[0])
     return _taut(p, rounds, geo, fpar, ipar, cstart, citems, mark, work)
 
 
 @njit(cache=True)
 def cut_waypoints(p, spacing):
-    """Points every ``spacing`` of arc length along ``p``, ending at its last point (the
-    compiled twin of ``rrt.cut_waypoints``)."""
+    """Points every ``spacing`` of arc length along ``p``, ending at its last point (behind
+    ``rrt.cut_waypoints``)."""
     n = p.shape[0]
     cum = np.zeros(n)
     for i in range(n - 1):

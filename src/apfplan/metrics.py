@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from apfplan import backend
 from apfplan.geometry import FloatArray
 from apfplan.result import Metrics
 from apfplan.world import World
@@ -58,7 +57,7 @@ def min_clearance(world: World, positions: ArrayLike) -> float:
     p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
     if len(world.shapes) == 0:
         return float("inf")
-    if backend.NAME == "numba" and len(p) >= 2:
+    if len(p) >= 2:
         # on the world's grid: the cost follows the shapes near the path (a 2,000-building
         # city took 24 ms by brute force); a path that touches a shape goes on below,
         # where a depth inside it shows as a negative distance

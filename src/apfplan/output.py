@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from apfplan import __version__, backend
+from apfplan import __version__
 from apfplan.geometry import FloatArray
 from apfplan.result import PlanResult
 from apfplan.rrt import path_length
@@ -26,6 +26,11 @@ from apfplan.rrt import path_length
 if TYPE_CHECKING:
     from apfplan.result import RRTResult
     from apfplan.swarm import FleetResult
+
+#: the engine behind every run, the ``backend`` of result files and benchmark rows: one
+#: compiled engine since the numpy twins left the package (the key stays, so files
+#: written before and after read alike)
+ENGINE = "numba"
 
 TRAJECTORY_HEADER = ("t", "x", "y", "z", "vx", "vy", "vz")
 #: columns of a fleet's ``trajectory.csv`` (one row per time sample per UAV)
@@ -62,7 +67,7 @@ def result_summary(result: PlanResult) -> dict[str, Any]:
             "rrt": None if rrt is None else _rrt_summary(rrt),
             "notes": list(result.notes),
             "version": __version__,
-            "backend": backend.NAME,
+            "backend": ENGINE,
         }
     )
     return summary
@@ -105,7 +110,7 @@ def fleet_summary(result: FleetResult) -> dict[str, Any]:
             "rrt": [_rrt_summary(r) for r in result.rrt],
             "notes": list(result.notes),
             "version": __version__,
-            "backend": backend.NAME,
+            "backend": ENGINE,
         }
     )
     return summary

@@ -39,8 +39,6 @@ from typing import Any, TypeAlias
 
 import numpy as np
 
-from apfplan import backend
-from apfplan.fields import approach_factor, improved_force, traditional_force, wall_force
 from apfplan.geometry import FloatArray
 from apfplan.metrics import compute_metrics
 from apfplan.params import PlannerParams, Vehicle
@@ -57,11 +55,9 @@ from apfplan.rrt import (
     shortcut_path,
     straight_free,
     taut_length,
-    taut_path,
 )
 from apfplan.rrt import prepare as prepare_preplan
 from apfplan.scenario import Scenario
-from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step, homing
 from apfplan.world import World
 
 
@@ -155,7 +151,7 @@ def plan(
     waypoints = np.zeros((0, 3))
     # and so is the compiled kernels' parameter vector (the setup, as OMPL's is outside
     # its clock); flights with other parameters (fallback, retry, fly_both) pack theirs
-    prm = kernel_params(params, strategy, world) if backend.NAME == "numba" else None
+    prm = kernel_params(params, strategy, world)
     probe = _probe_setup(world, start, goal, params, strategy)
     t0 = time.perf_counter()
     pre: RRTResult | None = None
@@ -296,9 +292,8 @@ def prepare(world: World) -> None:
     """One-off map preprocessing for the compiled kernels (packed shapes, the edge-test
     grid), kept with the world: :func:`plan` does it before its clock starts, so
     planning time counts planning only (docs/benchmarks.md)."""
-    if backend.NAME == "numba":
-        world.geo  # noqa: B018 -- built and kept with the world
-        world.scene_size  # noqa: B018
+    world.geo  # noqa: B018 -- built and kept with the world
+    world.scene_size  # noqa: B018
     prepare_preplan(world)  # the roll-out tests edges on the same grid
 
 
@@ -314,7 +309,7 @@ def preplan(
     with ``params.apf_probe``, the probe flies ``planner``'s field first, and with
     ``params.overflight`` the overflight is tried (Readings 23-24)."""
     strategy = PLANNERS[planner]
-    probe = _probe_setup(world, start, goal, params, strategy, compiled=False)
+    probe = _probe_setup(world, start, goal, params, strategy)
     return _preplan(world, start, goal, params, rng, None, strategy, probe)[0]
 
 
@@ -324,8 +319,8 @@ PROBE_DT_FACTOR = 4.0
 #: and flies at most this many times the start-goal distance
 PROBE_REACH = 2.0
 
-#: the probe's parameters and, on the numba backend, their kernel vector
-ProbeArgs: TypeAlias = tuple[PlannerParams, FloatArray | None]
+#: the probe's parameters and their kernel vector
+ProbeArgs: TypeAlias = tuple[PlannerParams, FloatArray]
 
 
 def probe_params(params: PlannerParams, start: FloatArray, goal: FloatArray) -> PlannerParams:
@@ -352,16 +347,14 @@ def _probe_setup(
     goal: FloatArray,
     params: PlannerParams,
     strategy: Strategy,
-    compiled: bool = True,
 ) -> ProbeArgs | None:
     """The probe's arguments for :func:`_preplan` when ``params`` fly one (None: no
-    probe); with ``compiled`` on the numba backend, its kernel vector too (made before
-    a plan's clock starts, as the flight's own is)."""
+    probe): its parameters and their kernel vector (made before a plan's clock starts,
+    as the flight's own is)."""
     if not (params.apf_probe and strategy.guided and params.rrt_method == "connect"):
         return None
     pp = probe_params(params, start, goal)
-    prm = kernel_params(pp, strategy, world) if compiled and backend.NAME == "numba" else None
-    return pp, prm
+    return pp, kernel_params(pp, strategy, world)
 
 
 def _probe(
@@ -369,37 +362,28 @@ def _probe(
     start: FloatArray,
     goal: FloatArray,
     params: PlannerParams,
-    strategy: Strategy,
     probe: ProbeArgs,
     fly: FlyArgs | None,
 ) -> tuple[RRTResult | None, float, Flight | None]:
-    """The APF probe (Reading 23): ``strategy``'s field flown goal first with
-    ``probe``'s parameters; when it reaches (and its end sees the goal), its trajectory
-    plus the goal, greedily shortcut, is a route, cut into waypoints at
-    ``params.waypoint_spacing``. Returns that pre-plan (None: the probe failed), its
-    route's length (m) and, with ``fly`` (numba), the flight of its waypoints when the
-    route is no longer than ``fly[0]`` (flown in the probe's compiled call)."""
+    """The APF probe (Reading 23): the field of ``probe``'s kernel vector (its
+    planner's, :func:`_probe_setup`) flown goal first with ``probe``'s parameters;
+    when it reaches (and its end sees the goal), its trajectory plus the goal, greedily
+    shortcut, is a route, cut into waypoints at ``params.waypoint_spacing``. Returns
+    that pre-plan (None: the probe failed), its route's length (m) and, with ``fly``,
+    the flight of its waypoints when the route is no longer than ``fly[0]`` (flown in
+    the probe's compiled call)."""
+    from apfplan import _rrt_kernels as RK
+
     pp, pprm = probe
     spacing = _f(params.waypoint_spacing)
     flight: Flight | None = None
-    if backend.NAME == "numba":
-        from apfplan import _rrt_kernels as RK
-
-        if pprm is None:
-            pprm = kernel_params(pp, strategy, world)
-        limit, prm, max_steps = (-1.0, pprm, 0) if fly is None else fly
-        found, traj, route, wps, length, code, pos, vel = RK.probe_flown(
-            start, goal, spacing, world.geo, *edge_grid(world), pprm, int(_f(pp.max_steps)),
-            limit, prm, max_steps,
-        )  # fmt: skip
-        if code >= 0:
-            flight = (int(code), pos, vel)
-    else:
-        status, traj, _ = rollout_numpy(world, start, goal, np.zeros((0, 3)), pp, strategy)
-        found = status is Status.REACHED and bool(world.segments_free(traj[-1], goal)[0])
-        if found:
-            route = shortcut_path(world, np.vstack([traj, goal]))
-            wps, length = cut_waypoints(route, spacing), path_length(route)
+    limit, prm, max_steps = (-1.0, pprm, 0) if fly is None else fly
+    found, traj, route, wps, length, code, pos, vel = RK.probe_flown(
+        start, goal, spacing, world.geo, *edge_grid(world), pprm, int(_f(pp.max_steps)),
+        limit, prm, max_steps,
+    )  # fmt: skip
+    if code >= 0:
+        flight = (int(code), pos, vel)
     if not found:
         return None, 0.0, None
     parents = np.arange(-1, len(traj) - 1, dtype=np.intp)
@@ -410,7 +394,6 @@ def _finished_by_probe(
     world: World,
     goal: FloatArray,
     params: PlannerParams,
-    strategy: Strategy,
     probe: ProbeArgs,
     route: RRTResult,
     gauge: float,
@@ -426,7 +409,7 @@ def _finished_by_probe(
     best, best_gauge = route, gauge
     for k in range(1, len(path) - 1):
         at_k = probe_params(params, path[k], goal)
-        probed, _, _ = _probe(world, path[k], goal, params, strategy, (at_k, pprm), None)
+        probed, _, _ = _probe(world, path[k], goal, params, (at_k, pprm), None)
         if probed is None:
             continue
         joined = shortcut_path(world, np.vstack([path[:k], probed.path]))
@@ -456,7 +439,9 @@ def _overflight(
     to above ``goal``, straight down onto it. Where the three edges are free, pulled
     taut (``OVERFLIGHT_TAUT`` rounds) and cut into waypoints, it is a pre-plan. Returns
     it (None: blocked, or an end at or above that altitude), its pulled length (m) and,
-    with ``fly`` (numba), its flight when no longer than ``fly[0]``."""
+    with ``fly``, its flight when no longer than ``fly[0]``."""
+    from apfplan import _rrt_kernels as RK
+
     reach = _f(params.rho0) * (2.0 if strategy.improved_fields else 1.0)
     level = world.bounds.hi[2] - reach
     if level <= max(start[2], goal[2]):
@@ -464,21 +449,13 @@ def _overflight(
     spacing = _f(params.waypoint_spacing)
     line = np.array([start, [start[0], start[1], level], [goal[0], goal[1], level], goal])
     flight: Flight | None = None
-    if backend.NAME == "numba":
-        from apfplan import _rrt_kernels as RK
-
-        limit, prm, max_steps = (-1.0, np.zeros(0), 0) if fly is None else fly
-        found, route, wps, length, code, pos, vel = RK.overflight_flown(
-            start, goal, float(level), OVERFLIGHT_TAUT, spacing, world.geo, *edge_grid(world),
-            limit, prm, max_steps,
-        )  # fmt: skip
-        if code >= 0:
-            flight = (int(code), pos, vel)
-    else:
-        found = world.path_free(line)
-        if found:
-            route, length = taut_path(world, line, OVERFLIGHT_TAUT)
-            wps = cut_waypoints(route, spacing)
+    limit, prm, max_steps = (-1.0, np.zeros(0), 0) if fly is None else fly
+    found, route, wps, length, code, pos, vel = RK.overflight_flown(
+        start, goal, float(level), OVERFLIGHT_TAUT, spacing, world.geo, *edge_grid(world),
+        limit, prm, max_steps,
+    )  # fmt: skip
+    if code >= 0:
+        flight = (int(code), pos, vel)
     if not found:
         return None, 0.0, None
     parents = np.arange(-1, len(line) - 1, dtype=np.intp)
@@ -496,8 +473,8 @@ def _preplan(
     strategy: Strategy,
     probe: ProbeArgs | None,
 ) -> tuple[RRTResult, Flight | None]:
-    """:func:`preplan` and, with ``prm`` (the improved flight's kernel vector, numba
-    backend, RRT-Connect), the roll-out of the route it keeps when the growth's last
+    """:func:`preplan` and, with ``prm`` (the improved flight's kernel vector,
+    RRT-Connect), the roll-out of the route it keeps when the growth's last
     compiled call knows that tree is the one kept -- the only tree, or one within the
     detour limit -- and flies it there: a compiled call less per plan. None: not flown
     (an earlier tree was kept, or none succeeded, or no ``prm``). Unless the straight
@@ -538,7 +515,7 @@ def _preplan(
     wanted = probe is not None or bool(params.overflight)
     candidates = wanted and not straight_free(world, start, goal)
     if candidates and probe is not None:
-        probed, length, probe_flight = _probe(world, start, goal, params, strategy, probe, fly)
+        probed, length, probe_flight = _probe(world, start, goal, params, probe, fly)
         if probed is not None:
             if taut > 0:
                 length = taut_length(world, probed.path, taut)
@@ -587,7 +564,7 @@ def _preplan(
     finish = hard and params.probe_finish and best.source == "rrt"
     if finish and probe is not None:
         # a hard map's route, finished by the field where it can (Reading 25)
-        best = _finished_by_probe(world, goal, params, strategy, probe, best, best_length, taut)
+        best = _finished_by_probe(world, goal, params, probe, best, best_length, taut)
     return best, None
 
 
@@ -648,7 +625,7 @@ def warm_up() -> None:
     from apfplan.world import World
 
     ends = np.array([[0.2, 0.2, 0.2], [3.8, 3.8, 3.8]])
-    lattice = np.linspace(0.3, 3.7, 13)  # 13^3 = 2197 spheres: a k-d tree on numba
+    lattice = np.linspace(0.3, 3.7, 13)  # 13^3 = 2197 spheres: a k-d tree
     crowd = tuple(Sphere((x, y, z), 0.02) for x in lattice for y in lattice for z in lattice)
     for world in (World(tiny.bounds, obstacles, 0.05), World(tiny.bounds, crowd, 0.05)):
         world.points_free(ends)  # signed_distance
@@ -691,20 +668,15 @@ def rollout(
     waypoints: FloatArray,
     params: PlannerParams,
     strategy: Strategy,
-    compiled: bool | None = None,
     prm: FloatArray | None = None,
 ) -> tuple[Status, FloatArray, FloatArray]:
     """Fly the field from ``start`` until an outcome; returns (status, positions, velocities).
 
     ``params`` must be resolved. Velocities have norm ``params.speed`` at every sample.
-    ``compiled``: use the numba twin (default: when that backend is active) or the
-    numpy reference :func:`rollout_numpy`; both take the same steps. ``prm``: the
-    compiled kernels' vector of ``params`` (:func:`kernel_params`), when already made.
+    The compiled roll-out (``_kernels.rollout``; its numpy reference, which takes the
+    same steps, is ``tests/reference.py``). ``prm``: the compiled kernels' vector of
+    ``params`` (:func:`kernel_params`), when already made.
     """
-    if compiled is None:
-        compiled = backend.NAME == "numba"
-    if not compiled:
-        return rollout_numpy(world, start, goal, waypoints, params, strategy)
     from apfplan import _kernels
 
     code, pos, vel = _kernels.rollout(
@@ -768,162 +740,3 @@ def follows_from_start(params: PlannerParams, strategy: Strategy) -> bool:
     if params.follow_waypoints is not None:
         return params.follow_waypoints
     return strategy.improved_fields
-
-
-def rollout_numpy(
-    world: World,
-    start: FloatArray,
-    goal: FloatArray,
-    waypoints: FloatArray,
-    params: PlannerParams,
-    strategy: Strategy,
-) -> tuple[Status, FloatArray, FloatArray]:
-    """Pure-numpy roll-out: the reference the compiled twin is tested against."""
-    v, dt = _f(params.speed), _f(params.dt)
-    rho0 = _f(params.rho0)
-    step_len = v * dt
-    floor = params.force_floor * rho0
-    influence = 2.0 * rho0 if strategy.improved_fields else rho0
-    shield = _f(params.goal_shield)
-    clearance = world.clearance
-    max_steps = int(_f(params.max_steps))
-    window = max(2, math.ceil(_f(params.stuck_window) / step_len))
-    reach_wp = 0.5 * _f(params.waypoint_spacing)
-    use_heading = params.vehicle == "heading"
-    by_approach = approach_active(params, strategy)
-    max_turn = _f(params.max_turn_rate)
-    sd_grad_point = backend.NumpyBackend.sd_grad_point
-    lo, hi = world.bounds.lo, world.bounds.hi
-
-    # neighbour list: obstacles within influence + skin of the last query point
-    skin = max(influence, 10.0 * step_len)
-    cache_at = np.full(3, np.inf)
-    cand = world.shapes.take(np.zeros(0, dtype=np.intp))
-
-    positions = np.empty((max_steps + 2, 3))
-    velocities = np.empty((max_steps + 2, 3))
-    att_dist = np.empty(max_steps + 2)
-    p = start.copy()
-    # attracting to waypoints instead of the goal
-    pulls = follows_from_start(params, strategy)
-    following = pulls and len(waypoints) > 0
-    wp = 0
-    attractor = waypoints[0] if following else goal
-    # Reading 21: along the route when following it from take-off
-    heading = (attractor if following and params.takeoff_along_route else goal) - p
-    hn = float(np.linalg.norm(heading))
-    if not hn > 0:
-        heading, hn = goal - p, float(np.linalg.norm(goal - p))
-    heading = heading / hn if hn > 0 else np.array([1.0, 0.0, 0.0])
-    positions[0] = p
-    att_dist[0] = float(np.linalg.norm(attractor - p))
-    last_switch = 0
-    escapes = 0
-    flying_out = False
-    max_escapes = len(waypoints) + 3
-    status = Status.TIMEOUT
-    first_velocity: FloatArray | None = None
-    k = 0
-    while k < max_steps:
-        if float(np.linalg.norm(p - cache_at)) > skin:
-            cache_at = p.copy()
-            cand = world.shapes.take(world.obstacles_near(p, influence + clearance + skin))
-        if len(cand):
-            sd, normals = sd_grad_point(p, cand)
-            d = sd - clearance
-        else:
-            d, normals = np.zeros(0), np.zeros((0, 3))
-        walls = wall_force(p, lo, hi, _f(params.k_rep), _f(params.scale), floor)
-        if strategy.improved_fields:
-            approach = approach_factor(d, normals, heading, rho0) if by_approach else None
-            force = improved_force(
-                p, attractor, goal, d, normals, params.k_att, _f(params.k_rep), rho0, floor,
-                shield, walls, approach,
-            )  # fmt: skip
-        else:
-            force = traditional_force(
-                p, attractor, d, normals, params.k_att, _f(params.k_rep), rho0, floor, walls
-            )
-        if use_heading:
-            dmin = float(np.min(d)) if len(d) else math.inf
-            # Reading 19: out of the turning circle until the goal is a step outside it
-            margin = step_len if flying_out and params.goal_homing else 0.0
-            flying_out = goal_in_turn_circle(
-                p, heading, goal, attractor, dmin, influence, v, max_turn, lo, hi, margin
-            )
-            if flying_out:
-                p_new = p + (v * dt) * heading
-            else:
-                full = params.goal_homing and homing(attractor, goal, dmin, influence)
-                p_new, heading = heading_step(p, heading, force, v, dt, max_turn, full)
-        else:
-            p_new, heading = gradient_step(p, heading, force, v, dt)
-        if first_velocity is None:
-            first_velocity = v * heading
-        # exact check only when an obstacle could be within one step (distance is 1-Lipschitz)
-        near = len(d) > 0 and float(np.min(d)) <= step_len
-        if not world.bounds.contains(p_new)[0]:
-            status = Status.OUT_OF_BOUNDS
-            break
-        if near and not world.segments_free(p, p_new)[0]:
-            status = Status.COLLIDED
-            break
-        k += 1
-        velocities[k] = v * heading
-        # reached: the step passes within tolerance of the goal -> end at the closest point
-        seg = p_new - p
-        t = float(np.clip((goal - p) @ seg / (seg @ seg), 0.0, 1.0))
-        closest = p + t * seg
-        if float(np.linalg.norm(goal - closest)) <= params.goal_tolerance:
-            positions[k] = closest
-            status = Status.REACHED
-            break
-        p = p_new
-        positions[k] = p
-        if strategy.guided and following:
-            while wp < len(waypoints) - 1 and np.linalg.norm(waypoints[wp] - p) < reach_wp:
-                wp += 1
-                last_switch = k
-            if k % 5 == 0 and pulls:
-                # string-pull: the farthest of the next few waypoints in plain sight
-                # (exact test with the clearance)
-                ahead = waypoints[wp + 1 : min(len(waypoints), wp + 1 + LOOKAHEAD)]
-                if len(ahead):
-                    seen = world.segments_free(np.broadcast_to(p, (len(ahead), 3)), ahead)
-                    if seen.any():
-                        wp = wp + 1 + int(np.flatnonzero(seen)[-1])
-                        last_switch = k
-            attractor = waypoints[wp]
-            # back to the goal once the straight line to it feels no repulsion at all
-            if k % 5 == 0 and world.segments_free(p, goal, extra=influence)[0]:
-                following, attractor, last_switch = False, goal, k
-            elif wp == len(waypoints) - 1:
-                following, attractor = False, goal
-        att_dist[k] = float(np.linalg.norm(attractor - p))
-        if k - last_switch >= window:
-            progress = att_dist[k - window] - att_dist[k]
-            if progress < params.stuck_progress * window * step_len:
-                if not strategy.guided or escapes >= max_escapes or len(waypoints) == 0:
-                    status = Status.STUCK
-                    break
-                escapes += 1
-                if following:
-                    wp = min(wp + 1, len(waypoints) - 1)
-                else:
-                    nearest = int(np.argmin(np.linalg.norm(waypoints - p, axis=1)))
-                    wp = min(nearest + 1, len(waypoints) - 1)
-                    following = True
-                # prefer the farthest waypoint in plain sight: one behind a wall pulls the
-                # UAV into that wall (a cup trap), so never aim past what it can see
-                reach = len(waypoints) if params.escape_reach is None else params.escape_reach
-                lo_j, hi_j = max(0, wp - reach), min(len(waypoints) - 1, wp + reach)
-                span = waypoints[lo_j : hi_j + 1]
-                seen = world.segments_free(np.broadcast_to(p, (len(span), 3)), span)
-                if seen.any():
-                    wp = lo_j + int(np.flatnonzero(seen)[-1])
-                attractor = waypoints[wp]
-                last_switch = k
-                att_dist[k] = float(np.linalg.norm(attractor - p))
-    velocities[0] = first_velocity if first_velocity is not None else v * heading
-    n = k + 1
-    return status, positions[:n].copy(), velocities[:n].copy()

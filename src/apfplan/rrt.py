@@ -20,20 +20,18 @@ over the nodes added since) on large ones. Failure is a result, not an exception
 
 from __future__ import annotations
 
-import itertools
 from typing import TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-from apfplan import backend
 from apfplan.geometry import FloatArray
 from apfplan.result import RRTResult
 from apfplan.world import World
 
 #: below this many nodes a brute-force scan beats a k-d tree query
-_KDTREE_MIN_NODES = 4096 if backend.NAME == "numba" else 512
+_KDTREE_MIN_NODES = 4096
 
 
 class _NearestIndex:
@@ -49,7 +47,10 @@ class _NearestIndex:
             self.tree = cKDTree(self.nodes[:n])
             self.indexed = n
         if self.tree is None:
-            return backend.ACTIVE.nearest_nodes(points, self.nodes, n)
+            from apfplan import _kernels
+
+            near: NDArray[np.intp] = _kernels.nearest_nodes(points, self.nodes, n)
+            return near
         dist, idx = self.tree.query(points)
         tail = self.nodes[self.indexed : n]
         if len(tail):
@@ -176,10 +177,10 @@ def rrt_connect(
     towards the new node in steps until it is blocked or the trees meet; then the
     trees swap roles. Every edge passes the exact segment test with the clearance.
     When the straight segment start-goal is free it is the path, without sampling.
-    Samples come from ``rng`` in chunks of 64 (uniform in the bounds), whatever the
-    backend, so the compiled and the Python growth see the same samples. ``max_iter``
-    bounds the samples drawn; ``shortcut``, ``refine`` and ``spacing`` as in
-    :func:`rrt`.
+    Samples come from ``rng`` in chunks of 64 (uniform in the bounds), as the Python
+    reference (``tests/reference.py``) draws them, so both grow the same trees.
+    ``max_iter`` bounds the samples drawn; ``shortcut``, ``refine`` and ``spacing`` as
+    in :func:`rrt`.
 
     >>> from apfplan.world import Bounds
     >>> w = World(Bounds((0, 0, 0), (10, 10, 10)))
@@ -205,83 +206,20 @@ def rrt_connect_measured(
     refine: int = 0,
 ) -> tuple[RRTResult, float]:
     """:func:`rrt_connect` and the length of its path (m, 0 without one), measured by
-    the compiled growth in the same call (a call saved per tree on that backend)."""
+    the compiled growth in the same call (a call saved per tree)."""
     p0 = np.asarray(start, dtype=np.float64).reshape(3)
     pg = np.asarray(goal, dtype=np.float64).reshape(3)
     spacing = spacing if spacing is not None else step
-    if backend.NAME == "numba":
-        found, length, _ = connect_flown(
-            world, p0, pg, rng, step, max_iter, spacing, shortcut, refine
-        )
-        return found, length
-    result = _connect_python(world, p0, pg, rng, step, max_iter, spacing, shortcut, refine)
-    return result, path_length(result.path) if result.success else 0.0
+    found, length, _ = connect_flown(world, p0, pg, rng, step, max_iter, spacing, shortcut, refine)
+    return found, length
 
 
 def straight_free(world: World, p0: FloatArray, pg: FloatArray) -> bool:
     """Whether the straight segment ``p0 -> pg`` (m) is the pre-plan: in the bounds and
     free (the exact test with the clearance), the test RRT-Connect makes first."""
-    if backend.NAME == "numba":
-        from apfplan import _rrt_kernels as RK
+    from apfplan import _rrt_kernels as RK
 
-        return bool(RK.straight_free(p0, pg, *_packed(world)))
-    return bool(world.segments_free(p0, pg)[0])
-
-
-def _connect_python(
-    world: World,
-    p0: FloatArray,
-    pg: FloatArray,
-    rng: np.random.Generator,
-    step: float,
-    max_iter: int,
-    spacing: float,
-    shortcut: bool,
-    refine: int,
-) -> RRTResult:
-    """:func:`rrt_connect` in Python and numpy (the reference of the compiled growth)."""
-    if world.segments_free(p0, pg)[0]:
-        straight = np.vstack([p0, pg])
-        nodes = straight.copy()
-        return RRTResult(
-            True, nodes, np.array([-1, 0], dtype=np.intp), straight, straight.copy(),
-            cut_waypoints(straight, spacing), 0,
-        )  # fmt: skip
-    lo, hi = world.bounds.lo, world.bounds.hi
-    cap = 2 * max_iter + 2
-    nodes = np.empty((2, cap, 3))
-    parents = np.empty((2, cap), dtype=np.intp)
-    nodes[0, 0], nodes[1, 0] = p0, pg
-    parents[:, 0] = -1
-    counts = np.array([1, 1, 0], dtype=np.intp)
-    link = np.full(2, -1, dtype=np.intp)
-    drawn, code = 0, 0
-    while drawn < max_iter:
-        samples = rng.uniform(lo, hi, size=(min(_CHUNK, max_iter - drawn), 3))
-        code, used = _grow_python(world, samples, nodes, parents, counts, link, step)
-        drawn += used
-        if code != 0:
-            break
-    n0, n1 = int(counts[0]), int(counts[1])
-    tree_nodes = np.vstack([nodes[0, :n0], nodes[1, :n1]])
-    tree_parents = np.concatenate(
-        [parents[0, :n0], np.where(parents[1, :n1] >= 0, parents[1, :n1] + n0, -1)]
-    )
-    if code != 1:
-        empty = np.zeros((0, 3))
-        return RRTResult(False, tree_nodes, tree_parents, empty, empty, empty, drawn)
-    halves = []
-    for t in (0, 1):
-        chain, i = [], int(link[t])
-        while i >= 0:
-            chain.append(nodes[t, i])
-            i = int(parents[t, i])
-        halves.append(np.array(chain))
-    # tree 0 runs start -> meeting node, tree 1 meeting node -> goal; the node is in both
-    raw = np.vstack([halves[0][::-1], halves[1][1:]])
-    path = shortcut_path(world, raw, refine=refine, spacing=step) if shortcut else raw
-    wps = cut_waypoints(path, spacing)
-    return RRTResult(True, tree_nodes, tree_parents, raw, path, wps, drawn)
+    return bool(RK.straight_free(p0, pg, *_packed(world)))
 
 
 #: packed obstacles and edge-test grid of a world (see ``_rrt_kernels``): geo, fpar,
@@ -301,9 +239,8 @@ def prepare(world: World) -> None:
     """Build the pre-planner's map indices of ``world`` (packed shapes, edge-test grid)
     now rather than in the first plan: they are kept with the world, so a planning time
     measured afterwards excludes this one-off preprocessing (as OMPL's excludes its
-    setup). A no-op on the numpy backend."""
-    if backend.NAME == "numba":
-        _packed(world)
+    setup)."""
+    _packed(world)
 
 
 def edge_grid(
@@ -364,13 +301,14 @@ def connect_flown(
     refine: int,
     fly: FlyArgs | None = None,
 ) -> tuple[RRTResult, float, Flight | None]:
-    """The compiled RRT-Connect (numba backend only), one compiled call per chunk of
-    samples (``_rrt_kernels``; the kernel scales ``rng.random`` draws into the bounds
-    as ``rng.uniform(lo, hi)`` would, the same bits, so both backends see the same
-    samples). Returns the result, its path's length (m) and, with ``fly``, the
-    roll-out of its waypoints when the route is no longer than ``fly[0]``, flown in
-    the growth's last compiled call (None otherwise): the improved planner's pre-plan
-    and flight in as few calls as there are chunks of samples."""
+    """The compiled RRT-Connect, one compiled call per chunk of samples
+    (``_rrt_kernels``; the kernel scales ``rng.random`` draws into the bounds as
+    ``rng.uniform(lo, hi)`` would, the same bits, so the Python reference of
+    ``tests/reference.py`` sees the same samples). Returns the result, its path's
+    length (m) and, with ``fly``, the roll-out of its waypoints when the route is no
+    longer than ``fly[0]``, flown in the growth's last compiled call (None otherwise):
+    the improved planner's pre-plan and flight in as few calls as there are chunks of
+    samples."""
     from apfplan import _rrt_kernels as RK
 
     packed = _packed(world)
@@ -415,57 +353,6 @@ def connect_flown(
 _NO_SAMPLES = np.zeros((0, 3))
 
 
-def _grow_python(
-    world: World,
-    samples: FloatArray,
-    nodes: FloatArray,
-    parents: NDArray[np.intp],
-    counts: NDArray[np.intp],
-    link: NDArray[np.intp],
-    step: float,
-) -> tuple[int, int]:
-    """The reference of ``_rrt_kernels._grow``: the same steps, one edge test per call."""
-    cap = nodes.shape[1]
-
-    def nearest(t: int, q: FloatArray) -> int:
-        d = nodes[t, : counts[t]] - q
-        return int(np.argmin(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] + d[:, 2] * d[:, 2]))
-
-    def steer(a: FloatArray, q: FloatArray) -> tuple[FloatArray, bool]:
-        d = q - a
-        dist = float(np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]))
-        return (q.copy(), True) if dist <= step else (a + d * (step / dist), False)
-
-    def free(a: FloatArray, b: FloatArray) -> bool:
-        return bool(world.segments_free(a, b)[0])
-
-    for s in range(len(samples)):
-        a = int(counts[2])
-        b = 1 - a
-        near = nearest(a, samples[s])
-        new, _ = steer(nodes[a, near], samples[s])
-        if free(nodes[a, near], new):
-            na = int(counts[a])
-            if na >= cap:
-                return 2, s + 1
-            nodes[a, na], parents[a, na], counts[a] = new, near, na + 1
-            cur = nearest(b, new)
-            while True:
-                nxt, arrived = steer(nodes[b, cur], new)
-                if not free(nodes[b, cur], nxt):
-                    break
-                nb = int(counts[b])
-                if nb >= cap:
-                    return 2, s + 1
-                nodes[b, nb], parents[b, nb], counts[b] = nxt, cur, nb + 1
-                cur = nb
-                if arrived:
-                    link[a], link[b], counts[2] = na, nb, b
-                    return 1, s + 1
-        counts[2] = b
-    return 0, len(samples)
-
-
 def shortcut_path(
     world: World, path: ArrayLike, refine: int = 0, spacing: float | None = None
 ) -> FloatArray:
@@ -479,44 +366,13 @@ def shortcut_path(
     collision-free, and by the triangle inequality it is never longer than ``path``.
     """
     p = np.asarray(path, dtype=np.float64)
-    if backend.NAME == "numba" and len(p) > 2:
-        from apfplan import _rrt_kernels as RK
-
-        return np.asarray(
-            RK.shortcut(
-                np.ascontiguousarray(p), int(refine), float(spacing or 0.0), *_packed(world)
-            )
-        )
-    p = _greedy_shortcut(world, p)
-    for _ in range(refine):
-        if len(p) <= 2 or spacing is None or not spacing > 0:
-            break
-        dense = _densify(p, spacing)
-        q = _greedy_shortcut(world, dense)
-        if path_length(q) > (1.0 - 1e-3) * path_length(p):
-            if path_length(q) < path_length(p):
-                p = q
-            break
-        p = q
-    return p
-
-
-def _greedy_shortcut(world: World, p: FloatArray) -> FloatArray:
     if len(p) <= 2:
         return p.copy()
-    keep = [0]
-    i = 0
-    while i < len(p) - 1:
-        later = np.arange(i + 1, len(p))
-        free = world.segments_free(np.broadcast_to(p[i], (len(later), 3)), p[later])
-        free[0] = True  # an edge of the input path: free by construction
-        i = int(later[np.flatnonzero(free)[-1]])
-        keep.append(i)
-    return p[keep]
+    from apfplan import _rrt_kernels as RK
 
-
-#: corner cutting moves a vertex 1, 1/2, ... 1/16 of the way to its neighbours
-_CUT_FRACTIONS = (1.0, 0.5, 0.25, 0.125, 0.0625)
+    return np.asarray(
+        RK.shortcut(np.ascontiguousarray(p), int(refine), float(spacing or 0.0), *_packed(world))
+    )
 
 
 def taut_length(world: World, path: ArrayLike, rounds: int) -> float:
@@ -530,63 +386,20 @@ def taut_length(world: World, path: ArrayLike, rounds: int) -> float:
     the taut length tells which route flies shorter better than the refined length,
     whose slack varies from tree to tree. Never longer than ``path``.
     """
-    p = np.asarray(path, dtype=np.float64)
-    if backend.NAME == "numba":
-        from apfplan import _rrt_kernels as RK
+    from apfplan import _rrt_kernels as RK
 
-        return float(RK.taut_length(np.ascontiguousarray(p), int(rounds), *_packed(world)))
-    return _taut_python(world, p, rounds)[1]
+    p = np.asarray(path, dtype=np.float64)
+    return float(RK.taut_length(np.ascontiguousarray(p), int(rounds), *_packed(world)))
 
 
 def taut_path(world: World, path: ArrayLike, rounds: int) -> tuple[FloatArray, float]:
     """The free polyline ``path`` pulled taut as :func:`taut_length` pulls it, and its
     length (m); every edge of the result is free and it is never longer than ``path``."""
+    from apfplan import _rrt_kernels as RK
+
     p = np.asarray(path, dtype=np.float64)
-    if backend.NAME == "numba":
-        from apfplan import _rrt_kernels as RK
-
-        q, length = RK.taut_path(np.ascontiguousarray(p), int(rounds), *_packed(world))
-        return np.asarray(q), float(length)
-    return _taut_python(world, p, rounds)
-
-
-def _taut_python(world: World, p: FloatArray, rounds: int) -> tuple[FloatArray, float]:
-    length = path_length(p)
-    for _ in range(rounds):
-        if len(p) <= 2:
-            break
-        p = _greedy_shortcut(world, _corner_cut(world, p))
-        before, length = length, path_length(p)
-        if length > (1.0 - 1e-3) * before:
-            break
-    return p, length
-
-
-def _corner_cut(world: World, q: FloatArray) -> FloatArray:
-    """One corner-cutting pass (:func:`taut_length`); every edge of the result is free."""
-    out = [q[0]]
-    for i in range(1, len(q) - 1):
-        v, c = q[i], q[i + 1]
-        for t in _CUT_FRACTIONS:
-            x, y = v + t * (out[-1] - v), v + t * (c - v)
-            if world.segments_free(x, y)[0]:
-                if t < 1.0:
-                    out += [x, y]
-                break
-        else:
-            out.append(v)
-    out.append(q[-1])
-    return np.array(out)
-
-
-def _densify(p: FloatArray, spacing: float) -> FloatArray:
-    """The polyline with points inserted so that no edge is longer than ``spacing``."""
-    out = [p[:1]]
-    for a, b in itertools.pairwise(p):
-        n = max(1, int(np.ceil(float(np.linalg.norm(b - a)) / spacing)))
-        t = np.arange(1, n + 1)[:, None] / n
-        out.append(a + t * (b - a))
-    return np.vstack(out)
+    q, length = RK.taut_path(np.ascontiguousarray(p), int(rounds), *_packed(world))
+    return np.asarray(q), float(length)
 
 
 def path_length(path: ArrayLike) -> float:
@@ -613,13 +426,6 @@ def cut_waypoints(path: ArrayLike, spacing: float) -> FloatArray:
     p = np.asarray(path, dtype=np.float64)
     if len(p) < 2:
         return p.copy()
-    if backend.NAME == "numba":
-        from apfplan import _rrt_kernels as RK
+    from apfplan import _rrt_kernels as RK
 
-        return np.asarray(RK.cut_waypoints(np.ascontiguousarray(p), float(spacing)))
-    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    cum = np.concatenate([[0.0], np.cumsum(seg)])
-    total = cum[-1]
-    s = np.arange(spacing, total - 1e-9 * max(total, 1.0), spacing)
-    pts = np.column_stack([np.interp(s, cum, p[:, k]) for k in range(3)])
-    return np.vstack([pts, p[-1:]])
+    return np.asarray(RK.cut_waypoints(np.ascontiguousarray(p), float(spacing)))

@@ -6,7 +6,8 @@ obstacle surface is greater than ``clearance``.
 
 Nearest-obstacle queries scale with a k-d tree (``scipy.spatial.cKDTree``) over the
 obstacles' bounding-sphere centres: only obstacles whose bounding sphere can lie within
-the asked radius are evaluated exactly.
+the asked radius are evaluated exactly. The exact distances come from the compiled
+kernels (:mod:`apfplan._kernels`), the one engine behind every query.
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-from apfplan import backend
 from apfplan.geometry import (
     FloatArray,
     Obstacle,
@@ -29,7 +29,7 @@ from apfplan.geometry import (
 )
 
 #: up to this many obstacles a brute-force scan beats a k-d tree query
-_BRUTE_FORCE_MAX = 2048 if backend.NAME == "numba" else 48
+_BRUTE_FORCE_MAX = 2048
 _T = TypeVar("_T")
 
 
@@ -146,7 +146,7 @@ class World:
         """
         p = np.asarray(point, dtype=np.float64).reshape(3)
         if self._tree is None:
-            return backend.ACTIVE.near_point(p, self.shapes, self._radius, radius)
+            return _near_point(p, self.shapes, self._radius, radius)
         cand = np.asarray(
             self._tree.query_ball_point(p, radius + self.max_bounding_radius), dtype=np.intp
         )
@@ -167,7 +167,7 @@ class World:
         if m == 0:
             return np.full(n, np.inf), np.full(n, -1, dtype=np.intp)
         if self._tree is None:
-            return backend.ACTIVE.nearest_shape(p, self.shapes)
+            return _nearest_shape(p, self.shapes)
         # upper bound from the few nearest centres, then every obstacle that may beat it
         k = min(4, m)
         _, near = self._tree.query(p, k=k)
@@ -201,13 +201,11 @@ class World:
         b2 = np.atleast_2d(np.asarray(b, dtype=np.float64))
         margin = self.clearance + extra
         if self._tree is None:
-            return backend.ACTIVE.segments_min_distance(a2, b2, self.shapes, self._radius, margin)
+            return _segments_min_distance(a2, b2, self.shapes, self._radius, margin)
         pairs_seg, pairs_obs = self._segment_candidates(a2, b2, margin)
         out = np.full(len(a2), np.inf)
         if len(pairs_seg):
-            d = backend.ACTIVE.segment_distance_pairs(
-                a2[pairs_seg], b2[pairs_seg], self.shapes.take(pairs_obs)
-            )
+            d = _segment_distance_pairs(a2[pairs_seg], b2[pairs_seg], self.shapes.take(pairs_obs))
             np.minimum.at(out, pairs_seg, d)
         return out
 
@@ -228,7 +226,7 @@ class World:
         p = np.atleast_2d(np.asarray(path, dtype=np.float64))
         if len(p) == 1:
             return bool(self.points_free(p)[0])
-        if backend.NAME == "numba" and len(self.shapes) > 0:
+        if len(self.shapes) > 0:
             # the same exact distances as segments_free, on the planners' grid (the cost
             # follows the shapes near the path): free when the least exceeds the clearance
             from apfplan import _kernels
@@ -276,6 +274,63 @@ def _pointwise_sd(p: FloatArray, shapes: ShapeArrays, idx: NDArray[np.intp]) -> 
         np.repeat(p, k, axis=0), shapes.take(idx.reshape(-1))
     )
     return sd.reshape(n, k)
+
+
+# the compiled queries on packed shapes (apfplan._kernels) behind the brute-force scans
+
+
+def _near_point(
+    p: FloatArray, shapes: ShapeArrays, brad: FloatArray, radius: float
+) -> NDArray[np.intp]:
+    """Indices of shapes whose bounding sphere is within ``radius`` (m) of ``p``."""
+    from apfplan import _kernels
+
+    out: NDArray[np.intp] = _kernels.obstacles_near_point(p, shapes.center, brad, float(radius))
+    return out
+
+
+def _nearest_shape(points: FloatArray, shapes: ShapeArrays) -> tuple[FloatArray, NDArray[np.intp]]:
+    """Signed distance (N,) to the nearest shape and its index (N,)."""
+    from apfplan import _kernels
+
+    d, i = _kernels.points_min_sd(
+        np.ascontiguousarray(points), shapes.center, shapes.half, shapes.rounding, shapes.radial
+    )
+    return d, i
+
+
+def _segments_min_distance(
+    a: FloatArray, b: FloatArray, shapes: ShapeArrays, brad: FloatArray, margin: float
+) -> FloatArray:
+    """Exact distance (S,) to the nearest shape within ``margin`` of each segment, m."""
+    from apfplan import _kernels
+
+    out: FloatArray = _kernels.segments_min_distance(
+        np.ascontiguousarray(a),
+        np.ascontiguousarray(b),
+        shapes.center,
+        shapes.half,
+        shapes.rounding,
+        shapes.radial,
+        brad,
+        float(margin),
+    )
+    return out
+
+
+def _segment_distance_pairs(a: FloatArray, b: FloatArray, shapes: ShapeArrays) -> FloatArray:
+    """Exact distance (K,) from segment k to shape k, m."""
+    from apfplan import _kernels
+
+    out: FloatArray = _kernels.segment_distance_pairs(
+        np.ascontiguousarray(a),
+        np.ascontiguousarray(b),
+        shapes.center,
+        shapes.half,
+        shapes.rounding,
+        shapes.radial,
+    )
+    return out
 
 
 def _pack_geo(world: World) -> FloatArray:

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from apfplan import __version__, backend
+from apfplan import __version__
 from apfplan.bench.outcome import Outcome
 from apfplan.bench.runners import (
     OMPL_NAMES,
@@ -36,6 +36,7 @@ from apfplan.bench.runners import (
     run,
 )
 from apfplan.metrics import TURN_THRESHOLD_DEG, max_curvature, min_clearance, turn_angles
+from apfplan.output import ENGINE
 from apfplan.planners import warm_up
 from apfplan.rrt import cut_waypoints
 from apfplan.scenario import Scenario
@@ -293,7 +294,7 @@ def machine_info() -> dict[str, Any]:
         "numpy": np.__version__,
         "apfplan": __version__,
         "ompl": ompl_version,
-        "backend": backend.NAME,
+        "backend": ENGINE,
     }
 
 
