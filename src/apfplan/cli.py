@@ -24,8 +24,9 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from apfplan import __version__
-from apfplan.bench.command import add_bench_parser, add_tune_parser, cmd_bench, cmd_tune
-from apfplan.errors import ScenarioError
+from apfplan.bench.command import add_bench_parser, add_tune_parser, choice, cmd_bench, cmd_tune
+from apfplan.errors import InputError, ScenarioError
+from apfplan.output import prepare_out
 from apfplan.params import ParameterError, PlannerParams, did_you_mean
 from apfplan.planners import PLANNERS, plan, warm_up
 from apfplan.result import PlanResult
@@ -38,10 +39,6 @@ if TYPE_CHECKING:
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 COMPARE_COLUMNS = ("planner", "status", "length_m", "min_clearance_m", "turns", "time_ms")
-
-
-class InputError(Exception):
-    """Bad command-line input (reported with exit status 2)."""
 
 
 def parse_set(items: Sequence[str], flag: str = "--set") -> dict[str, Any]:
@@ -78,16 +75,6 @@ def seed_arg(text: str) -> int:
     return value
 
 
-def planner_arg(text: str) -> str:
-    """``--planner``: one of :data:`~apfplan.planners.PLANNERS`, with a did-you-mean hint."""
-    if text not in PLANNERS:
-        raise argparse.ArgumentTypeError(
-            f"unknown planner {text!r}{did_you_mean(text, tuple(PLANNERS))}; "
-            f"choose from {', '.join(PLANNERS)}"
-        )
-    return text
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The ``apfplan`` argument parser (also the source of the CLI reference)."""
     parser = argparse.ArgumentParser(
@@ -122,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     common(p_plan)
     p_plan.add_argument(
         "--planner",
-        type=planner_arg,
+        type=choice(tuple(PLANNERS)),
         metavar="{" + ",".join(PLANNERS) + "}",
         default="improved",
         help="planner (default: %(default)s)",
@@ -306,19 +293,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:  # writing the results
         print(f"apfplan: error: cannot write {exc.filename}: {exc.strerror}", file=sys.stderr)
         return EXIT_BAD_INPUT
-
-
-def prepare_out(out: Path, flag: str) -> None:
-    """Create the output folder ``out`` before any work, or raise :class:`InputError`
-    naming ``flag`` (an existing file there, no permission, ...)."""
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{flag} {out}: exists and is not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"{flag} {out}: cannot create the folder: {exc.strerror}") from None
-    if not os.access(out, os.W_OK | os.X_OK):
-        raise InputError(f"{flag} {out}: the folder is not writable")
 
 
 def _parameter_origin(

@@ -20,3 +20,8 @@ class ScenarioError(ValueError):
         self.source = source
         self.field = field
         self.problem = problem
+
+
+class InputError(ValueError):
+    """A command-line flag whose value is out of range, names nothing, or cannot be used
+    (reported with exit status 2); the message names the flag."""

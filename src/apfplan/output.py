@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -19,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from apfplan import __version__
+from apfplan.errors import InputError
 from apfplan.geometry import FloatArray
 from apfplan.result import PlanResult
 from apfplan.rrt import path_length
@@ -206,3 +208,21 @@ def write_fleet_preplan_csvs(result: FleetResult, folder: str | Path) -> None:
         parts = [getattr(r, pick).reshape(-1, 3) for r in result.rrt]
         ids = np.concatenate([np.full(len(p), i, dtype=int) for i, p in enumerate(parts)])
         write_points_csv(np.concatenate(parts), Path(folder) / f"{name}.csv", ids)
+
+
+def prepare_out(path: Path, flag: str = "--out", subfolders: tuple[str, ...] = ()) -> None:
+    """Create the output folder ``path`` (and its ``subfolders``) and check that it takes
+    files, before any work; :class:`~apfplan.errors.InputError` naming ``flag`` and the
+    path otherwise."""
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{flag} {path}: exists and is not a folder (it is a file)")
+    try:
+        for folder in (path, *(path / sub for sub in subfolders)):
+            folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise InputError(
+            f"{flag} {path}: cannot create the folder or write in it ({reason})"
+        ) from None

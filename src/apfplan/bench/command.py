@@ -14,7 +14,6 @@ import argparse
 import os
 import shlex
 import sys
-import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -22,6 +21,8 @@ from typing import Any
 from apfplan.bench.executors import DaskScheduler, ExecutorError, parse_scheduler_address
 from apfplan.bench.runners import ALL_PLANNERS, RunOptions
 from apfplan.bench.suite import SET_GROUPS, benchmark, expand_sets
+from apfplan.errors import InputError
+from apfplan.output import prepare_out
 from apfplan.params import ParameterError, did_you_mean
 from apfplan.scenario_sets import SETS
 
@@ -41,10 +42,6 @@ LIMITS: dict[str, tuple[float, float]] = {
 TUNE_METHODS: tuple[str, ...] = ("random", "ga")
 REFERENCES: tuple[str, ...] = ("auto", "best")
 LOCAL_DASK: tuple[str, ...] = ("local",)
-
-
-class BadInput(ValueError):
-    """A flag's value is out of its range or names nothing (exit status 2)."""
 
 
 def _quote(text: str, limit: int = 40) -> str:
@@ -99,17 +96,17 @@ def seconds(text: str) -> float:
 
 
 def check_count(flag: str, value: int, limits: str | None = None) -> None:
-    """BadInput unless ``low <= value <= high`` of ``LIMITS[limits or flag]``."""
+    """InputError unless ``low <= value <= high`` of ``LIMITS[limits or flag]``."""
     low, high = LIMITS[limits or flag]
     if not low <= value <= high:
-        raise BadInput(f"{flag} {value}: must be from {_range(limits or flag)}")
+        raise InputError(f"{flag} {value}: must be from {_range(limits or flag)}")
 
 
 def check_time(flag: str, value: float) -> None:
-    """BadInput unless ``0 < value <= high`` s (so never NaN or infinite)."""
+    """InputError unless ``0 < value <= high`` s (so never NaN or infinite)."""
     high = LIMITS[flag][1]
     if not 0 < value <= high:
-        raise BadInput(f"{flag} {value:g}: must be > 0 s and at most {high:g} s")
+        raise InputError(f"{flag} {value:g}: must be > 0 s and at most {high:g} s")
 
 
 def max_workers() -> int:
@@ -127,14 +124,14 @@ def add_set_argument(p: argparse.ArgumentParser) -> None:
 
 def set_names(args: argparse.Namespace) -> list[str]:
     """The ``--set`` values split at commas, checked (groups expanded, each set once);
-    BadInput naming an unknown set, with the closest name."""
+    InputError naming an unknown set, with the closest name."""
     names = [s.strip() for item in args.sets for s in item.split(",") if s.strip()]
     if not names:
-        raise BadInput("--set: give at least one scenario set")
+        raise InputError("--set: give at least one scenario set")
     known = [*SET_GROUPS, *SETS]
     for name in names:
         if name not in known:
-            raise BadInput(
+            raise InputError(
                 f"--set: unknown scenario set '{name}'{did_you_mean(name, known)}; "
                 f"choose from {', '.join(known)}"
             )
@@ -142,34 +139,21 @@ def set_names(args: argparse.Namespace) -> list[str]:
 
 
 def planner_names(text: str) -> list[str]:
-    """``--planners`` split at commas, each once; BadInput naming an unknown planner."""
+    """``--planners`` split at commas, each once; InputError naming an unknown planner."""
     names: list[str] = []
     for name in (p.strip() for p in text.split(",")):
         if not name:
             continue
         if name not in ALL_PLANNERS:
-            raise BadInput(
+            raise InputError(
                 f"--planners: unknown planner '{name}'{did_you_mean(name, ALL_PLANNERS)}; "
                 f"choose from {', '.join(ALL_PLANNERS)}"
             )
         if name not in names:
             names.append(name)
     if not names:
-        raise BadInput("--planners: give at least one planner")
+        raise InputError("--planners: give at least one planner")
     return names
-
-
-def prepare_out(path: Path, flag: str = "--out") -> None:
-    """Create the output folder (and its ``scenarios/``) and check that it takes files,
-    before any work; BadInput naming ``flag`` and the path otherwise."""
-    try:
-        (path / "scenarios").mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=path):
-            pass
-    except OSError as exc:
-        what = "is a file, not a folder" if path.is_file() else "cannot be a folder"
-        reason = exc.strerror or type(exc).__name__
-        raise BadInput(f"{flag} {path}: {what} for the results ({reason})") from None
 
 
 def add_executor_arguments(p: argparse.ArgumentParser) -> None:
@@ -219,22 +203,22 @@ def executor_of(
     """(executor, workers, scheduler, progress) from the parsed executor arguments;
     ``default`` applies when none of ``--serial``, ``--dask``, ``--scheduler`` (and, for
     a serial default, ``--workers``) is given. Checks the worker count, the scheduler's
-    address and its TLS files (importing Dask only for ``--scheduler``); BadInput or
+    address and its TLS files (importing Dask only for ``--scheduler``); InputError or
     ExecutorError otherwise."""
     if args.workers is not None:
         top = max_workers()
         if not 1 <= args.workers <= top:
-            raise BadInput(
+            raise InputError(
                 f"--workers {args.workers}: must be from 1 to {top} "
                 f"({WORKERS_PER_CPU} per CPU of this machine)"
             )
         if args.serial or args.scheduler:
             other = "--serial" if args.serial else "--scheduler"
-            raise BadInput(f"--workers: has no effect with {other} (its workers are its own)")
+            raise InputError(f"--workers: has no effect with {other} (its workers are its own)")
     tls = {"tls_ca_file": args.tls_ca_file, "tls_cert": args.tls_cert, "tls_key": args.tls_key}
     if args.scheduler is None and any(v is not None for v in tls.values()):
         given = [f"--{k.replace('_', '-')}" for k, v in tls.items() if v is not None]
-        raise BadInput(f"{', '.join(given)}: needs --scheduler tls://HOST:PORT")
+        raise InputError(f"{', '.join(given)}: needs --scheduler tls://HOST:PORT")
     if args.serial:
         executor = "serial"
     elif args.dask or args.scheduler:
@@ -310,7 +294,7 @@ def cmd_bench(args: argparse.Namespace, overrides: dict[str, Any]) -> int:
         check_time("--reference-time", args.reference_time)
         options = RunOptions(overrides, args.ompl_time, not args.no_simplify)
         executor, workers, scheduler, progress = executor_of(args)
-        prepare_out(args.out)
+        prepare_out(args.out, "--out", ("scenarios",))
         result = benchmark(
             sets, planners, args.seeds, args.root_seed, args.out, options,
             executor, workers, scheduler, args.reference, args.reference_time, progress,
@@ -374,11 +358,11 @@ def cmd_tune(args: argparse.Namespace) -> int:
         sets = set_names(args)
         check_count("--budget", args.budget)
         if args.method == "ga" and args.budget < 2:
-            raise BadInput(f"--budget {args.budget}: --method ga needs at least 2")
+            raise InputError(f"--budget {args.budget}: --method ga needs at least 2")
         check_count("--seeds", args.seeds, "--tune-seeds")
         check_count("--root-seed", args.root_seed)
         executor, workers, scheduler, progress = executor_of(args, default="serial")
-        prepare_out(args.out)
+        prepare_out(args.out, "--out", ("scenarios",))
         result = tune(
             sets, args.method, args.budget, args.seeds, args.root_seed, args.out,
             executor, workers, scheduler, progress,
