@@ -341,8 +341,9 @@ def test_nesting_at_the_limit_is_read(tmp_path: Path, fmt: str) -> None:
     assert load_scenario(dump(tmp_path, data, fmt)).meta["deep"]
 
 
-def test_many_keys_are_checked_in_linear_time(tmp_path: Path) -> None:
-    # 50k distinct keys: a quadratic duplicate check (the old one) takes minutes
+def test_a_duplicate_among_many_keys_is_found(tmp_path: Path) -> None:
+    # 50k keys (the time bound is the hostile table's yaml-many-keys row: 100k keys under
+    # its 120 s limit, which the old quadratic check did not meet)
     text = "name: k\nmeta:\n" + "".join(f"  k{i}: 1\n" for i in range(50_000)) + "  k7: 2\n"
     expect_error(write(tmp_path, "keys.yaml", text), "", "duplicate key 'k7'")
 
