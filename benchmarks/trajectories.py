@@ -4,10 +4,12 @@ Usage: ``python benchmarks/trajectories.py save FILE.npz`` on one version, then
 ``python benchmarks/trajectories.py compare FILE.npz`` on another: prints how many runs
 differ (and which). For changes meant to alter speed only.
 
-The runs: the traditional, guided and improved planners on every scenario of 11 sets
-(root seed 0) with run seeds 0-2, and the built-in fleets ``crossing`` and
-``swarm-demo`` (their full duration) and ``swarm-large`` (20 s), seeds 0-1; each run
-is kept as its positions and velocities (fleets: positions) and its number of notes.
+The runs: every planner of :data:`apfplan.planners.PLANNERS` on every scenario of 12
+sets at root seeds 0 and 1 and on the single-UAV built-ins, with run seeds 0-2, and the
+built-in fleets ``crossing`` and ``swarm-demo`` (their full duration) and
+``swarm-large`` (20 s), seeds 0-1; each run is kept as its positions and velocities
+(fleets: positions) and its number of notes. A run the record does not hold (a planner
+added since) is counted as new, not as a difference.
 """
 
 from __future__ import annotations
@@ -16,25 +18,32 @@ import argparse
 
 import numpy as np
 
-from apfplan.planners import plan, warm_up
+from apfplan.planners import PLANNERS, plan, warm_up
 from apfplan.scenario_sets import SETS
 from apfplan.schema import load_scenario
 from apfplan.swarm import simulate
 
-SETS_USED = "paper,forest-20,forest-150,urban,trap,voxel,bug-trap,floors,window,forest-500,city"
+SETS_USED = (
+    "paper,forest-20,forest-60,forest-150,urban,trap,voxel,bug-trap,floors,window,forest-500,city"
+)
+ROOT_SEEDS = (0, 1)
+BUILTINS = ("paper", "sealed", "forest-20", "forest-60", "forest-150")
 
 
 def record() -> dict[str, np.ndarray]:
     """Every run's trajectory, by run name."""
     out: dict[str, np.ndarray] = {}
+    problems = [(f"builtin-{b}", 0, load_scenario(b)) for b in BUILTINS]
     for name in SETS_USED.split(","):
-        for j, sc in enumerate(SETS[name](0)):
-            for seed in range(3):
-                for planner in ("traditional", "guided", "improved"):
-                    r = plan(sc, planner, seed=seed)
-                    out[f"{name}/{j}/{seed}/{planner}"] = np.concatenate(
-                        [r.positions.ravel(), r.velocities.ravel(), [len(r.notes)]]
-                    )
+        for root in ROOT_SEEDS:
+            problems += [(f"{name}@{root}", j, sc) for j, sc in enumerate(SETS[name](root))]
+    for name, j, sc in problems:
+        for seed in range(3):
+            for planner in PLANNERS:
+                r = plan(sc, planner, seed=seed)
+                out[f"{name}/{j}/{seed}/{planner}"] = np.concatenate(
+                    [r.positions.ravel(), r.velocities.ravel(), [len(r.notes)]]
+                )
     for name in ("crossing", "swarm-demo", "swarm-large"):
         for seed in range(2):
             f = simulate(
@@ -56,9 +65,13 @@ def main() -> None:
         print(f"saved {len(runs)} runs to {args.file}")
         return
     ref = {k.replace("|", "/"): v for k, v in np.load(args.file).items()}
-    differ = [k for k in runs if k not in ref or not np.array_equal(ref[k], runs[k])]
+    new = [k for k in runs if k not in ref]
+    differ = [k for k in runs if k in ref and not np.array_equal(ref[k], runs[k])]
     missing = [k for k in ref if k not in runs]
-    print(f"compared {len(runs)} runs: {len(differ)} differ, {len(missing)} missing")
+    print(
+        f"compared {len(runs) - len(new)} runs: {len(differ)} differ, {len(missing)} missing"
+        f" ({len(new)} new runs not in the record)"
+    )
     by_kind: dict[str, int] = {}
     for k in differ:
         kind = k.split("/")[1] if k.startswith("fleet/") else k.split("/")[-1]
