@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 # the machine code of the _kernels.py functions it calls (the roll-out among them)
 # after an edit to _kernels.py alone. One cache per version of the two files makes an
 # edit to either recompile both.
-KERNELS := src/apfplan/_kernels.py src/apfplan/_rrt_kernels.py
+KERNELS := src/apfplan/_engine/kernels.py src/apfplan/_engine/rrt_kernels.py
 KERNELS_HASH := $(shell $(PYTHON) -c "import hashlib, sys; print(hashlib.sha256(b''.join(open(f, 'rb').read() for f in sys.argv[1:])).hexdigest()[:16])" $(KERNELS))
 export NUMBA_CACHE_DIR := $(CURDIR)/$(VENV)/numba-cache/$(KERNELS_HASH)
 
@@ -50,6 +50,7 @@ demo: $(STAMP) numba-cache
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/lint-imports
 
 typecheck: $(STAMP)
 	$(BIN)/mypy src/apfplan

@@ -27,8 +27,8 @@ from collections import defaultdict
 import yaml
 
 from apfplan.bench.tune import overrides_for
-from apfplan.planners import plan, prepare, warm_up
-from apfplan.scenario_sets import SETS
+from apfplan.planning.planners import plan, prepare, warm_up
+from apfplan.scenario.sets import SETS
 
 
 def main() -> None:

@@ -23,9 +23,9 @@ import statistics
 import yaml
 
 from apfplan.bench.ompl_planners import ompl_missing, reference
-from apfplan.planners import PLANNERS, _f, _fly, kernel_params, plan, prepare, warm_up
-from apfplan.rrt import cut_waypoints, path_length
-from apfplan.scenario_sets import SETS
+from apfplan.planning.planners import PLANNERS, _f, _fly, kernel_params, plan, prepare, warm_up
+from apfplan.planning.rrt import cut_waypoints, path_length
+from apfplan.scenario.sets import SETS
 
 DEFAULT_SETS = "paper,forest-150,urban,trap,voxel,bug-trap,floors,window,forest-1000,city"
 

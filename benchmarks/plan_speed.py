@@ -3,7 +3,7 @@
 Usage: ``python benchmarks/plan_speed.py [--repeats N] [--out DIR]``
 
 * ``paper``: each planner, >= 20 warm runs (seeds 0..N-1).
-* random 20 m forests of 20/60/150 spheres, 10 seeds each (``apfplan.generators.forest``),
+* random 20 m forests of 20/60/150 spheres, 10 seeds each (``apfplan.scenario.generators.forest``),
   each planned twice (20 warm runs per planner and size).
 
 Writes a tidy CSV (one row per run, with machine info) and prints a Markdown table of
@@ -24,10 +24,10 @@ import time
 from pathlib import Path
 
 from apfplan import PLANNERS, __version__, plan
-from apfplan.generators import forest
-from apfplan.output import ENGINE
-from apfplan.planners import rollout, warm_up
-from apfplan.schema import load_scenario
+from apfplan.io.output import ENGINE
+from apfplan.planning.planners import rollout, warm_up
+from apfplan.scenario.generators import forest
+from apfplan.scenario.schema import load_scenario
 
 TARGET_MS = {"paper": 20.0, "forest-150": 100.0}
 

@@ -16,8 +16,8 @@ import argparse
 import statistics
 import time
 
-from apfplan.planners import plan, prepare, warm_up
-from apfplan.scenario_sets import SETS
+from apfplan.planning.planners import plan, prepare, warm_up
+from apfplan.scenario.sets import SETS
 
 DEFAULT_SETS = "paper,forest-150,urban,voxel,forest-1000,city"
 

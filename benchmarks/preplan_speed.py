@@ -1,4 +1,4 @@
-"""Wall time of the RRT pre-plan (``apfplan.planners.preplan``) per scenario set.
+"""Wall time of the RRT pre-plan (``apfplan.planning.planners.preplan``) per scenario set.
 
 Usage: ``python benchmarks/preplan_speed.py [--runs N] [--sets paper,urban,...]``
 
@@ -7,7 +7,7 @@ Per set: every scenario of ``SETS[name](0)`` with run seeds 0-4, each pre-planne
 improved planner's resolved parameters; the run's generator is made outside the timed
 call, as ``plan`` passes it in. Prints a Markdown table of the median and 90th
 percentile wall time (ms), the pre-plans' success, and the median time of the one-off
-map preprocessing ``apfplan.planners.prepare`` on a fresh copy of each world (ms; not
+map preprocessing ``apfplan.planning.planners.prepare`` on a fresh copy of each world (ms; not
 part of a planning time).
 """
 
@@ -19,9 +19,9 @@ import time
 
 import numpy as np
 
-from apfplan.planners import PLANNERS, prepare, preplan, warm_up
-from apfplan.scenario_sets import SETS
-from apfplan.world import World
+from apfplan.core.world import World
+from apfplan.planning.planners import PLANNERS, prepare, preplan, warm_up
+from apfplan.scenario.sets import SETS
 
 DEFAULT_SETS = "paper,forest-20,urban,trap,voxel,window,forest-500,forest-1000,city"
 

@@ -26,9 +26,9 @@ import yaml
 
 from apfplan import load_scenario, simulate
 from apfplan.bench.tune import default_candidate, evaluate, load_sets
-from apfplan.planners import PLANNERS, plan, preplan, warm_up
-from apfplan.scenario import Scenario
-from apfplan.scenario_sets import SETS
+from apfplan.planning.planners import PLANNERS, plan, preplan, warm_up
+from apfplan.scenario.sets import SETS
+from apfplan.scenario.types import Scenario
 
 SETS_USED = (
     "paper", "trap", "urban", "window", "voxel", "bug-trap", "floors",

@@ -1,4 +1,4 @@
-"""Wall time of the improved planner's APF roll-out (``apfplan.planners.rollout``) per step.
+"""Wall time of the improved planner's APF roll-out (``planning.planners.rollout``) per step.
 
 Usage: ``python benchmarks/rollout_speed.py [--runs N] [--sets paper,urban,...]``
 
@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from apfplan.planners import PLANNERS, preplan, rollout, warm_up
-from apfplan.scenario_sets import SETS
+from apfplan.planning.planners import PLANNERS, preplan, rollout, warm_up
+from apfplan.scenario.sets import SETS
 
 DEFAULT_SETS = "paper,forest-20,forest-150,urban,trap,voxel,window,forest-500,forest-1000,city"
 

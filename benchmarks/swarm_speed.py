@@ -26,10 +26,10 @@ from pathlib import Path
 from typing import Any
 
 from apfplan import __version__, simulate
-from apfplan.output import ENGINE
-from apfplan.planners import warm_up
-from apfplan.result import Status
-from apfplan.schema import load_scenario
+from apfplan.core.result import Status
+from apfplan.io.output import ENGINE
+from apfplan.planning.planners import warm_up
+from apfplan.scenario.schema import load_scenario
 
 
 def machine() -> str:

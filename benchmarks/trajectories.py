@@ -4,7 +4,7 @@ Usage: ``python benchmarks/trajectories.py save FILE.npz`` on one version, then
 ``python benchmarks/trajectories.py compare FILE.npz`` on another: prints how many runs
 differ (and which). For changes meant to alter speed only.
 
-The runs: every planner of :data:`apfplan.planners.PLANNERS` on every scenario of 12
+The runs: every planner of :data:`apfplan.planning.planners.PLANNERS` on every scenario of 12
 sets at root seeds 0 and 1 and on the single-UAV built-ins, with run seeds 0-2, and the
 built-in fleets ``crossing`` and ``swarm-demo`` (their full duration) and
 ``swarm-large`` (20 s), seeds 0-1; each run is kept as its positions and velocities
@@ -18,10 +18,10 @@ import argparse
 
 import numpy as np
 
-from apfplan.planners import PLANNERS, plan, warm_up
-from apfplan.scenario_sets import SETS
-from apfplan.schema import load_scenario
-from apfplan.swarm import simulate
+from apfplan.fleet.swarm import simulate
+from apfplan.planning.planners import PLANNERS, plan, warm_up
+from apfplan.scenario.schema import load_scenario
+from apfplan.scenario.sets import SETS
 
 SETS_USED = (
     "paper,forest-20,forest-60,forest-150,urban,trap,voxel,bug-trap,floors,window,forest-500,city"

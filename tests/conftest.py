@@ -8,9 +8,9 @@ import numpy as np
 from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
-from apfplan.geometry import Box, Cylinder, Obstacle, Sphere
-from apfplan.params import PlannerParams
-from apfplan.scenario import Scenario
+from apfplan.core.geometry import Box, Cylinder, Obstacle, Sphere
+from apfplan.core.params import PlannerParams
+from apfplan.scenario.types import Scenario
 
 # `make test` (and CI) draws the same examples on every run, so a run's verdict does not
 # depend on luck; `HYPOTHESIS_PROFILE=explore make test` searches ten times as many,
@@ -111,7 +111,7 @@ def trees_by_hand(
     generator, up to ``budget``, stopping once one is within the detour limit; returns
     each tree's gauge (pulled taut with ``taut`` rounds, or refined when 0), its sample
     count, and the generator where the last tree left it."""
-    from apfplan.rrt import path_length, rrt_connect, taut_length
+    from apfplan.planning.rrt import path_length, rrt_connect, taut_length
 
     start, goal = sc.start_array, sc.goal_array
     rng = np.random.default_rng(seed)

@@ -1,12 +1,12 @@
 """The numpy and Python references of the compiled engine, for the agreement tests.
 
-The package computes with one engine, the numba kernels (``apfplan._kernels``,
-``apfplan._rrt_kernels``). Each function here takes the same steps in numpy or plain
+The package computes with one engine, the numba kernels (``apfplan._engine.kernels``,
+``apfplan._engine.rrt_kernels``). Each function here takes the same steps in numpy or plain
 Python (the package's own twins until issue 17), and the tests compare the two on
 built-in and random worlds: to rounding for the distances and the roll-out, bit for
 bit for the trees. A reference's world queries (``World.segments_free``,
 ``World.obstacles_near``) are the world's own, as they were for the twins; the shape
-queries below, on :mod:`apfplan.geometry`'s numpy distances, are their references.
+queries below, on :mod:`apfplan.core.geometry`'s numpy distances, are their references.
 """
 
 from __future__ import annotations
@@ -17,25 +17,25 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from apfplan.fields import approach_factor, improved_force, traditional_force, wall_force
-from apfplan.geometry import (
+from apfplan.core.fields import approach_factor, improved_force, traditional_force, wall_force
+from apfplan.core.geometry import (
     FloatArray,
     ShapeArrays,
     segment_distance,
     signed_distance_and_gradient,
 )
-from apfplan.params import PlannerParams
-from apfplan.planners import (
+from apfplan.core.params import PlannerParams
+from apfplan.core.result import RRTResult, Status
+from apfplan.core.vehicle import goal_in_turn_circle, gradient_step, heading_step, homing
+from apfplan.core.world import World
+from apfplan.planning.planners import (
     LOOKAHEAD,
     OVERFLIGHT_TAUT,
     Strategy,
     approach_active,
     follows_from_start,
 )
-from apfplan.result import RRTResult, Status
-from apfplan.rrt import _CHUNK, path_length
-from apfplan.vehicle import goal_in_turn_circle, gradient_step, heading_step, homing
-from apfplan.world import World
+from apfplan.planning.rrt import _CHUNK, path_length
 
 
 def _f(x: float | int | None) -> float:
@@ -43,7 +43,7 @@ def _f(x: float | int | None) -> float:
     return float(x)
 
 
-# ------------------------------------------------- shape queries (apfplan.world's)
+# ------------------------------------------------- shape queries (apfplan.core.world's)
 
 
 def segment_gap(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
@@ -115,7 +115,7 @@ def rollout_numpy(
     params: PlannerParams,
     strategy: Strategy,
 ) -> tuple[Status, FloatArray, FloatArray]:
-    """:func:`apfplan.planners.rollout` in numpy, step by step: the same outcome,
+    """:func:`apfplan.planning.planners.rollout` in numpy, step by step: the same outcome,
     positions and velocities as the compiled roll-out (``_kernels.rollout``) to
     rounding."""
     v, dt = _f(params.speed), _f(params.dt)

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from apfplan.geometry import FloatArray
+from apfplan.core.geometry import FloatArray
 
 
 def repulsion_magnitude(

@@ -28,7 +28,7 @@ from apfplan.bench.tasks import (
     score,
 )
 from apfplan.cli import main
-from apfplan.schema import load_scenario
+from apfplan.scenario.schema import load_scenario
 
 PAPER = load_scenario("paper")
 
@@ -85,8 +85,8 @@ def test_certify_needs_start_goal_bounds_and_exact_clearance() -> None:
 def test_the_rrt_planner_is_the_trees_alone() -> None:
     """``rrt`` measures apfplan's RRT-Connect pre-plan (shortcut), not the APF probe
     or the overflight that come before it in the improved planner (Readings 23-24)."""
-    from apfplan.planners import PLANNERS, preplan
-    from apfplan.scenario_sets import SETS
+    from apfplan.planning.planners import PLANNERS, preplan
+    from apfplan.scenario.sets import SETS
 
     for sc in (PAPER, SETS["city"](0)[0]):
         params = PLANNERS["improved"].resolve(

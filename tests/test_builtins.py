@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from apfplan import PLANNERS, Status, plan
-from apfplan.schema import builtin_names, load_scenario
+from apfplan.scenario.schema import builtin_names, load_scenario
 
 
 @pytest.mark.parametrize("name", builtin_names())

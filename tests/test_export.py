@@ -12,7 +12,10 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from apfplan.cli import main
-from apfplan.export import (
+from apfplan.core.geometry import Sphere
+from apfplan.core.world import Bounds, World
+from apfplan.fleet.swarm import simulate
+from apfplan.io.export import (
     CSV_HEADER,
     MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_NAV_LAND,
@@ -37,11 +40,8 @@ from apfplan.export import (
     write_waypoint_csv,
     write_wpl,
 )
-from apfplan.geometry import Sphere
-from apfplan.output import fleet_summary, write_fleet_csv, write_json
-from apfplan.schema import load_scenario, save_scenario
-from apfplan.swarm import simulate
-from apfplan.world import Bounds, World
+from apfplan.io.output import fleet_summary, write_fleet_csv, write_json
+from apfplan.scenario.schema import load_scenario, save_scenario
 
 ZURICH = Origin(47.397742, 8.545594, 488.0)
 ORIGIN_ARG = "47.397742,8.545594,488"
@@ -472,7 +472,7 @@ def _files(folder: Path) -> list[Path]:
         ({}, "no geodetic origin .* --origin LAT,LON,ALT"),
         ({"origin": ORIGIN_ARG, "limits": MissionLimits(max_alt=5.0)}, "max_alt 5"),
         ({"origin": ORIGIN_ARG, "limits": MissionLimits(max_items=4)}, "max_items 4"),
-        ({"origin": ORIGIN_ARG, "scenario": "crossing"}, "named 'crossing'"),
+        ({"origin": ORIGIN_ARG, "scenario": "crossing"}, "is scenario 'crossing'"),
         ({"origin": ORIGIN_ARG, "firmware": "inav"}, "unknown firmware"),
         ({"origin": "1,2"}, "LAT,LON,ALT"),
     ],

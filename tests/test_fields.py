@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from apfplan import fields as F
+from apfplan.core import fields as F
 
 K_ATT, K_REP, RHO0, FLOOR = 5.0, 3.0, 0.5, 0.025
 

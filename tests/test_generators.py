@@ -9,11 +9,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apfplan.generators import GENERATED_BUILTINS, forest, swarm_demo, swarm_large
-from apfplan.geometry import Cylinder, Sphere
-from apfplan.planners import PLANNERS
-from apfplan.scenario import Scenario
-from apfplan.schema import load_scenario, parse_scenario
+from apfplan.core.geometry import Cylinder, Sphere
+from apfplan.planning.planners import PLANNERS
+from apfplan.scenario.generators import GENERATED_BUILTINS, forest, swarm_demo, swarm_large
+from apfplan.scenario.schema import load_scenario, parse_scenario
+from apfplan.scenario.types import Scenario
 
 
 def test_same_seed_same_scenario() -> None:
@@ -161,7 +161,7 @@ def test_swarm_builtin(name: str) -> None:
 @pytest.mark.parametrize("name", ["crossing", *sorted(SWARMS)])
 def test_fleet_builtin_separation_is_feasible(name: str) -> None:
     """The simulator accepts the interval with the scenario's own planner settings."""
-    from apfplan.swarm import resolve_separation
+    from apfplan.fleet.swarm import resolve_separation
 
     s = load_scenario(name)
     params = s.planner_params().resolve(

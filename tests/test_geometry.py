@@ -8,7 +8,7 @@ from conftest import inside, obstacles, points, surface_samples
 from hypothesis import given
 from hypothesis import strategies as st
 
-from apfplan.geometry import Box, Cylinder, Obstacle, Sphere
+from apfplan.core.geometry import Box, Cylinder, Obstacle, Sphere
 
 
 def test_hand_values() -> None:

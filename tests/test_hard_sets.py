@@ -11,9 +11,12 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from apfplan import scenario_sets
-from apfplan.geometry import Box
-from apfplan.hard_sets import (
+from apfplan.core.geometry import Box
+from apfplan.core.result import Status
+from apfplan.planning.planners import plan
+from apfplan.planning.rrt import rrt
+from apfplan.scenario import sets as scenario_sets
+from apfplan.scenario.hard_sets import (
     CITY_SCALING,
     FOREST_SIZES,
     HARD_SETS,
@@ -25,11 +28,8 @@ from apfplan.hard_sets import (
     window_wall,
     witness_path,
 )
-from apfplan.planners import plan
-from apfplan.result import Status
-from apfplan.rrt import rrt
-from apfplan.scenario import Scenario
-from apfplan.schema import parse_scenario
+from apfplan.scenario.schema import parse_scenario
+from apfplan.scenario.types import Scenario
 
 GENERATORS: dict[str, Callable[..., Scenario]] = {
     "bug_trap": bug_trap,

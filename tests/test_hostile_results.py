@@ -1,10 +1,10 @@
 """Hostile result folders for ``apfplan export`` and ``apfplan view`` (and bad flags).
 
 Every case builds a small result folder in its own tmp dir with the writers of
-:mod:`apfplan.output` (a straight flight in an empty box, or a pair of UAVs), breaks one
+:mod:`apfplan.io.output` (a straight flight in an empty box, or a pair of UAVs), breaks one
 thing, and runs the command as a user would (:mod:`hostile`): exit 2 with one
 ``apfplan: error:`` line naming the file and the field (or line and column), or the
-flag. The in-process tests at the end check the reader (:mod:`apfplan.resultdir`)
+flag. The in-process tests at the end check the reader (:mod:`apfplan.io.resultdir`)
 itself.
 """
 
@@ -21,9 +21,11 @@ import numpy as np
 import pytest
 from hostile import Accepted, Hostile, check_accepted, check_hostile
 
-from apfplan.export import MissionError, export_result, load_geofence, read_trajectories
-from apfplan.metrics import compute_metrics
-from apfplan.output import (
+from apfplan.core.metrics import compute_metrics
+from apfplan.core.params import PlannerParams
+from apfplan.core.result import PlanResult, Status
+from apfplan.io.export import MissionError, export_result, load_geofence, read_trajectories
+from apfplan.io.output import (
     result_summary,
     write_fleet_csv,
     write_json,
@@ -31,10 +33,8 @@ from apfplan.output import (
     write_points_csv,
     write_trajectory_csv,
 )
-from apfplan.params import PlannerParams
-from apfplan.result import PlanResult, Status
-from apfplan.resultdir import MAX_LINE, ResultDirError, check_scenario, read_result
-from apfplan.schema import load_scenario
+from apfplan.io.resultdir import MAX_LINE, ResultDirError, check_scenario, read_result
+from apfplan.scenario.schema import load_scenario
 
 ORIGIN = "origin: {lat: 47.397742, lon: 8.545594, alt: 488.0}\n"
 BOX = "bounds: {min: [0, 0, 0], max: [20, 20, 20]}\nclearance: 0.2\nobstacles: []\n"
@@ -540,7 +540,7 @@ def test_blank_lines_only_at_the_end(tmp_path: Path) -> None:
 def test_a_given_geofence_replaces_the_scenarios_and_other_limits_keep_it(
     tmp_path: Path,
 ) -> None:
-    from apfplan.export import MissionLimits
+    from apfplan.io.export import MissionLimits
 
     run = tmp_path / "run"
     write_plan(run)
@@ -585,3 +585,34 @@ def test_load_geofence_file_forms(tmp_path: Path) -> None:
     path.write_text("just: [a, b")
     with pytest.raises(MissionError, match=r"fence\.yaml: not valid JSON or YAML"):
         load_geofence(str(path))
+
+
+def test_view_and_export_find_the_same_scenario(tmp_path: Path) -> None:
+    """One lookup (``ResultDir.scenario``) for both readers: a saved ``scenario.yaml``,
+    else the recorded source, else the name; each failure the same for both."""
+    from apfplan.io.viewer import ViewerError, write_view
+
+    run = tmp_path / "run"
+    write_plan(run)
+    assert read_result(run).scenario().name == "open-box"
+    # the recorded source (run/scenario.yaml) gone, and the name no built-in
+    moved = shutil.move(run / "scenario.yaml", tmp_path / "kept.yaml")
+    for call, error in (
+        (lambda: export_result(run, "csv", out=tmp_path / "m.csv"), MissionError),
+        (lambda: write_view(run, tmp_path / "v.html"), ViewerError),
+    ):
+        with pytest.raises(error, match=r"cannot load the run's scenario 'open-box'.*not a file"):
+            call()
+    # a saved scenario of another name is refused by both
+    (run / "scenario.yaml").write_text(PLAN_YAML.replace("open-box", "other-box"))
+    for call, error in (
+        (lambda: export_result(run, "csv", out=tmp_path / "m.csv"), MissionError),
+        (lambda: write_view(run, tmp_path / "v.html"), ViewerError),
+    ):
+        with pytest.raises(error, match=r"is scenario 'other-box', but the run was of 'open-box'"):
+            call()
+    # given explicitly, it is used as given; the saved file of the run's name is found
+    assert read_result(run).scenario(Path(moved)).name == "open-box"
+    shutil.copy(moved, run / "scenario.yaml")
+    assert export_result(run, "csv", out=tmp_path / "m.csv")
+    assert write_view(run, tmp_path / "v.html").is_file()

@@ -12,16 +12,16 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from apfplan import Status
-from apfplan import _kernels as K
-from apfplan import world as W
-from apfplan.geometry import Obstacle, pack
-from apfplan.planners import PLANNERS, plan, rollout
-from apfplan.schema import load_scenario
+from apfplan._engine import kernels as K
+from apfplan.core import world as W
+from apfplan.core.geometry import Obstacle, pack
+from apfplan.planning.planners import PLANNERS, plan, rollout
+from apfplan.scenario.schema import load_scenario
 
 
 @given(st.lists(obstacles(), min_size=1, max_size=6), st.integers(0, 2**31))
 def test_point_and_segment_kernels_agree(obs: list[Obstacle], seed: int) -> None:
-    """The world's compiled shape queries (``apfplan.world``'s brute-force scans) and
+    """The world's compiled shape queries (``apfplan.core.world``'s brute-force scans) and
     the point kernel against their numpy references."""
     shapes = pack(obs)
     rng = np.random.default_rng(seed)
@@ -81,7 +81,7 @@ def test_compiled_rollout_matches_numpy_around_a_missed_goal(homing: bool) -> No
     """Reading 19's turn and margin in both twins, on the city run whose UAV misses its
     goal (``tests/test_planners.py``): with ``goal_homing`` it homes on it, without it
     it orbits until the shock test stops it."""
-    from apfplan.scenario_sets import SETS
+    from apfplan.scenario.sets import SETS
 
     sc = next(s for s in SETS["city-scaling"](0) if s.name == "city-250-s0")
     ref = plan(sc, "improved", seed=3596990799, goal_homing=homing, stuck_retries=0)
@@ -97,7 +97,7 @@ def test_compiled_rollout_matches_numpy_around_a_missed_goal(homing: bool) -> No
 
 
 def _geo(obs: list[Obstacle]) -> np.ndarray:
-    from apfplan.world import Bounds, World
+    from apfplan.core.world import Bounds, World
 
     return World(Bounds((-9, -9, -9), (9, 9, 9)), tuple(obs)).geo
 
@@ -158,8 +158,7 @@ def test_segment_shape_lists_are_supersets(obs: list[Obstacle], seed: int) -> No
 def _grid_world(obs: list[Obstacle]) -> tuple[Any, Any, Any, Any]:
     """An 8 m box world of ``obs`` (clearance 0.1 m), its edge-test grid, a scratch
     ``mark`` and a shape-index list for the grid kernels."""
-    from apfplan.rrt import edge_grid
-    from apfplan.world import Bounds, World
+    from apfplan.core.world import Bounds, World, edge_grid
 
     w = World(Bounds((-4, -4, -4), (4, 4, 4)), tuple(obs), clearance=0.1)
     mark, _ = K.scratch(len(w.shapes))
@@ -217,8 +216,7 @@ def test_path_least_distance_on_the_grid_is_the_brute_force_one(
 ) -> None:
     """The metrics' least distance of a polyline, read from the grid, is the least of
     every segment's exact distance to every shape."""
-    from apfplan.rrt import edge_grid
-    from apfplan.world import Bounds, World
+    from apfplan.core.world import Bounds, World, edge_grid
 
     w = World(Bounds((-4, -4, -4), (4, 4, 4)), tuple(obs), clearance=0.1)
     rng = np.random.default_rng(seed)
@@ -267,7 +265,7 @@ def test_scalar_blocker_tests_only_say_blocked_when_the_exact_distance_agrees(
 
 
 def test_scalar_blocker_test_decides_segments_through_each_kind_of_shape() -> None:
-    from apfplan.geometry import Box, Cylinder, Sphere
+    from apfplan.core.geometry import Box, Cylinder, Sphere
 
     geo = _geo([Sphere((0, 0, 0), 1.0), Box((2, -1, -1), (4, 1, 1)), Cylinder((6, 0), 1, -1, 1)])
     through = {0: (-2.0, 0.0), 1: (1.5, 4.5), 2: (4.5, 7.5)}  # x from -> to, at y = z = 0.1
@@ -290,7 +288,7 @@ def test_scalar_blocker_test_decides_segments_through_each_kind_of_shape() -> No
 def _without_cruise(sc: Any, ref: Any) -> tuple[Any, Any]:
     """The compiled roll-out of ``ref``'s waypoints and parameters, with free flight's
     short path (``_kernels._cruise_step``, the default) and without it."""
-    from apfplan.planners import kernel_params
+    from apfplan.planning.planners import kernel_params
 
     strategy = PLANNERS[ref.planner]
     prm = kernel_params(ref.params, strategy, sc.world)
@@ -313,7 +311,7 @@ def _same_bits(a: Any, b: Any) -> None:
 def test_free_flight_short_path_changes_no_bit(name: str, planner: str) -> None:
     """Steps with no shape in reach take a short path (no shape lists, no repulsion,
     the margin tracked): the roll-out is the same to the last bit without it."""
-    from apfplan.scenario_sets import SETS
+    from apfplan.scenario.sets import SETS
 
     sc = SETS[name](0)[0]
     for seed in range(2):
@@ -329,8 +327,8 @@ def test_free_flight_short_path_changes_no_bit(name: str, planner: str) -> None:
 def test_free_flight_short_path_changes_no_bit_on_random_worlds(
     obs: list[Obstacle], seed: int, planner: str
 ) -> None:
-    from apfplan.scenario import Scenario
-    from apfplan.world import Bounds
+    from apfplan.core.world import Bounds
+    from apfplan.scenario.types import Scenario
 
     sc = Scenario("random", Bounds((-6, -6, -6), (6, 6, 6)), (-5, -5, -5), (5, 5, 5), 0.05, obs)
     if not sc.world.points_free(np.stack([sc.start_array, sc.goal_array])).all():
@@ -375,7 +373,7 @@ def test_a_followed_flight_takes_off_along_its_route_in_both_twins(along: bool) 
     """Reading 21: following the waypoints from take-off, the first heading points at
     the first waypoint (``takeoff_along_route``), or at the goal without it; the twins
     agree either way. In the bug trap the route starts away from the goal."""
-    from apfplan.scenario_sets import SETS
+    from apfplan.scenario.sets import SETS
 
     sc = SETS["bug-trap"](0)[1]
     ref = plan(sc, "improved", seed=0, takeoff_along_route=along)

@@ -25,11 +25,11 @@ from apfplan.bench.ompl_planners import (
     seed_ompl,
     solve,
 )
-from apfplan.generators import forest
-from apfplan.geometry import Box
-from apfplan.scenario import Scenario
-from apfplan.schema import load_scenario
-from apfplan.world import Bounds
+from apfplan.core.geometry import Box
+from apfplan.core.world import Bounds
+from apfplan.scenario.generators import forest
+from apfplan.scenario.schema import load_scenario
+from apfplan.scenario.types import Scenario
 
 #: a full-height wall (x in [12.00, 12.02] m) splitting a 100 m cube
 THIN = Box((12.0, -1.0, -1.0), (12.02, 101.0, 101.0))

@@ -14,13 +14,13 @@ import reference as ref_np
 from conftest import trees_by_hand
 
 from apfplan import PLANNERS, plan
-from apfplan.rrt import path_length, taut_length
-from apfplan.scenario import Scenario
-from apfplan.scenario_sets import SETS
+from apfplan.planning.rrt import path_length, taut_length
+from apfplan.scenario.sets import SETS
+from apfplan.scenario.types import Scenario
 
 
 def _overflight(sc: Scenario, **overrides: object):  # type: ignore[no-untyped-def]
-    import apfplan.planners as P
+    import apfplan.planning.planners as P
 
     strategy = PLANNERS["improved"]
     params = strategy.resolve(sc.planner_params(**overrides), sc.world)
@@ -32,7 +32,7 @@ def test_the_city_is_flown_over() -> None:
     the overflight is free, pulled taut within the detour limit, the pre-plan for every
     seed, and its flight (flown in its compiled call) is the roll-out of its
     waypoints."""
-    from apfplan.planners import rollout
+    from apfplan.planning.planners import rollout
 
     sc = SETS["city"](0)[0]
     runs = [plan(sc, "improved", seed=seed) for seed in range(2)]
@@ -78,7 +78,7 @@ def test_a_longer_overflight_competes_with_the_trees(index: int) -> None:
     candidate, and one route of the ``rrt_tries`` budget; the pre-plan kept is the
     shortest of it (pulled taut) and the trees (as refined), grown while none is within
     the limit."""
-    import apfplan.planners as P
+    import apfplan.planning.planners as P
 
     sc = SETS["trap"](0)[index]
     (over, over_length, _), params = _overflight(sc)

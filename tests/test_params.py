@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from apfplan import fields as F
-from apfplan.params import PlannerParams
-from apfplan.planners import PLANNERS
-from apfplan.world import Bounds, World
+from apfplan.core import fields as F
+from apfplan.core.params import PlannerParams
+from apfplan.core.world import Bounds, World
+from apfplan.planning.planners import PLANNERS
 
 #: what the vehicle is: the same for every planner's field
 VEHICLE = ("scale", "speed", "dt", "max_turn_rate", "waypoint_spacing", "stuck_window")
@@ -61,7 +61,7 @@ def test_a_given_rho0_is_kept_and_sets_the_scale_unless_the_scale_is_given(
 
 
 def test_the_papers_scenario_keeps_its_fields() -> None:
-    from apfplan.schema import load_scenario
+    from apfplan.scenario.schema import load_scenario
 
     sc = load_scenario("paper")  # planner: {k_att: 5, k_rep: 3, rho0: 0.5}
     for strategy in PLANNERS.values():
@@ -76,7 +76,7 @@ def _world(extent: float, clearance: float) -> World:
 def test_switches_and_counts_are_checked_by_their_annotation() -> None:
     """Every ``bool`` field takes true or false only, every ``int`` one integers only;
     the sets are read off the annotations, so a new field is checked too."""
-    from apfplan.params import _BOOLEAN, _INTEGER, ParameterError
+    from apfplan.core.params import _BOOLEAN, _INTEGER, ParameterError
 
     assert {"fly_both", "apf_probe", "probe_finish", "overflight"} <= _BOOLEAN
     assert {"rrt_tries", "max_steps", "rrt_hard_tries"} <= _INTEGER

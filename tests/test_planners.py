@@ -11,12 +11,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from apfplan import PLANNERS, Status, plan
-from apfplan.generators import forest
-from apfplan.geometry import Sphere
-from apfplan.params import PlannerParams
-from apfplan.scenario import Scenario
-from apfplan.schema import load_scenario
-from apfplan.world import Bounds
+from apfplan.core.geometry import Sphere
+from apfplan.core.params import PlannerParams
+from apfplan.core.world import Bounds
+from apfplan.scenario.generators import forest
+from apfplan.scenario.schema import load_scenario
+from apfplan.scenario.types import Scenario
 
 
 def check_invariants(r, sc: Scenario) -> None:  # type: ignore[no-untyped-def]
@@ -118,7 +118,7 @@ def test_every_reached_trajectory_is_collision_free(n: int, seed: int, name: str
 @pytest.mark.parametrize("seed", range(3))
 def test_improved_escapes_concave_traps(kind: str, seed: int) -> None:
     # the escape aims at the farthest waypoint in plain sight, never through a wall
-    from apfplan.scenario_sets import trap
+    from apfplan.scenario.sets import trap
 
     sc = trap(seed, kind)
     assert plan(sc, "traditional", seed=0).status is not Status.REACHED
@@ -132,7 +132,7 @@ def test_improved_escapes_concave_traps(kind: str, seed: int) -> None:
 
 @pytest.mark.parametrize("seed", range(3))
 def test_following_the_waypoints_from_take_off_shortens_the_trap_detour(seed: int) -> None:
-    from apfplan.scenario_sets import trap
+    from apfplan.scenario.sets import trap
 
     sc = trap(seed, "u")
     paper_way = plan(sc, "improved", seed=seed, follow_waypoints=False)
@@ -153,8 +153,8 @@ def test_guided_keeps_the_papers_waypoint_use() -> None:
 
 
 def test_rrt_tries_keeps_the_shortest_pre_plan() -> None:
-    from apfplan.rrt import path_length, taut_length
-    from apfplan.scenario_sets import urban
+    from apfplan.planning.rrt import path_length, taut_length
+    from apfplan.scenario.sets import urban
 
     sc = urban(1)
     trees = {"apf_probe": False, "overflight": False}  # the trees alone
@@ -168,16 +168,16 @@ def test_rrt_tries_keeps_the_shortest_pre_plan() -> None:
 
 
 def _gauge(sc: Scenario, path: np.ndarray, taut: int) -> float:
-    from apfplan.rrt import path_length, taut_length
+    from apfplan.planning.rrt import path_length, taut_length
 
     return taut_length(sc.world, path, taut) if taut else path_length(path)
 
 
 @pytest.mark.parametrize(("detour", "taut"), [(0.0, 2), (0.05, 0), (0.05, 2), (0.3, 2)])
 def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float, taut: int) -> None:
-    from apfplan.planners import PLANNERS as STRATEGIES
-    from apfplan.planners import preplan
-    from apfplan.scenario_sets import urban
+    from apfplan.planning.planners import PLANNERS as STRATEGIES
+    from apfplan.planning.planners import preplan
+    from apfplan.scenario.sets import urban
 
     sc = urban(1)
     params = STRATEGIES["improved"].resolve(
@@ -205,9 +205,9 @@ def test_a_hard_first_tree_raises_the_tree_budget(hard_samples: int) -> None:
     ``rrt_hard_samples`` 500 up to ``rrt_hard_tries`` (6) trees are grown, compared by
     the taut gauge (2 rounds), instead of ``rrt_tries`` (2) by the refined length; 0
     turns it off."""
-    from apfplan.planners import PLANNERS as STRATEGIES
-    from apfplan.planners import preplan
-    from apfplan.scenario_sets import SETS
+    from apfplan.planning.planners import PLANNERS as STRATEGIES
+    from apfplan.planning.planners import preplan
+    from apfplan.scenario.sets import SETS
 
     sc = SETS["floors"](0)[0]
     params = STRATEGIES["improved"].resolve(
@@ -234,7 +234,7 @@ def test_the_papers_single_tree_rrt_is_still_available() -> None:
 
 
 def test_a_stuck_run_is_flown_again_with_half_the_influence_radius() -> None:
-    from apfplan.scenario_sets import SETS
+    from apfplan.scenario.sets import SETS
 
     sc = SETS["voxel"](0)[3]
     # 1 m corridors against rho1 = 2 rho0 = 1 m (the zone of the traditional reach,
@@ -265,7 +265,7 @@ def test_a_uav_that_misses_its_goal_homes_on_it_instead_of_orbiting() -> None:
     30 m from two faces; the UAV passed it and circled it in both flights, the
     proportional turn too weak to meet it. Homing at the full rate, with the margin,
     reaches it in the first flight."""
-    from apfplan.scenario_sets import SETS
+    from apfplan.scenario.sets import SETS
 
     sc = next(s for s in SETS["city-scaling"](0) if s.name == "city-250-s0")
     r = plan(sc, "improved", seed=3596990799)
@@ -278,7 +278,7 @@ def test_a_uav_that_misses_its_goal_homes_on_it_instead_of_orbiting() -> None:
 
 @pytest.mark.parametrize("seed", range(2))
 def test_fly_both_keeps_the_shorter_of_the_two_flights(seed: int) -> None:
-    from apfplan.generators import forest as make_forest
+    from apfplan.scenario.generators import forest as make_forest
 
     sc = make_forest(150, seed)
     follow = plan(sc, "improved", seed=seed, follow_waypoints=True)
@@ -302,8 +302,8 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_again(
     (Reading 18). The paper's room gives its own ``k_rep`` (3), flown as given; the
     trap's is derived, a tenth of the paper's carried to the scale (Reading 20), so the
     fallbacks fly ten times it."""
-    import apfplan.planners as P
-    from apfplan.scenario_sets import SETS
+    import apfplan.planning.planners as P
+    from apfplan.scenario.sets import SETS
 
     sc = load_scenario("paper") if name == "paper" else SETS["trap"](0)[0]
     real = P.rollout
@@ -321,7 +321,7 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_again(
 
     monkeypatch.setattr(P, "rollout", crashing)
     # the first flight is flown inside the pre-plan's last compiled call
-    from apfplan import _kernels as K
+    from apfplan._engine import kernels as K
 
     real_preplan = P._preplan
 
@@ -372,9 +372,10 @@ def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
         """
         import numpy as np
         from numba.core.registry import CPUDispatcher
-        from apfplan import _kernels, _rrt_kernels
-        from apfplan.generators import forest
-        from apfplan.planners import warm_up
+        from apfplan._engine import kernels as _kernels
+        from apfplan._engine import rrt_kernels as _rrt_kernels
+        from apfplan.scenario.generators import forest
+        from apfplan.planning.planners import warm_up
 
         def compiled():
             mods = (_kernels, _rrt_kernels)
@@ -383,15 +384,15 @@ def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
 
         warm_up()
         before = compiled()
-        from apfplan.schema import load_scenario
-        from apfplan.planners import plan
+        from apfplan.scenario.schema import load_scenario
+        from apfplan.planning.planners import plan
         paper = load_scenario("paper")
         for options in ({}, {"rrt_method": "rrt"}, {"fly_both": True}):
             plan(paper, "improved", seed=0, **options)
         # the probe kept (urban), failed with an overflight candidate (trap), finishing
         # a hard route (bug trap); the overflight kept and flown in its call (a city)
-        from apfplan.hard_sets import city
-        from apfplan.scenario_sets import SETS
+        from apfplan.scenario.hard_sets import city
+        from apfplan.scenario.sets import SETS
         for name in ("urban", "trap", "bug-trap"):
             plan(SETS[name](0)[0], "improved", seed=0)
         plan(city(0, n_buildings=250), "improved", seed=0)
@@ -424,9 +425,9 @@ def test_pre_plan_flown_in_its_last_call_is_the_pre_plan_then_the_roll_out(
     """plan()'s improved flight flown inside the pre-plan's last compiled call (the
     tree it keeps) is the same, bit for bit, as preplan() then rollout(), with either
     gauge."""
-    from apfplan.planners import PLANNERS as STRATEGIES
-    from apfplan.planners import preplan, rollout
-    from apfplan.scenario_sets import SETS
+    from apfplan.planning.planners import PLANNERS as STRATEGIES
+    from apfplan.planning.planners import preplan, rollout
+    from apfplan.scenario.sets import SETS
 
     sc = SETS[name](0)[0]
     strategy = STRATEGIES["improved"]

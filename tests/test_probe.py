@@ -17,10 +17,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from apfplan import PLANNERS, Status, plan
-from apfplan.generators import forest
-from apfplan.rrt import path_length
-from apfplan.scenario import Scenario
-from apfplan.scenario_sets import SETS
+from apfplan.planning.rrt import path_length
+from apfplan.scenario.generators import forest
+from apfplan.scenario.sets import SETS
+from apfplan.scenario.types import Scenario
 
 
 def _limit(sc: Scenario, detour: float) -> float:
@@ -28,13 +28,13 @@ def _limit(sc: Scenario, detour: float) -> float:
 
 
 def test_the_probe_is_on_for_the_improved_single_uav_only() -> None:
-    from apfplan.swarm import simulate
+    from apfplan.fleet.swarm import simulate
 
     sc = SETS["urban"](0)[0]
     for name, on in [("improved", True), ("guided", False), ("traditional", False)]:
         resolved = PLANNERS[name].resolve(sc.planner_params(), sc.world)
         assert resolved.apf_probe is on and resolved.overflight is on
-    from apfplan.schema import load_scenario
+    from apfplan.scenario.schema import load_scenario
 
     fleet = simulate(load_scenario("swarm-demo"), seed=0, duration=0.2)
     assert fleet.params.apf_probe is False and fleet.params.overflight is False
@@ -58,7 +58,7 @@ def test_a_probed_route_is_free_and_joins_start_to_goal(index: int) -> None:
     for other in runs[1:]:
         assert np.array_equal(other.positions, r.positions)
     # the flight flown in the probe's compiled call is the roll-out of its waypoints
-    from apfplan.planners import rollout
+    from apfplan.planning.planners import rollout
 
     status, pos, _ = rollout(
         sc.world, sc.start_array, sc.goal_array, r.rrt.waypoints, r.params, PLANNERS["improved"]
@@ -104,7 +104,7 @@ def test_a_long_probe_route_competes_with_the_trees() -> None:
     """With no detour allowed (``rrt_detour`` 0) the probe's route is only the first
     candidate, and one route of the ``rrt_tries`` budget (3): two trees are grown and
     the shortest of all is kept."""
-    import apfplan.planners as P
+    import apfplan.planning.planners as P
 
     sc = SETS["urban"](0)[1]
     strategy = PLANNERS["improved"]
@@ -126,7 +126,7 @@ def test_a_long_probe_route_competes_with_the_trees() -> None:
 
 @pytest.mark.parametrize(("name", "index"), [("urban", 0), ("forest-60", 0), ("trap", 0)])
 def test_the_compiled_and_numpy_probes_agree(name: str, index: int) -> None:
-    import apfplan.planners as P
+    import apfplan.planning.planners as P
 
     sc = SETS[name](0)[index]
     strategy = PLANNERS["improved"]
@@ -148,7 +148,7 @@ def test_the_compiled_and_numpy_probes_agree(name: str, index: int) -> None:
 def test_a_free_straight_segment_is_kept_without_a_probe() -> None:
     """Where the straight segment is free it is the pre-plan (no sample), as without
     the probe and the overflight: neither is flown."""
-    from apfplan.rrt import straight_free
+    from apfplan.planning.rrt import straight_free
 
     free = [
         sc for sc in SETS["forest-20"](1) if straight_free(sc.world, sc.start_array, sc.goal_array)
@@ -166,8 +166,8 @@ def test_a_hard_route_is_finished_by_the_probe_where_that_is_shorter(index: int)
     """Reading 25: on the bug trap (a hard first tree) the kept route is the trees' own
     or, where the probe flown from one of its vertices reaches and the joined route
     pulls tauter, that joined route: the same trees, free, joining start and goal."""
-    from apfplan.planners import preplan
-    from apfplan.rrt import taut_length
+    from apfplan.planning.planners import preplan
+    from apfplan.planning.rrt import taut_length
 
     sc = SETS["bug-trap"](0)[index]
     strategy = PLANNERS["improved"]

@@ -9,11 +9,11 @@ from conftest import obstacles
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apfplan.geometry import Box, Cylinder, Obstacle
-from apfplan.rrt import cut_waypoints, path_length, rrt, rrt_connect, shortcut_path
-from apfplan.scenario_sets import SETS
-from apfplan.schema import load_scenario
-from apfplan.world import Bounds, World
+from apfplan.core.geometry import Box, Cylinder, Obstacle
+from apfplan.core.world import Bounds, World
+from apfplan.planning.rrt import cut_waypoints, path_length, rrt, rrt_connect, shortcut_path
+from apfplan.scenario.schema import load_scenario
+from apfplan.scenario.sets import SETS
 
 B = Bounds((-5, -5, -5), (5, 5, 5))
 START, GOAL = np.array([-4.5, -4.5, -4.5]), np.array([4.5, 4.5, 4.5])
@@ -117,7 +117,7 @@ def test_rrt_connect_compiled_and_python_grow_the_same_trees(name: str) -> None:
 def test_compiled_segment_verdicts_are_those_of_the_kernels_distances() -> None:
     # the edge and roll-out tests use allocation-free, early-leaving verdicts of the
     # exact distances
-    from apfplan import _kernels as K
+    from apfplan._engine import kernels as K
 
     rng = np.random.default_rng(0)
     work = np.empty(16)
@@ -138,8 +138,8 @@ def test_compiled_segment_verdicts_are_those_of_the_kernels_distances() -> None:
 
 @pytest.mark.parametrize("name", ["paper", "forest-150", "urban", "voxel", "city"])
 def test_compiled_edge_test_on_the_grid_agrees_with_the_world(name: str) -> None:
-    from apfplan import _rrt_kernels as RK
-    from apfplan.rrt import _packed
+    from apfplan._engine import rrt_kernels as RK
+    from apfplan.core.world import packed_shapes as _packed
 
     w = SETS[name](0)[0].world
     packed = _packed(w)
@@ -183,8 +183,8 @@ def test_rrt_connect_takes_the_straight_line_when_it_is_free_and_fails_as_a_stat
 def test_compiled_edge_test_near_the_clearance_agrees_with_the_world(far: float) -> None:
     # segments along a box face or past a cylinder at about the clearance, where the
     # kernel's quick test of the bounding boxes hands over to the exact one
-    from apfplan import _rrt_kernels as RK
-    from apfplan.rrt import _packed
+    from apfplan._engine import rrt_kernels as RK
+    from apfplan.core.world import packed_shapes as _packed
 
     o = np.array([far, far, far])
 
@@ -225,7 +225,7 @@ def test_compiled_edge_test_near_the_clearance_agrees_with_the_world(far: float)
 def test_taut_length_is_a_free_path_between_the_line_and_the_route(
     obs: list[Obstacle], seed: int, rounds: int
 ) -> None:
-    from apfplan.rrt import taut_length
+    from apfplan.planning.rrt import taut_length
 
     w = _world(obs)
     if w is None:
@@ -247,7 +247,7 @@ def test_taut_length_is_a_free_path_between_the_line_and_the_route(
 
 @pytest.mark.parametrize("name", ["trap", "urban", "bug-trap", "floors", "forest-150", "city"])
 def test_taut_length_compiled_and_python_agree(name: str) -> None:
-    from apfplan.rrt import taut_length
+    from apfplan.planning.rrt import taut_length
 
     sc = SETS[name](0)[0]
     w = sc.world

@@ -11,12 +11,12 @@ from typing import Literal
 import numpy as np
 import pytest
 
-from apfplan.geometry import Box, Cylinder
-from apfplan.hard_sets import HARD_SETS
-from apfplan.planners import plan
-from apfplan.result import Status
-from apfplan.scenario import Scenario
-from apfplan.scenario_sets import (
+from apfplan.core.geometry import Box, Cylinder
+from apfplan.core.result import Status
+from apfplan.planning.planners import plan
+from apfplan.scenario.hard_sets import HARD_SETS
+from apfplan.scenario.schema import parse_scenario
+from apfplan.scenario.sets import (
     SETS,
     make_voxel_maze,
     octile3d,
@@ -30,7 +30,7 @@ from apfplan.scenario_sets import (
     write_voxel_map,
     write_voxel_scenarios,
 )
-from apfplan.schema import parse_scenario
+from apfplan.scenario.types import Scenario
 
 
 def _validates(s: Scenario) -> None:

@@ -15,12 +15,20 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from apfplan.errors import ScenarioError
-from apfplan.fleet import MOTIONS, Comms, Motion, MovingObstacleSpec, Sensing, Separation, UAVSpec
-from apfplan.geometry import segment_distance
-from apfplan.scenario import Scenario
-from apfplan.schema import builtin_names, load_scenario, parse_scenario, save_scenario
-from apfplan.world import Bounds, World
+from apfplan.core.errors import ScenarioError
+from apfplan.core.geometry import segment_distance
+from apfplan.core.world import Bounds, World
+from apfplan.scenario.schema import builtin_names, load_scenario, parse_scenario, save_scenario
+from apfplan.scenario.specs import (
+    MOTIONS,
+    Comms,
+    Motion,
+    MovingObstacleSpec,
+    Sensing,
+    Separation,
+    UAVSpec,
+)
+from apfplan.scenario.types import Scenario
 
 VALID: dict[str, Any] = {
     "name": "unit",
@@ -1118,7 +1126,7 @@ def test_fleet_builtins_load(name: str) -> None:
 
 
 def test_origin_and_geofence_keys_round_trip_and_validate(tmp_path: Path) -> None:
-    from apfplan.schema import load_scenario, parse_scenario, save_scenario
+    from apfplan.scenario.schema import load_scenario, parse_scenario, save_scenario
 
     base = {
         "name": "geo",

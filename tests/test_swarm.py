@@ -11,15 +11,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import minimum_spanning_tree
 
-from apfplan import _kernels as K
-from apfplan.comms import Network, true_beliefs
-from apfplan.fleet import Comms, MovingObstacleSpec, Separation, UAVSpec
-from apfplan.moving import advance, initial_state, model_of
-from apfplan.result import Status
-from apfplan.scenario import Scenario
-from apfplan.schema import load_scenario
-from apfplan.swarm import InfeasibleSeparation, simulate
-from apfplan.world import Bounds
+from apfplan._engine import kernels as K
+from apfplan.core.result import Status
+from apfplan.core.world import Bounds
+from apfplan.fleet.comms import Network, true_beliefs
+from apfplan.fleet.moving import advance, initial_state, model_of
+from apfplan.fleet.swarm import InfeasibleSeparation, simulate
+from apfplan.scenario.schema import load_scenario
+from apfplan.scenario.specs import Comms, MovingObstacleSpec, Separation, UAVSpec
+from apfplan.scenario.types import Scenario
 
 D_MIN, D_MAX, D_COL, K_REP, K_ATT, CAP, FLOOR = 2.0, 6.0, 1.0, 3.0, 5.0, 15.0, 0.05
 
@@ -267,8 +267,8 @@ def test_fleets_take_off_for_their_goals_by_default() -> None:
     """Reading 21's route take-off is for one UAV: a fleet that follows its waypoints
     takes off for the goals unless told otherwise, and a fleet's first headings are
     then those of a goal-first fleet."""
-    from apfplan.params import PlannerParams
-    from apfplan.planners import PLANNERS
+    from apfplan.core.params import PlannerParams
+    from apfplan.planning.planners import PLANNERS
 
     sc = load_scenario("swarm-demo")
     one = PLANNERS["improved"].resolve(PlannerParams(), sc.world)

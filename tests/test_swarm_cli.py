@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from apfplan.cli import build_parser, main
-from apfplan.output import write_fleet_csv, write_obstacles_csv
-from apfplan.schema import load_scenario
-from apfplan.swarm import simulate
+from apfplan.fleet.swarm import simulate
+from apfplan.io.output import write_fleet_csv, write_obstacles_csv
+from apfplan.scenario.schema import load_scenario
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 GIF_MAGICS = (b"GIF87a", b"GIF89a")

@@ -33,9 +33,9 @@ from apfplan.bench.tune import (
     tournament,
     tune,
 )
-from apfplan.params import PlannerParams
-from apfplan.scenario import Scenario
-from apfplan.schema import load_scenario
+from apfplan.core.params import PlannerParams
+from apfplan.scenario.schema import load_scenario
+from apfplan.scenario.types import Scenario
 
 PAPER = load_sets(["paper"], 0)
 

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apfplan.vehicle import gradient_step, heading_step, homing
+from apfplan.core.vehicle import gradient_step, heading_step, homing
 
 vec = st.tuples(*[st.floats(-100, 100)] * 3).map(np.array)
 
@@ -77,8 +77,8 @@ def test_goal_in_turn_circle_means_inside_the_full_rate_circle(
     dmin: float,
     margin: float,
 ) -> None:
-    from apfplan import _kernels as K
-    from apfplan.vehicle import goal_in_turn_circle
+    from apfplan._engine import kernels as K
+    from apfplan.core.vehicle import goal_in_turn_circle
 
     h = np.asarray(heading) / np.linalg.norm(heading)
     p, g = np.zeros(3), np.asarray(goal, dtype=np.float64)
@@ -128,7 +128,7 @@ def _first_capture(r0: float, homing_on: bool) -> int | None:
     while flying out), else the heading turn (at the full rate when homing). The start
     is ``r0`` (m) from the goal, heading normal to it. Returns the first step whose
     segment passes within the default goal tolerance (0.2 m), or None in 2,000."""
-    from apfplan.vehicle import goal_in_turn_circle
+    from apfplan.core.vehicle import goal_in_turn_circle
 
     v, k, dt, rate = 2.0, 5.0, 0.05, 4.0  # the defaults' vehicle for L = 1 m
     goal, lo, hi = np.zeros(3), np.full(3, -50.0), np.full(3, 50.0)

@@ -1,4 +1,4 @@
-"""The interactive viewer (``apfplan.viewer``): figure contents, and a real browser.
+"""The interactive viewer (``apfplan.io.viewer``): figure contents, and a real browser.
 
 The browser test loads ``view.html`` of a real ``plan`` dir and a real ``swarm`` dir in
 headless Chromium with networking off (every request goes to a dead proxy), so the
@@ -26,9 +26,9 @@ import pytest
 
 pytest.importorskip("plotly")
 
-from apfplan import viewer
 from apfplan.cli import main
-from apfplan.schema import load_scenario
+from apfplan.io import viewer
+from apfplan.scenario.schema import load_scenario
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 #: one browser run may take this long before it is killed, s
@@ -68,7 +68,7 @@ def compare_dir(plan_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Pat
 
 
 def test_importing_the_viewer_does_not_import_plotly() -> None:
-    code = "import sys, apfplan.viewer; sys.exit('plotly' in sys.modules)"
+    code = "import sys, apfplan.io.viewer; sys.exit('plotly' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
 
 
@@ -201,13 +201,17 @@ def test_frames_are_capped(swarm_dir: Path, monkeypatch: pytest.MonkeyPatch) -> 
 
 
 def test_wrong_scenario_is_refused(plan_dir: Path) -> None:
-    with pytest.raises(viewer.ViewerError, match="does not start at the start"):
+    # by name: a file or built-in name whose scenario is not the run's
+    with pytest.raises(viewer.ViewerError, match="is scenario 'sealed', but the run was of"):
         viewer.build_figure(plan_dir, scenario="sealed")
+    # a Scenario object is used as given, and checked against the trajectory
+    with pytest.raises(viewer.ViewerError, match="does not start at the start"):
+        viewer.build_figure(plan_dir, scenario=load_scenario("sealed"))
     # same start, other goal: the run's end (reached) is not at this scenario's goal
     with pytest.raises(viewer.ViewerError, match=r"from the goal .* says reached"):
-        viewer.build_figure(plan_dir, scenario="forest-20")
+        viewer.build_figure(plan_dir, scenario=load_scenario("forest-20"))
     with pytest.raises(viewer.ViewerError, match=r"1 UAV\(s\), but scenario 'crossing'"):
-        viewer.build_figure(plan_dir, scenario="crossing")
+        viewer.build_figure(plan_dir, scenario=load_scenario("crossing"))
 
 
 def test_not_a_result_dir(tmp_path: Path) -> None:

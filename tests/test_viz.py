@@ -12,12 +12,12 @@ from typing import Any
 import numpy as np
 import pytest
 
-from apfplan.geometry import Box, Cylinder, ShapeArrays, Sphere
-from apfplan.planners import plan
-from apfplan.result import PlanResult
-from apfplan.scenario import Scenario
-from apfplan.viz import draw_obstacles, plot_compare, plot_plan
-from apfplan.world import Bounds
+from apfplan.core.geometry import Box, Cylinder, ShapeArrays, Sphere
+from apfplan.core.result import PlanResult
+from apfplan.core.world import Bounds
+from apfplan.io.viz import draw_obstacles, plot_compare, plot_plan
+from apfplan.planning.planners import plan
+from apfplan.scenario.types import Scenario
 
 PLANNERS = ("traditional", "guided", "improved")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -122,13 +122,13 @@ def test_draw_obstacles_adds_surfaces() -> None:
 
 
 def test_import_is_lazy() -> None:
-    code = "import sys, apfplan.viz; assert 'matplotlib' not in sys.modules"
+    code = "import sys, apfplan.io.viz; assert 'matplotlib' not in sys.modules"
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
 def test_field_slice_figure(tmp_path: Path) -> None:
-    from apfplan.schema import load_scenario
-    from apfplan.viz import plot_field_slice, slice_axes
+    from apfplan.io.viz import plot_field_slice, slice_axes
+    from apfplan.scenario.schema import load_scenario
 
     sc = load_scenario("paper")
     origin, e1, e2 = slice_axes(sc)

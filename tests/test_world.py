@@ -8,8 +8,8 @@ from conftest import obstacles
 from hypothesis import given
 from hypothesis import strategies as st
 
-from apfplan.geometry import Obstacle, Sphere
-from apfplan.world import Bounds, World
+from apfplan.core.geometry import Obstacle, Sphere
+from apfplan.core.world import Bounds, World
 
 B = Bounds((-4, -4, -4), (4, 4, 4))
 

@@ -1,7 +1,7 @@
 """Command line: parse -> load -> run -> write. No planning logic lives here.
 
 Commands: ``plan`` (one UAV, one planner), ``compare`` (the three planners on one
-scenario), ``swarm`` (a fleet, :func:`apfplan.swarm.simulate`), ``export``, ``view``,
+scenario), ``swarm`` (a fleet, :func:`apfplan.fleet.swarm.simulate`), ``export``, ``view``,
 ``bench`` (planners side by side, :mod:`apfplan.bench`) and ``tune`` (parameter search).
 
 Exit status: 0 when the goal was reached (``plan``), the comparison ran (``compare``)
@@ -23,18 +23,18 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from apfplan import __version__
+from apfplan._version import __version__
 from apfplan.bench.command import add_bench_parser, add_tune_parser, choice, cmd_bench, cmd_tune
-from apfplan.errors import InputError, ScenarioError
-from apfplan.output import prepare_out
-from apfplan.params import ParameterError, PlannerParams, did_you_mean
-from apfplan.planners import PLANNERS, plan, warm_up
-from apfplan.result import PlanResult
-from apfplan.scenario import Scenario
-from apfplan.schema import load_scenario, parse_yaml_value
+from apfplan.core.errors import InputError, ScenarioError
+from apfplan.core.params import ParameterError, PlannerParams, did_you_mean
+from apfplan.core.result import PlanResult
+from apfplan.io.output import prepare_out
+from apfplan.planning.planners import PLANNERS, plan, warm_up
+from apfplan.scenario.schema import load_scenario, parse_yaml_value
+from apfplan.scenario.types import Scenario
 
 if TYPE_CHECKING:
-    from apfplan.swarm import FleetResult
+    from apfplan.fleet.swarm import FleetResult
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -266,7 +266,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.view and importlib.util.find_spec("plotly") is None:
             raise InputError("--view: the viewer needs plotly: pip install 'apfplan[viewer]'")
         if args.command == "swarm":
-            from apfplan.swarm import InfeasibleSeparation
+            from apfplan.fleet.swarm import InfeasibleSeparation
 
             duration = args.duration
             if duration is not None and not (math.isfinite(duration) and duration > 0):
@@ -317,13 +317,13 @@ def _cmd_plan(
     out: Path,
     view: bool,
 ) -> int:
-    from apfplan.output import (
+    from apfplan.io.output import (
         result_summary,
         write_json,
         write_preplan_csvs,
         write_trajectory_csv,
     )
-    from apfplan.viz import plot_plan
+    from apfplan.io.viz import plot_plan
 
     warm_up()
     result = plan(scenario, planner, seed=seed, **overrides)
@@ -345,14 +345,14 @@ def _cmd_plan(
 
 
 def _write_view(out: Path) -> None:
-    from apfplan.viewer import write_view
+    from apfplan.io.viewer import write_view
 
     write_view(out)
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
     try:
-        from apfplan.viewer import ViewerError, write_view
+        from apfplan.io.viewer import ViewerError, write_view
 
         path = write_view(args.result_dir, args.out, args.scenario)
     except (ImportError, ViewerError, ScenarioError, OSError) as exc:
@@ -363,7 +363,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
-    from apfplan.export import Land, MissionError, MissionLimits, export_result, load_geofence
+    from apfplan.io.export import Land, MissionError, MissionLimits, export_result, load_geofence
 
     # flag -> (value, bound, the bound itself allowed, unit); every number must be finite
     numbers = {
@@ -451,13 +451,13 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 def _cmd_compare(
     scenario: Scenario, seed: int | None, overrides: dict[str, Any], out: Path, view: bool
 ) -> int:
-    from apfplan.output import (
+    from apfplan.io.output import (
         result_summary,
         write_json,
         write_preplan_csvs,
         write_trajectory_csv,
     )
-    from apfplan.viz import plot_compare, plot_field_slice
+    from apfplan.io.viz import plot_compare, plot_field_slice
 
     warm_up()  # keep numba's one-off compilation out of the first planner's time
     results = {name: plan(scenario, name, seed=seed, **overrides) for name in PLANNERS}
@@ -493,15 +493,15 @@ def _cmd_swarm(
     out: Path,
     view: bool,
 ) -> int:
-    from apfplan.output import (
+    from apfplan.fleet.swarm import simulate
+    from apfplan.io.output import (
         fleet_summary,
         write_fleet_csv,
         write_fleet_preplan_csvs,
         write_json,
         write_obstacles_csv,
     )
-    from apfplan.swarm import simulate
-    from apfplan.viz import animate_fleet, plot_fleet
+    from apfplan.io.viz import animate_fleet, plot_fleet
 
     warm_up()  # keep numba's one-off compilation out of the simulation time
     result = simulate(scenario, seed=seed, duration=duration, **overrides)

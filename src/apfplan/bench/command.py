@@ -21,10 +21,10 @@ from typing import Any
 from apfplan.bench.executors import DaskScheduler, ExecutorError, parse_scheduler_address
 from apfplan.bench.runners import ALL_PLANNERS, RunOptions
 from apfplan.bench.suite import SET_GROUPS, benchmark, expand_sets
-from apfplan.errors import InputError
-from apfplan.output import prepare_out
-from apfplan.params import ParameterError, did_you_mean
-from apfplan.scenario_sets import SETS
+from apfplan.core.errors import InputError
+from apfplan.core.params import ParameterError, did_you_mean
+from apfplan.io.output import prepare_out
+from apfplan.scenario.sets import SETS
 
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 

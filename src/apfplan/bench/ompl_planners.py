@@ -4,11 +4,11 @@ The benchmark compares apfplan with OMPL on the same scenarios and the same clea
 so OMPL is given apfplan's own collision checks, not an approximation of them:
 
 * **states**: the state validity checker (:class:`StateChecker`) is :meth:`World.points_free
-  <apfplan.world.World.points_free>` (in bounds and farther than ``clearance`` from
+  <apfplan.core.world.World.points_free>` (in bounds and farther than ``clearance`` from
   every obstacle surface, exact);
 * **motions (edges)**: the motion validator is :class:`ExactMotionValidator`, a Python
   subclass of ``ompl.base.MotionValidator`` whose ``checkMotion(s1, s2)`` is
-  :meth:`World.segments_free <apfplan.world.World.segments_free>` (exact
+  :meth:`World.segments_free <apfplan.core.world.World.segments_free>` (exact
   segment-to-obstacle distance, no sampling). Both compute the very same predicate as
   those methods from the same distance queries, only with the bounds test done on
   plain floats (``Bounds.contains`` allocates arrays and would make a callback ~4x
@@ -75,11 +75,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from apfplan.bench.outcome import Outcome
-from apfplan.geometry import FloatArray
+from apfplan.core.geometry import FloatArray
 
 if TYPE_CHECKING:
-    from apfplan.scenario import Scenario
-    from apfplan.world import World
+    from apfplan.core.world import World
+    from apfplan.scenario.types import Scenario
 
 #: benchmark planner name -> OMPL planner class (in ``ompl.geometric``)
 OMPL_PLANNERS: dict[str, str] = {

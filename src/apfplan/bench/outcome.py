@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from apfplan.geometry import FloatArray
+from apfplan.core.geometry import FloatArray
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """Every planner the benchmark can run, behind one call: ``run(scenario, planner, seed)``.
 
 * ``traditional``, ``guided``, ``improved`` -- apfplan's APF planners
-  (:func:`apfplan.planners.plan`); the planning time covers the RRT pre-plan and the
+  (:func:`apfplan.planning.planners.plan`); the planning time covers the RRT pre-plan and the
   roll-out.
 * ``rrt`` -- apfplan's RRT pre-planner alone (Steps 1-8, then shortcut), with the
   parameters the improved planner would use on the scenario.
@@ -19,10 +19,10 @@ from typing import Any
 import numpy as np
 
 from apfplan.bench.outcome import Outcome
-from apfplan.params import PlannerParams
-from apfplan.planners import PLANNERS, plan, preplan
-from apfplan.rrt import prepare as prepare_preplan
-from apfplan.scenario import Scenario
+from apfplan.core.params import PlannerParams
+from apfplan.planning.planners import PLANNERS, plan, preplan
+from apfplan.planning.rrt import prepare as prepare_preplan
+from apfplan.scenario.types import Scenario
 
 APF_PLANNERS: tuple[str, ...] = tuple(PLANNERS)
 RRT_PLANNER = "rrt"
@@ -42,7 +42,7 @@ class RunOptions:
 
     Attributes
     ----------
-    overrides : planner parameters (:class:`~apfplan.params.PlannerParams` fields) for
+    overrides : planner parameters (:class:`~apfplan.core.params.PlannerParams` fields) for
         apfplan's planners, on top of each scenario's ``planner:`` block.
     ompl_time_limit : OMPL time budget per run, s (RRT and RRTConnect stop at the first
         solution; RRT* and Informed RRT* use all of it).

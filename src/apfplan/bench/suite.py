@@ -21,8 +21,8 @@ from apfplan.bench.runners import (
     resolved_params,
 )
 from apfplan.bench.tasks import attach_references, known_optimal, make_tasks
-from apfplan.scenario import Scenario
-from apfplan.scenario_sets import SETS
+from apfplan.scenario.sets import SETS
+from apfplan.scenario.types import Scenario
 
 #: names that stand for several sets
 SET_GROUPS: dict[str, tuple[str, ...]] = {
@@ -127,8 +127,8 @@ def check_overrides(
 ) -> None:
     """Resolve the overrides on every scenario for every apfplan planner before any run,
     so a parameter that cannot work on some map (a step too short to cross it, ...)
-    fails at once with :class:`~apfplan.params.ParameterError`, not from a worker."""
-    from apfplan.planners import PLANNERS
+    fails at once with :class:`~apfplan.core.params.ParameterError`, not from a worker."""
+    from apfplan.planning.planners import PLANNERS
 
     for scenarios in scenario_sets.values():
         for scenario in scenarios:
@@ -148,7 +148,7 @@ def write_outputs(
     notes: list[str],
 ) -> list[Path]:
     """Write the CSV, the summary, the plots and the scenario files; return their paths."""
-    from apfplan.schema import save_scenario
+    from apfplan.scenario.schema import save_scenario
 
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "runs.csv"

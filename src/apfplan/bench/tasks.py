@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from apfplan import __version__
+from apfplan._version import __version__
 from apfplan.bench.outcome import Outcome
 from apfplan.bench.runners import (
     OMPL_NAMES,
@@ -35,11 +35,11 @@ from apfplan.bench.runners import (
     resolved_params,
     run,
 )
-from apfplan.metrics import TURN_THRESHOLD_DEG, max_curvature, min_clearance, turn_angles
-from apfplan.output import ENGINE
-from apfplan.planners import warm_up
-from apfplan.rrt import cut_waypoints
-from apfplan.scenario import Scenario
+from apfplan.core.metrics import TURN_THRESHOLD_DEG, max_curvature, min_clearance, turn_angles
+from apfplan.io.output import ENGINE
+from apfplan.planning.planners import warm_up
+from apfplan.planning.rrt import cut_waypoints
+from apfplan.scenario.types import Scenario
 
 #: the pseudo-planner computing a scenario's reference path (OMPL Informed RRT*, long run)
 REFERENCE = "reference"

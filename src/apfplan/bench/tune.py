@@ -8,7 +8,7 @@ named sets and writes the history, the best ``planner:`` block and tuned scenari
 Factors, not values
 -------------------
 Good values scale with the map (a 10 m room and a 1 km city; see
-:meth:`apfplan.params.PlannerParams.resolve`), so a candidate is a set of
+:meth:`apfplan.core.params.PlannerParams.resolve`), so a candidate is a set of
 *multipliers* of each scenario's derived defaults, one per tuned parameter
 (:data:`PARAMETERS`): the same candidate applies to every scenario of a set, and the
 candidate with every factor 1 is the untuned planner. Factors are searched in log space
@@ -27,7 +27,7 @@ The scale ``L`` itself is passed as resolved, so a tuned ``rho0`` changes the fi
 not the vehicle (Reading 17). Everything else (``dt``, ``max_steps``, ``stuck_window``,
 the RRT step, ``goal_shield``) stays derived, from ``L``, the tuned ``speed`` and the
 tuned ``rho0``. Factors are positive and the defaults are, so every candidate is a
-valid :class:`~apfplan.params.PlannerParams`.
+valid :class:`~apfplan.core.params.PlannerParams`.
 
 Objective
 ---------
@@ -67,10 +67,10 @@ import yaml
 from apfplan.bench.executors import DaskScheduler, Pool, map_ordered
 from apfplan.bench.runners import RunOptions, resolved_params, run
 from apfplan.bench.tasks import _warmed_up, certify, run_seeds
-from apfplan.geometry import FloatArray
-from apfplan.scenario import Scenario
-from apfplan.scenario_sets import SETS
-from apfplan.schema import save_scenario
+from apfplan.core.geometry import FloatArray
+from apfplan.scenario.schema import save_scenario
+from apfplan.scenario.sets import SETS
+from apfplan.scenario.types import Scenario
 
 #: the tuned PlannerParams fields, in the order of a candidate's log-factor vector
 PARAMETERS: tuple[str, ...] = (
@@ -201,7 +201,7 @@ def check_candidate(candidate: Mapping[str, float]) -> None:
 
 
 def overrides_for(scenario: Scenario, candidate: Mapping[str, float]) -> dict[str, float]:
-    """Absolute :class:`~apfplan.params.PlannerParams` overrides of ``candidate`` on
+    """Absolute :class:`~apfplan.core.params.PlannerParams` overrides of ``candidate`` on
     ``scenario``.
 
     Parameters
@@ -216,7 +216,7 @@ def overrides_for(scenario: Scenario, candidate: Mapping[str, float]) -> dict[st
         (rad/s) and ``waypoint_spacing`` (m), to pass on top of the scenario's block,
         and the resolved ``scale`` (m), which keeps the vehicle.
 
-    >>> from apfplan.schema import load_scenario
+    >>> from apfplan.scenario.schema import load_scenario
     >>> o = overrides_for(load_scenario("paper"), {"rho0": 2.0, "speed": 2.0})
     >>> o["scale"], o["rho0"], o["speed"], o["max_turn_rate"]  # radius stays L / 2
     (0.5, 1.0, 2.0, 8.0)
@@ -759,7 +759,7 @@ def ga_shape(budget: int, elite: int = 1) -> tuple[int, int]:
 
 
 def load_sets(set_names: Iterable[str], root_seed: int) -> list[Scenario]:
-    """The scenarios of the named sets (:data:`apfplan.scenario_sets.SETS`), each once."""
+    """The scenarios of the named sets (:data:`apfplan.scenario.sets.SETS`), each once."""
     out: list[Scenario] = []
     for name in set_names:
         if name not in SETS:
@@ -787,7 +787,7 @@ def tune(
 
     Parameters
     ----------
-    set_names : names in :data:`apfplan.scenario_sets.SETS`, generated with
+    set_names : names in :data:`apfplan.scenario.sets.SETS`, generated with
         ``root_seed``.
     method : "random" (``budget`` candidates) or "ga" (shape from :func:`ga_shape`).
     budget : candidate evaluations (each runs every scenario ``n_seeds`` times).

@@ -1,6 +1,6 @@
 """The compiled (numba) RRT-Connect pre-planner and path shortcut.
 
-Private: called by :mod:`apfplan.rrt`. The pure-Python reference of the same steps is
+Private: called by :mod:`apfplan.planning.rrt`. The pure-Python reference of the same steps is
 in ``tests/reference.py``; ``tests/test_rrt.py`` checks the two agree.
 Edges are tested exactly: every shape whose bounding sphere comes within the clearance
 of the segment is measured with the exact segment distance (``_kernels``).
@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from apfplan._kernels import (
+from apfplan._engine.kernels import (
     REACHED,
     _edge_free,
     _hint_blocks,

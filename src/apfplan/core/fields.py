@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from apfplan.geometry import FloatArray
+from apfplan.core.geometry import FloatArray
 
 
 def attractive_potential(p: ArrayLike, goal: ArrayLike, k_att: float) -> FloatArray:

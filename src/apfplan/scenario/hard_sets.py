@@ -1,8 +1,8 @@
 """Harder benchmark scenario sets: bug trap, stacked floors, window wall, big forests, city.
 
-Same conventions as :mod:`apfplan.scenario_sets`: every generator draws from
+Same conventions as :mod:`apfplan.scenario.sets`: every generator draws from
 ``numpy.random.default_rng(seed)`` only, so the same arguments give the same
-:class:`~apfplan.scenario.Scenario`; ``meta`` holds the arguments (``generator`` plus
+:class:`~apfplan.scenario.types.Scenario`; ``meta`` holds the arguments (``generator`` plus
 the keyword arguments that rebuild it); every scenario passes the schema validator and
 has a free start and goal.
 
@@ -10,7 +10,7 @@ has a free start and goal.
   reaching *into* the chamber (a lobster pot); the goal is outside, behind the far wall.
 * :func:`stacked_floors` -- 3 or 4 slabs across the whole bounds, each with one window.
 * :func:`window_wall` -- one wall across the bounds, its window off the start-goal line.
-* :func:`big_forest` -- :func:`apfplan.generators.forest` with 500 or 1000 spheres.
+* :func:`big_forest` -- :func:`apfplan.scenario.generators.forest` with 500 or 1000 spheres.
 * :func:`city` -- a block grid of box buildings, 2,000 on 1 km x 1 km by default, and
   the fixed-size scaling family :data:`CITY_SCALING` (250 to 2,000 buildings).
 * :data:`HARD_SETS` -- the named sets (merged into ``scenario_sets.SETS``).
@@ -22,7 +22,7 @@ an opening of side ``w`` leaves a lane clear of all repulsion when
 ``w > 2 (clearance + L)``, about 1.7 m. :func:`witness_path` gives a
 collision-free route built with each trap, floor, wall or city scenario.
 
-This module does not import :mod:`apfplan.scenario_sets`, which imports it.
+This module does not import :mod:`apfplan.scenario.sets`, which imports it.
 """
 
 from __future__ import annotations
@@ -34,10 +34,10 @@ from typing import cast
 
 import numpy as np
 
-from apfplan.generators import forest
-from apfplan.geometry import Box, FloatArray, Obstacle
-from apfplan.scenario import Scenario
-from apfplan.world import Bounds
+from apfplan.core.geometry import Box, FloatArray, Obstacle
+from apfplan.core.world import Bounds
+from apfplan.scenario.generators import forest
+from apfplan.scenario.types import Scenario
 
 Point = tuple[float, float, float]
 Span = tuple[float, float]
@@ -269,7 +269,7 @@ def _window_layout(
 
 
 def big_forest(n_spheres: int, seed: int) -> Scenario:
-    """:func:`apfplan.generators.forest` with ``n_spheres`` spheres of radius 1 to 3 m.
+    """:func:`apfplan.scenario.generators.forest` with ``n_spheres`` spheres of radius 1 to 3 m.
 
     The cube's side is :data:`FOREST_SIZES` (500 -> 40 m, 1000 -> 50 m: the same
     ~0.008 spheres per m^3, a naive fill of ~33 % of the volume); other counts keep that

@@ -1,7 +1,7 @@
 """Interactive 3D viewer: a result dir as ONE self-contained HTML file (plotly, optional).
 
 :func:`write_view` reads the files that ``apfplan plan`` / ``compare`` / ``swarm``
-write into a result dir (see :mod:`apfplan.output`) and writes ``view.html``: plotly.js
+write into a result dir (see :mod:`apfplan.io.output`) and writes ``view.html``: plotly.js
 is embedded, so the file opens offline in any browser and needs no server.
 
 What it shows (trace order, which :func:`expected_trace_count` follows):
@@ -15,7 +15,7 @@ What it shows (trace order, which :func:`expected_trace_count` follows):
 3. the trajectories: one trace for ``plan``, one per ``trajectory-PLANNER.csv`` for
    ``compare``, one per UAV for fleets; hovering a point shows time (s), speed (m/s)
    and clearance (m, to the nearest static obstacle surface, from
-   :meth:`apfplan.world.World.signed_distance`; fleets also to the nearest moving one);
+   :meth:`apfplan.core.world.World.signed_distance`; fleets also to the nearest moving one);
 4. start and goal markers (two traces; all UAVs' in fleets);
 5. fleets only: the moving obstacles' tracks (when there are moving obstacles), then
    the animated traces -- UAV positions, their short trails and the moving obstacles
@@ -33,10 +33,9 @@ import importlib
 import itertools
 import json
 import math
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import cache, partial
+from functools import cache
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -44,10 +43,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from apfplan.errors import ScenarioError
-from apfplan.geometry import Box, Cylinder, FloatArray, Obstacle, Sphere
-from apfplan.resultdir import ResultDir, ResultDirError, check_scenario, read_result
-from apfplan.scenario import Scenario
+from apfplan.core.geometry import Box, Cylinder, FloatArray, Obstacle, Sphere
+from apfplan.io.resultdir import ResultDir, ResultDirError, check_scenario, read_result
+from apfplan.scenario.types import Scenario
 
 __all__ = [
     "MAX_FRAMES",
@@ -122,7 +120,7 @@ def build_figure(result_dir: str | Path, scenario: Scenario | str | Path | None 
     Parameters
     ----------
     result_dir : a folder written by ``apfplan plan``, ``compare`` or ``swarm``.
-    scenario : the run's scenario (a :class:`~apfplan.scenario.Scenario`, file or
+    scenario : the run's scenario (a :class:`~apfplan.scenario.types.Scenario`, file or
         built-in name); None: a ``scenario.yaml``/``.json`` saved in the dir, else the
         ``scenario_source`` recorded in ``result.json`` (a built-in or a file that
         still exists), else the scenario ``result.json`` names (built-ins only).
@@ -131,7 +129,7 @@ def build_figure(result_dir: str | Path, scenario: Scenario | str | Path | None 
     ------
     ViewerUnavailable : plotly is not installed.
     ViewerError : a file of the dir is missing or bad (read and checked by
-        :func:`apfplan.resultdir.read_result`: the message names the file and the field
+        :func:`apfplan.io.resultdir.read_result`: the message names the file and the field
         or line and column), or the trajectories are not the scenario's (they must
         start at its starts and, where ``result.json`` says reached, end within the
         planner's ``goal_tolerance`` of its goals).
@@ -262,14 +260,13 @@ class _Run:
 
 
 def _load(result_dir: Path, given: Scenario | str | Path | None) -> _Run:
-    """The result dir read and checked (:mod:`apfplan.resultdir`), against its scenario."""
+    """The result dir read and checked (:mod:`apfplan.io.resultdir`), against its scenario."""
     try:
         result = read_result(result_dir)
     except ResultDirError as exc:
         raise ViewerError(str(exc)) from None
-    first = result.trajectories[0]
-    scenario = _resolve_scenario(result_dir, first.summary, given)
     try:
+        scenario = result.scenario(given)
         check_scenario(result, scenario)
         if result.kind == "compare":
             return _load_compare(result, scenario)
@@ -292,7 +289,7 @@ def _load_plan(result: ResultDir, scenario: Scenario) -> _Run:
 
 
 def _load_compare(result: ResultDir, scenario: Scenario) -> _Run:
-    from apfplan.viz import PLANNER_COLORS, PLANNER_STYLES
+    from apfplan.io.viz import PLANNER_COLORS, PLANNER_STYLES
 
     limit = _points_per_track(len(result.trajectories))
     tracks: list[_Track] = []
@@ -391,60 +388,6 @@ def _polylines(points: FloatArray, uav: IntArray) -> FloatArray:
 
 
 # --------------------------------------------------------------------------- scenario
-
-
-def _resolve_scenario(
-    result_dir: Path, info: dict[str, Any], given: Scenario | str | Path | None
-) -> Scenario:
-    """The run's scenario: ``given``; else a ``scenario.yaml`` saved in the dir; else the
-    ``scenario_source`` that ``result.json`` records (``builtin:NAME`` or an absolute
-    file path); else the scenario's name (a built-in, or a generated one by its name)."""
-    from apfplan.schema import load_scenario
-
-    if isinstance(given, Scenario):
-        return given
-    if given is not None:
-        return load_scenario(given)
-    for saved in ("scenario.yaml", "scenario.yml", "scenario.json"):
-        if (result_dir / saved).is_file():
-            return load_scenario(result_dir / saved)
-    name, source = info.get("scenario"), info.get("scenario_source")
-    if isinstance(source, str) and source.startswith("builtin:"):
-        return load_scenario(source.removeprefix("builtin:"))
-    if isinstance(source, str) and source and Path(source).is_file():
-        return load_scenario(source)
-    if not isinstance(name, str) or not name:
-        raise ViewerError(f"{result_dir / 'result.json'}: names no scenario; pass it")
-    try:
-        return load_scenario(name)
-    except ScenarioError:
-        pass
-    generated = _generated(name)
-    if generated is not None:
-        return generated
-    where = f" (recorded source {source!r} is not a file)" if source else ""
-    raise ViewerError(
-        f"{result_dir / 'result.json'} names scenario {name!r}{where}, which is not a "
-        "built-in, and no scenario.yaml is saved in the result dir: pass the scenario file "
-        "(apfplan view RESULT_DIR --scenario FILE)"
-    )
-
-
-def _generated(name: str) -> Scenario | None:
-    """A generated built-in by the name it gives its scenarios (``swarm-demo-s3``)."""
-    from apfplan.generators import GENERATED_BUILTINS
-
-    match = re.fullmatch(r"(?P<base>.+)-s(?P<seed>\d+)", name)
-    if match is None:
-        return None
-    make = GENERATED_BUILTINS.get(match["base"])
-    if not isinstance(make, partial) or not make.args:
-        return None
-    try:  # the built-ins are partials whose last argument is the seed
-        scenario = make.func(*make.args[:-1], int(match["seed"]), **make.keywords)
-    except (TypeError, ValueError):
-        return None
-    return scenario if isinstance(scenario, Scenario) and scenario.name == name else None
 
 
 # --------------------------------------------------------------------------- data helpers

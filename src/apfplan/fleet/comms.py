@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from apfplan import _kernels as K
-from apfplan.fleet import Comms
-from apfplan.geometry import FloatArray
+from apfplan._engine import kernels as K
+from apfplan.core.geometry import FloatArray
+from apfplan.scenario.specs import Comms
 
 
 @dataclass

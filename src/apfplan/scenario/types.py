@@ -1,6 +1,6 @@
 """The typed scenario: what a scenario file describes, after validation.
 
-Files are read and checked by :mod:`apfplan.schema` (the one place the file format is
+Files are read and checked by :mod:`apfplan.scenario.schema` (the one place the file format is
 defined); this module holds the resulting immutable value.
 """
 
@@ -13,10 +13,10 @@ from typing import Any
 
 import numpy as np
 
-from apfplan.fleet import Comms, MovingObstacleSpec, Sensing, Separation, UAVSpec
-from apfplan.geometry import FloatArray, Obstacle
-from apfplan.params import PlannerParams
-from apfplan.world import Bounds, World
+from apfplan.core.geometry import FloatArray, Obstacle
+from apfplan.core.params import PlannerParams
+from apfplan.core.world import Bounds, World
+from apfplan.scenario.specs import Comms, MovingObstacleSpec, Sensing, Separation, UAVSpec
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ class Scenario:
 
     @property
     def world(self) -> World:
-        """The scenario's :class:`~apfplan.world.World` (built once, cached)."""
+        """The scenario's :class:`~apfplan.core.world.World` (built once, cached)."""
         cached = self.__dict__.get("_world")
         if cached is None:
             cached = World(self.bounds, self.obstacles, self.clearance)

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from apfplan import _kernels as K
-from apfplan.fleet import MovingObstacleSpec
-from apfplan.geometry import FloatArray
-from apfplan.world import Bounds
+from apfplan._engine import kernels as K
+from apfplan.core.geometry import FloatArray
+from apfplan.core.world import Bounds
+from apfplan.scenario.specs import MovingObstacleSpec
 
 
 @dataclass(frozen=True)

@@ -7,20 +7,20 @@ obstacle surface is greater than ``clearance``.
 Nearest-obstacle queries scale with a k-d tree (``scipy.spatial.cKDTree``) over the
 obstacles' bounding-sphere centres: only obstacles whose bounding sphere can lie within
 the asked radius are evaluated exactly. The exact distances come from the compiled
-kernels (:mod:`apfplan._kernels`), the one engine behind every query.
+kernels (:mod:`apfplan._engine.kernels`), the one engine behind every query.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import Any, TypeAlias, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-from apfplan.geometry import (
+from apfplan.core.geometry import (
     FloatArray,
     Obstacle,
     ShapeArrays,
@@ -78,10 +78,10 @@ class World:
     Parameters
     ----------
     bounds : flight volume.
-    obstacles : static obstacles (any objects following :class:`~apfplan.geometry.Obstacle`).
+    obstacles : static obstacles (any objects following :class:`~apfplan.core.geometry.Obstacle`).
     clearance : free margin required around the UAV, m (>= 0).
 
-    >>> from apfplan.geometry import Sphere
+    >>> from apfplan.core.geometry import Sphere
     >>> w = World(Bounds((0, 0, 0), (10, 10, 10)), (Sphere((5, 5, 5), 1.0),), clearance=0.5)
     >>> w.points_free([[5, 5, 6.4], [5, 5, 6.6]]).tolist()
     [False, True]
@@ -229,8 +229,7 @@ class World:
         if len(self.shapes) > 0:
             # the same exact distances as segments_free, on the planners' grid (the cost
             # follows the shapes near the path): free when the least exceeds the clearance
-            from apfplan import _kernels
-            from apfplan.rrt import edge_grid
+            from apfplan._engine import kernels as _kernels
 
             if not np.all(self.bounds.contains(p)):
                 return False
@@ -276,14 +275,14 @@ def _pointwise_sd(p: FloatArray, shapes: ShapeArrays, idx: NDArray[np.intp]) -> 
     return sd.reshape(n, k)
 
 
-# the compiled queries on packed shapes (apfplan._kernels) behind the brute-force scans
+# the compiled queries on packed shapes (apfplan._engine.kernels) behind the brute-force scans
 
 
 def _near_point(
     p: FloatArray, shapes: ShapeArrays, brad: FloatArray, radius: float
 ) -> NDArray[np.intp]:
     """Indices of shapes whose bounding sphere is within ``radius`` (m) of ``p``."""
-    from apfplan import _kernels
+    from apfplan._engine import kernels as _kernels
 
     out: NDArray[np.intp] = _kernels.obstacles_near_point(p, shapes.center, brad, float(radius))
     return out
@@ -291,7 +290,7 @@ def _near_point(
 
 def _nearest_shape(points: FloatArray, shapes: ShapeArrays) -> tuple[FloatArray, NDArray[np.intp]]:
     """Signed distance (N,) to the nearest shape and its index (N,)."""
-    from apfplan import _kernels
+    from apfplan._engine import kernels as _kernels
 
     d, i = _kernels.points_min_sd(
         np.ascontiguousarray(points), shapes.center, shapes.half, shapes.rounding, shapes.radial
@@ -303,7 +302,7 @@ def _segments_min_distance(
     a: FloatArray, b: FloatArray, shapes: ShapeArrays, brad: FloatArray, margin: float
 ) -> FloatArray:
     """Exact distance (S,) to the nearest shape within ``margin`` of each segment, m."""
-    from apfplan import _kernels
+    from apfplan._engine import kernels as _kernels
 
     out: FloatArray = _kernels.segments_min_distance(
         np.ascontiguousarray(a),
@@ -320,7 +319,7 @@ def _segments_min_distance(
 
 def _segment_distance_pairs(a: FloatArray, b: FloatArray, shapes: ShapeArrays) -> FloatArray:
     """Exact distance (K,) from segment k to shape k, m."""
-    from apfplan import _kernels
+    from apfplan._engine import kernels as _kernels
 
     out: FloatArray = _kernels.segment_distance_pairs(
         np.ascontiguousarray(a),
@@ -348,3 +347,56 @@ def _scene_size(world: World) -> float:
         reach = np.abs(world.shapes.center) + world.bounding_radius[:, None]
         size = max(size, float(np.max(np.where(np.isfinite(reach), reach, 0.0))))
     return size
+
+
+#: packed obstacles and edge-test grid of a world (see ``_rrt_kernels``): geo, fpar,
+#: ipar, cstart, citems
+Packed: TypeAlias = tuple[
+    FloatArray, FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]
+]
+
+#: from this many obstacles on, compiled edge tests look them up in a uniform grid (below,
+#: in one cell)
+_GRID_MIN_SHAPES = 32
+#: most grid cells per axis
+_GRID_MAX_CELLS = 64
+
+
+def edge_grid(
+    world: World,
+) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+    """The edge-test grid of ``world``'s shapes for the compiled kernels: ``fpar``,
+    ``ipar``, ``cstart``, ``citems`` (layouts in ``_rrt_kernels``), built once."""
+    _, fpar, ipar, cstart, citems = packed_shapes(world)
+    return fpar, ipar, cstart, citems
+
+
+def packed_shapes(world: World) -> Packed:
+    """The arrays the compiled kernels test edges with (``geo`` then the edge grid),
+    built once per world and kept with it."""
+    return world.derived("edge_grid", _pack)
+
+
+def _pack(world: World) -> Packed:
+    from apfplan._engine import kernels as K
+
+    s = world.shapes
+    m = len(s)
+    geo = world.geo
+    lo, hi = world.bounds.lo, world.bounds.hi
+    clearance = float(world.clearance)
+    ext = hi - lo
+    if m >= _GRID_MIN_SHAPES:
+        # about one cell per obstacle
+        width = float(np.prod(ext) / m) ** (1.0 / 3.0)
+        dims = np.clip(np.ceil(ext / width), 1, _GRID_MAX_CELLS).astype(np.int64)
+    else:
+        dims = np.ones(3, dtype=np.int64)
+    # far above the rounding error of any coordinate of the scene
+    size = world.scene_size
+    pad, qpad = 1e-9 * (1.0 + size), 1e-5 * (1.0 + size)
+    cell = ext / dims
+    cstart, citems = K.build_grid(geo, lo, hi, cell, dims, clearance, pad)
+    fpar = np.concatenate([lo, hi, [clearance], cell, [pad, qpad]])
+    ipar = np.asarray(dims, dtype=np.int64)
+    return geo, fpar, ipar, cstart, citems

@@ -44,11 +44,11 @@ import numpy as np
 import pymap3d  # type: ignore[import-untyped]
 from numpy.typing import ArrayLike
 
-from apfplan.errors import ScenarioError
-from apfplan.geometry import FloatArray
-from apfplan.resultdir import ResultDir, ResultDirError, Trajectory, check_scenario, read_result
-from apfplan.scenario import Scenario
-from apfplan.world import World
+from apfplan.core.errors import ScenarioError
+from apfplan.core.geometry import FloatArray
+from apfplan.core.world import World
+from apfplan.io.resultdir import ResultDir, ResultDirError, Trajectory, check_scenario, read_result
+from apfplan.scenario.types import Scenario
 
 # --------------------------------------------------------------------------- MAVLink ids
 
@@ -1020,7 +1020,7 @@ def read_wpl(path: str | Path, origin: Origin) -> FloatArray:
 def read_trajectories(result_dir: str | Path) -> list[FloatArray]:
     """Positions (N, 3) per UAV from a ``plan`` or ``swarm`` result folder's
     ``trajectory.csv`` (in UAV order), read and checked by
-    :func:`apfplan.resultdir.read_result`; raises :class:`MissionError`."""
+    :func:`apfplan.io.resultdir.read_result`; raises :class:`MissionError`."""
     traj = _read_run(Path(result_dir)).trajectories[0]
     return [traj.positions[:, j].copy() for j in range(traj.uavs)]
 
@@ -1037,33 +1037,6 @@ def _read_run(folder: Path) -> ResultDir:
             "or `swarm` result: run `apfplan plan` with the planner you want and export that"
         )
     return run
-
-
-def _scenario_of(summary: dict[str, Any], scenario: Scenario | str | None) -> Scenario:
-    """The run's scenario: given, or loaded from what ``result.json`` names."""
-    from apfplan.schema import load_scenario
-
-    if isinstance(scenario, Scenario):
-        return scenario
-    ref = scenario
-    if ref is None:
-        # `scenario_source` (the Scenario.source: a file path or builtin:NAME) when the
-        # result carries it; else the scenario name, which only a built-in resolves
-        ref = summary.get("scenario_source") or summary["scenario"]
-        ref = str(ref).removeprefix("builtin:")
-    try:
-        loaded = load_scenario(ref)
-    except ScenarioError as exc:
-        raise MissionError(
-            f"cannot load the run's scenario {ref!r} (needed for the clearance check and the "
-            f"origin): {exc}; pass the scenario file explicitly"
-        ) from None
-    if loaded.name != summary["scenario"]:
-        raise MissionError(
-            f"scenario {ref!r} is named {loaded.name!r}, but the run was of "
-            f"{summary['scenario']!r}; pass the scenario file explicitly"
-        )
-    return loaded
 
 
 def _origin_of(origin: Origin | Mapping[str, Any] | str | None, scenario: Scenario) -> Origin:
@@ -1128,8 +1101,8 @@ def export_result(
     acceptance_radius, takeoff_alt, land : see :func:`build_mission`.
     allow_unreached : also export UAVs that did not reach their goal.
 
-    The folder is read and checked by :func:`apfplan.resultdir.read_result` and
-    :func:`apfplan.resultdir.check_scenario` (the trajectories must start at the
+    The folder is read and checked by :func:`apfplan.io.resultdir.read_result` and
+    :func:`apfplan.io.resultdir.check_scenario` (the trajectories must start at the
     scenario's starts and, for UAVs that reached their goal, end within the planner's
     ``goal_tolerance`` of it). Every mission is simplified, built and checked before
     the first file is written; raises :class:`MissionError` otherwise. Returns the
@@ -1141,7 +1114,6 @@ def export_result(
     folder = Path(result_dir)
     run = _read_run(folder)
     flown = run.trajectories[0]
-    summary = run.summary
     fleet = run.kind == "fleet"
     statuses = flown.statuses
     failed = [k for k, s in enumerate(statuses) if s != "reached"]
@@ -1152,10 +1124,10 @@ def export_result(
             "fly a failed run (--allow-unreached, in Python allow_unreached=True, to export "
             "it anyway)"
         )
-    scen = _scenario_of(summary, scenario)
     try:
+        scen = run.scenario(scenario)
         check_scenario(run, scen)
-    except ResultDirError as exc:
+    except (ResultDirError, ScenarioError) as exc:
         raise MissionError(str(exc)) from None
     trajectories = [flown.positions[:, j] for j in range(flown.uavs)]
     geo = _origin_of(origin, scen)

@@ -1,12 +1,12 @@
-"""Compiled hot loops (numba), behind the same maths as :mod:`apfplan.geometry`.
+"""Compiled hot loops (numba), behind the same maths as :mod:`apfplan.core.geometry`.
 
-The one engine of the hot paths: the world's queries (:mod:`apfplan.world`), the
+The one engine of the hot paths: the world's queries (:mod:`apfplan.core.world`), the
 roll-outs and the fleet step call these. The pure-numpy references of the same maths
-(:mod:`apfplan.geometry`, ``tests/reference.py``) are tested against them
+(:mod:`apfplan.core.geometry`, ``tests/reference.py``) are tested against them
 (``tests/test_kernels.py``).
 
 All arrays are float64; shapes use the packed records of
-:class:`~apfplan.geometry.ShapeArrays` (centre, half extents, rounding, radial flag).
+:class:`~apfplan.core.geometry.ShapeArrays` (centre, half extents, rounding, radial flag).
 """
 
 from __future__ import annotations

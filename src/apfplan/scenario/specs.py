@@ -1,5 +1,5 @@
 """Value types of a fleet scenario (paper section 5): UAVs, separation, moving obstacles,
-sensing and communication. Validated on creation; read from files by :mod:`apfplan.schema`.
+sensing and communication. Validated on creation; read from files by :mod:`apfplan.scenario.schema`.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from typing import Literal
 
 import numpy as np
 
-from apfplan.geometry import FloatArray
+from apfplan.core.geometry import FloatArray
 
 Motion = Literal["random", "linear", "path"]
 MOTIONS: tuple[str, ...] = ("random", "linear", "path")

@@ -7,7 +7,7 @@ importing this module stays cheap. No other module of the package imports it.
 * :func:`plot_plan` -- one run, after the paper's Figure 4: the RRT tree, its
   backtracked and shortcut paths, the waypoints and the flown trajectory;
 * :func:`plot_compare` -- several planners on one figure, after the paper's Figure 5;
-* :func:`plot_fleet` -- a fleet run (:func:`apfplan.swarm.simulate`): one colour per
+* :func:`plot_fleet` -- a fleet run (:func:`apfplan.fleet.swarm.simulate`): one colour per
   UAV, moving obstacles' tracks and final positions, collisions;
 * :func:`animate_fleet` -- the same run as an animated GIF;
 * :func:`draw_obstacles` -- translucent obstacle surfaces on an existing 3D axes.
@@ -26,14 +26,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from apfplan.geometry import Box, Cylinder, FloatArray, Obstacle, Sphere
-from apfplan.result import PlanResult, RRTResult, Status
-from apfplan.scenario import Scenario
+from apfplan.core.geometry import Box, Cylinder, FloatArray, Obstacle, Sphere
+from apfplan.core.result import PlanResult, RRTResult, Status
+from apfplan.scenario.types import Scenario
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
-    from apfplan.swarm import FleetResult
+    from apfplan.fleet.swarm import FleetResult
 
 __all__ = ["animate_fleet", "draw_obstacles", "plot_compare", "plot_fleet", "plot_plan"]
 
@@ -255,7 +255,7 @@ def plot_field_slice(
     start-goal line, and the point in front of it where the arrows meet head-on.
     Trajectories (N, 3) are drawn projected onto the plane. The potential uses the
     scenario's resolved planner parameters (``params``: a resolved
-    :class:`~apfplan.params.PlannerParams`; None: the scenario's own, for the
+    :class:`~apfplan.core.params.PlannerParams`; None: the scenario's own, for the
     traditional planner).
 
     Parameters
@@ -275,8 +275,8 @@ def plot_field_slice(
     from matplotlib.colors import LogNorm
     from matplotlib.figure import Figure
 
-    from apfplan.fields import traditional_field
-    from apfplan.geometry import signed_distance_and_gradient
+    from apfplan.core.fields import traditional_field
+    from apfplan.core.geometry import signed_distance_and_gradient
 
     world = scenario.world
     if params is None:

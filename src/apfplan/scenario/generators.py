@@ -2,7 +2,7 @@
 
 Every generator draws from ``numpy.random.default_rng(seed)`` only, so the same
 arguments always give the same scenario. :data:`GENERATED_BUILTINS` lists the
-generated scenarios that :func:`apfplan.schema.load_scenario` knows by name.
+generated scenarios that :func:`apfplan.scenario.schema.load_scenario` knows by name.
 
 :func:`forest` makes single-UAV problems; :func:`swarm_demo` and :func:`swarm_large`
 make fleet problems (paper section 5) with moving obstacles, sensing and comms.
@@ -16,10 +16,10 @@ from typing import cast
 
 import numpy as np
 
-from apfplan.fleet import Comms, MovingObstacleSpec, Sensing, Separation, UAVSpec
-from apfplan.geometry import Cylinder, FloatArray, Obstacle, Sphere
-from apfplan.scenario import Scenario
-from apfplan.world import Bounds, World
+from apfplan.core.geometry import Cylinder, FloatArray, Obstacle, Sphere
+from apfplan.core.world import Bounds, World
+from apfplan.scenario.specs import Comms, MovingObstacleSpec, Sensing, Separation, UAVSpec
+from apfplan.scenario.types import Scenario
 
 #: free margin kept between each sphere's surface and the start/goal, on top of the clearance, m
 _KEEP_OUT = 1.0
@@ -183,7 +183,7 @@ def swarm_large(seed: int = 0) -> Scenario:
     ``planner`` sets ``rho0`` 1.5 m (so speed 3 m/s) and ``max_turn_rate`` 6 rad/s: the
     defaults derived from the 160 m bounds (rho0 4 m, 8 m/s, turning radius 2 m) cannot
     keep ``d_min`` above the 0.6 m collision distance in a head-on encounter (see
-    :func:`apfplan.swarm.resolve_separation`). ``d_min`` is 3 m rather than the 2 m that
+    :func:`apfplan.fleet.swarm.resolve_separation`). ``d_min`` is 3 m rather than the 2 m that
     check allows: at 2 m, UAVs squeezed between poles and a neighbour touched (1 to 2
     UAV-UAV collisions per run over 60 s), at 3 m none did.
     """
@@ -356,7 +356,7 @@ def _point(p: FloatArray) -> tuple[float, float, float]:
     return (float(p[0]), float(p[1]), float(p[2]))
 
 
-#: built-in name -> generator call (resolved by :func:`apfplan.schema.load_scenario`)
+#: built-in name -> generator call (resolved by :func:`apfplan.scenario.schema.load_scenario`)
 GENERATED_BUILTINS: dict[str, Callable[[], Scenario]] = {
     **{f"forest-{n}": partial(forest, n, 0) for n in (20, 60, 150)},
     "swarm-demo": partial(swarm_demo, 0),

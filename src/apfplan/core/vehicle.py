@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from apfplan.geometry import FloatArray
+from apfplan.core.geometry import FloatArray
 
 _TINY = 1e-12
 

@@ -25,7 +25,7 @@ probe that reaches gives the route (``apf_probe``, Reading 23); then the overfli
 straight up, level and down, where free (``overflight``, Reading 24); and the probe
 finishes a hard map's route where that is shorter (``probe_finish``, Reading 25).
 
-A run ends with a :class:`~apfplan.result.Status`; a ``reached`` trajectory has passed
+A run ends with a :class:`~apfplan.core.result.Status`; a ``reached`` trajectory has passed
 the exact segment check with the clearance on every step.
 """
 
@@ -39,16 +39,16 @@ from typing import Any, TypeAlias
 
 import numpy as np
 
-from apfplan.geometry import FloatArray
-from apfplan.metrics import compute_metrics
-from apfplan.params import PlannerParams, Vehicle
-from apfplan.result import PlanResult, RRTResult, Status
-from apfplan.rrt import (
+from apfplan.core.geometry import FloatArray
+from apfplan.core.metrics import compute_metrics
+from apfplan.core.params import PlannerParams, Vehicle
+from apfplan.core.result import PlanResult, RRTResult, Status
+from apfplan.core.world import World, edge_grid
+from apfplan.planning.rrt import (
     Flight,
     FlyArgs,
     connect_flown,
     cut_waypoints,
-    edge_grid,
     path_length,
     rrt,
     rrt_connect_measured,
@@ -56,9 +56,8 @@ from apfplan.rrt import (
     straight_free,
     taut_length,
 )
-from apfplan.rrt import prepare as prepare_preplan
-from apfplan.scenario import Scenario
-from apfplan.world import World
+from apfplan.planning.rrt import prepare as prepare_preplan
+from apfplan.scenario.types import Scenario
 
 
 @dataclass(frozen=True)
@@ -128,7 +127,7 @@ def plan(
     scenario : the problem (see :func:`apfplan.load_scenario`).
     planner : "traditional", "guided" or "improved".
     seed : seed of the run's ``numpy.random.Generator``; None: the scenario's seed, or 0.
-    overrides : planner parameters (:class:`~apfplan.params.PlannerParams` fields) on
+    overrides : planner parameters (:class:`~apfplan.core.params.PlannerParams` fields) on
         top of the scenario's ``planner:`` block.
 
     Returns
@@ -372,7 +371,7 @@ def _probe(
     that pre-plan (None: the probe failed), its route's length (m) and, with ``fly``,
     the flight of its waypoints when the route is no longer than ``fly[0]`` (flown in
     the probe's compiled call)."""
-    from apfplan import _rrt_kernels as RK
+    from apfplan._engine import rrt_kernels as RK
 
     pp, pprm = probe
     spacing = _f(params.waypoint_spacing)
@@ -440,7 +439,7 @@ def _overflight(
     taut (``OVERFLIGHT_TAUT`` rounds) and cut into waypoints, it is a pre-plan. Returns
     it (None: blocked, or an end at or above that altitude), its pulled length (m) and,
     with ``fly``, its flight when no longer than ``fly[0]``."""
-    from apfplan import _rrt_kernels as RK
+    from apfplan._engine import rrt_kernels as RK
 
     reach = _f(params.rho0) * (2.0 if strategy.improved_fields else 1.0)
     level = world.bounds.hi[2] - reach
@@ -576,8 +575,8 @@ def warm_up() -> None:
     times; takes a few seconds the first time after installation and well under a
     second afterwards.
     """
-    from apfplan.geometry import Box, Cylinder, Sphere
-    from apfplan.world import Bounds
+    from apfplan.core.geometry import Box, Cylinder, Sphere
+    from apfplan.core.world import Bounds
 
     obstacles = (
         Sphere((2.0, 2.0, 2.0), 0.5),
@@ -608,8 +607,8 @@ def warm_up() -> None:
     rrt_connect_measured(
         straight.world, straight.start_array, straight.goal_array, np.random.default_rng(0), 1.0
     )
-    from apfplan.fleet import Comms, MovingObstacleSpec, Separation, UAVSpec
-    from apfplan.swarm import simulate
+    from apfplan.fleet.swarm import simulate
+    from apfplan.scenario.specs import Comms, MovingObstacleSpec, Separation, UAVSpec
 
     pair = (UAVSpec((0.5, 0.5, 2.5), (3.5, 3.5, 2.5)), UAVSpec((3.5, 0.5, 2.5), (0.5, 3.5, 2.5)))
     moving = (MovingObstacleSpec("sphere", (2.0, 0.5, 3.5), (0.2, 0.0, 0.0), radius=0.2),)
@@ -622,7 +621,7 @@ def warm_up() -> None:
     # and the world's own exact queries, which the benchmark's OMPL checkers call
     # (signed distance, segment distances), below and above the k-d tree's threshold:
     # a first call compiles them, on a fresh machine a second or more inside OMPL's clock
-    from apfplan.world import World
+    from apfplan.core.world import World
 
     ends = np.array([[0.2, 0.2, 0.2], [3.8, 3.8, 3.8]])
     lattice = np.linspace(0.3, 3.7, 13)  # 13^3 = 2197 spheres: a k-d tree
@@ -634,7 +633,7 @@ def warm_up() -> None:
     # last, a few improved plans of the paper's room: without them the first real plan
     # of a process ran markedly slower than the next ones (machine code run for the
     # first time), and a timing that begins after warm_up would count it
-    from apfplan.schema import load_scenario
+    from apfplan.scenario.schema import load_scenario
 
     room = load_scenario("paper")
     for seed in range(3):
@@ -677,7 +676,7 @@ def rollout(
     same steps, is ``tests/reference.py``). ``prm``: the compiled kernels' vector of
     ``params`` (:func:`kernel_params`), when already made.
     """
-    from apfplan import _kernels
+    from apfplan._engine import kernels as _kernels
 
     code, pos, vel = _kernels.rollout(
         start,
@@ -693,7 +692,7 @@ def rollout(
 
 def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> FloatArray:
     """The parameter vector of the compiled kernels on ``world`` (layout in ``_kernels``)."""
-    from apfplan import _kernels as K
+    from apfplan._engine import kernels as K
 
     rho0 = _f(params.rho0)
     speed, dt = _f(params.speed), _f(params.dt)

@@ -8,8 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from apfplan.geometry import FloatArray
-from apfplan.params import PlannerParams
+from apfplan.core.geometry import FloatArray
+from apfplan.core.params import PlannerParams
 
 
 def plain_fields(obj: object) -> dict[str, Any]:

@@ -1,7 +1,7 @@
 """Result files: trajectory CSVs and result JSON (the outer layer; no planning here).
 
-Single runs (:class:`~apfplan.result.PlanResult`): :func:`result_summary`,
-:func:`write_trajectory_csv`. Fleet runs (:class:`~apfplan.swarm.FleetResult`):
+Single runs (:class:`~apfplan.core.result.PlanResult`): :func:`result_summary`,
+:func:`write_trajectory_csv`. Fleet runs (:class:`~apfplan.fleet.swarm.FleetResult`):
 :func:`fleet_summary`, :func:`write_fleet_csv`, :func:`write_obstacles_csv`. Floats in
 CSV files are written with ``repr`` (they read back exactly); JSON never holds NaN or
 infinity tokens (they become ``null``).
@@ -19,15 +19,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from apfplan import __version__
-from apfplan.errors import InputError
-from apfplan.geometry import FloatArray
-from apfplan.result import PlanResult
-from apfplan.rrt import path_length
+from apfplan._version import __version__
+from apfplan.core.errors import InputError
+from apfplan.core.geometry import FloatArray
+from apfplan.core.result import PlanResult
+from apfplan.planning.rrt import path_length
 
 if TYPE_CHECKING:
-    from apfplan.result import RRTResult
-    from apfplan.swarm import FleetResult
+    from apfplan.core.result import RRTResult
+    from apfplan.fleet.swarm import FleetResult
 
 #: the engine behind every run, the ``backend`` of result files and benchmark rows: one
 #: compiled engine since the numpy twins left the package (the key stays, so files
@@ -212,7 +212,7 @@ def write_fleet_preplan_csvs(result: FleetResult, folder: str | Path) -> None:
 
 def prepare_out(path: Path, flag: str = "--out", subfolders: tuple[str, ...] = ()) -> None:
     """Create the output folder ``path`` (and its ``subfolders``) and check that it takes
-    files, before any work; :class:`~apfplan.errors.InputError` naming ``flag`` and the
+    files, before any work; :class:`~apfplan.core.errors.InputError` naming ``flag`` and the
     path otherwise."""
     if path.exists() and not path.is_dir():
         raise InputError(f"{flag} {path}: exists and is not a folder (it is a file)")

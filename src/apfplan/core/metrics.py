@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from apfplan.geometry import FloatArray
-from apfplan.result import Metrics
-from apfplan.world import World
+from apfplan.core.geometry import FloatArray
+from apfplan.core.result import Metrics
+from apfplan.core.world import World, edge_grid
 
 TURN_THRESHOLD_DEG = 15.0
 
@@ -61,8 +61,7 @@ def min_clearance(world: World, positions: ArrayLike) -> float:
         # on the world's grid: the cost follows the shapes near the path (a 2,000-building
         # city took 24 ms by brute force); a path that touches a shape goes on below,
         # where a depth inside it shows as a negative distance
-        from apfplan import _kernels
-        from apfplan.rrt import edge_grid
+        from apfplan._engine import kernels as _kernels
 
         fast = float(_kernels.path_min_distance(p, world.geo, *edge_grid(world)))
         if fast > 0.0:
@@ -76,7 +75,7 @@ def min_clearance(world: World, positions: ArrayLike) -> float:
 
 
 def compute_metrics(world: World, positions: ArrayLike, planning_time: float) -> Metrics:
-    """All :class:`~apfplan.result.Metrics` of a trajectory."""
+    """All :class:`~apfplan.core.result.Metrics` of a trajectory."""
     p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
     length = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))) if len(p) > 1 else 0.0
     angles = turn_angles(p)

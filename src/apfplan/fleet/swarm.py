@@ -5,7 +5,7 @@ its own RRT pre-plan over the static map, plus
 
 * the inter-UAV interval forces (``fleet.Separation``; the numpy reference of their
   formulas is ``tests/separation.py``) computed from what it *believes* of the others
-  (:mod:`apfplan.comms`), never from their true state;
+  (:mod:`apfplan.fleet.comms`), never from their true state;
 * repulsion from the moving obstacles within its sensing range (static obstacles are
   known from the map).
 
@@ -29,16 +29,17 @@ from typing import Any
 
 import numpy as np
 
-from apfplan import _kernels as K
-from apfplan.comms import Network
-from apfplan.fleet import Separation
-from apfplan.geometry import FloatArray
-from apfplan.moving import MovingState, advance, initial_state, model_of
-from apfplan.params import MAX_STEPS, ParameterError, PlannerParams
-from apfplan.planners import PLANNERS, _f, kernel_params, prepare, preplan
-from apfplan.result import RRTResult, Status, plain_fields
-from apfplan.rrt import edge_grid, path_length
-from apfplan.scenario import Scenario
+from apfplan._engine import kernels as K
+from apfplan.core.geometry import FloatArray
+from apfplan.core.params import MAX_STEPS, ParameterError, PlannerParams
+from apfplan.core.result import RRTResult, Status, plain_fields
+from apfplan.core.world import edge_grid
+from apfplan.fleet.comms import Network
+from apfplan.fleet.moving import MovingState, advance, initial_state, model_of
+from apfplan.planning.planners import PLANNERS, _f, kernel_params, prepare, preplan
+from apfplan.planning.rrt import path_length
+from apfplan.scenario.specs import Separation
+from apfplan.scenario.types import Scenario
 
 _CODES = {
     K.REACHED: Status.REACHED,

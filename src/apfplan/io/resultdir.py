@@ -1,5 +1,5 @@
 """Reading result folders: the one validated reader of what ``plan``, ``compare`` and
-``swarm`` write (the writers are in :mod:`apfplan.output`).
+``swarm`` write (the writers are in :mod:`apfplan.io.output`).
 
 :func:`read_result` reads ``result.json`` and the trajectories of a folder, checks the
 summary's shape (the type of every field read) and every trajectory row (width,
@@ -25,18 +25,19 @@ import re
 from array import array
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
 
-from apfplan.geometry import FloatArray
-from apfplan.output import FLEET_HEADER, OBSTACLES_HEADER, TRAJECTORY_HEADER
-from apfplan.result import Status
+from apfplan.core.geometry import FloatArray
+from apfplan.core.result import Status
+from apfplan.io.output import FLEET_HEADER, OBSTACLES_HEADER, TRAJECTORY_HEADER
 
 if TYPE_CHECKING:
-    from apfplan.scenario import Scenario
+    from apfplan.scenario.types import Scenario
 
 __all__ = [
     "MAX_LINE",
@@ -158,6 +159,69 @@ class ResultDir:
         """The folder's ``result.json``."""
         return self.folder / SUMMARY
 
+    def scenario(self, given: Scenario | str | Path | None = None) -> Scenario:
+        """The scenario the run was planned on, found the same way for every reader
+        (``export``, ``view``).
+
+        ``given`` (a :class:`~apfplan.scenario.types.Scenario`, used as it is, or a file
+        or built-in name); else a ``scenario.yaml`` (``.yml``, ``.json``) saved in the
+        folder; else the ``scenario_source`` that ``result.json`` records
+        (``builtin:NAME``, or a file that still exists); else the run's scenario name (a
+        built-in, or a generated one by the name it gives its scenarios,
+        ``swarm-demo-s3``). A loaded scenario whose name is not the run's is refused.
+        Raises :class:`ResultDirError`; a ``given`` file or name that does not load
+        raises :class:`~apfplan.core.errors.ScenarioError`.
+        """
+        from apfplan.core.errors import ScenarioError
+        from apfplan.scenario.schema import load_scenario
+        from apfplan.scenario.types import Scenario
+
+        if isinstance(given, Scenario):
+            return given
+        info = self.trajectories[0].summary
+        name, source = info.get("scenario"), info.get("scenario_source")
+        saved = [self.folder / f for f in ("scenario.yaml", "scenario.yml", "scenario.json")]
+        refs: list[str | Path] = [] if given is None else [given]
+        refs += [f for f in saved if f.is_file()][:1]
+        if isinstance(source, str) and source.startswith("builtin:"):
+            refs.append(source.removeprefix("builtin:"))
+        elif isinstance(source, str) and source and Path(source).is_file():
+            refs.append(Path(source))
+        if isinstance(name, str) and name:
+            refs.append(name)
+        if not refs:
+            _fail(
+                self.summary_path,
+                "scenario",
+                "names no scenario; pass the scenario file (--scenario FILE)",
+            )
+        ref = refs[0]
+        try:
+            found = load_scenario(ref)
+        except ScenarioError as exc:
+            generated = (
+                _generated(ref) if given is None and isinstance(ref, str) and ref == name else None
+            )
+            if given is not None:
+                raise
+            if generated is None:
+                where = f" (its recorded source {source!r} is not a file)" if source else ""
+                _fail(
+                    self.summary_path,
+                    "scenario",
+                    f"cannot load the run's scenario {str(ref)!r}{where}: {exc}; pass the "
+                    "scenario file (--scenario FILE)",
+                )
+            found = generated
+        if found.name != name:
+            _fail(
+                self.summary_path,
+                "scenario",
+                f"{str(ref)!r} is scenario {found.name!r}, but the run was of {name!r}; pass "
+                "the run's scenario file (--scenario FILE)",
+            )
+        return found
+
     def obstacles(self) -> MovingObstacles | None:
         """The moving obstacles of a fleet run (``obstacles.csv``); None when the file is
         missing or the run is no fleet. Raises :class:`ResultDirError` when it is bad."""
@@ -205,6 +269,24 @@ class ResultDir:
             buf.extend(v if fleet else [0.0, *v])
         table = np.frombuffer(buf, dtype=np.float64).reshape(-1, 4)
         return table[:, 1:].copy(), table[:, 0].astype(np.int64)
+
+
+def _generated(name: str) -> Scenario | None:
+    """A generated built-in by the name it gives its scenarios (``swarm-demo-s3``)."""
+    from apfplan.scenario.generators import GENERATED_BUILTINS
+    from apfplan.scenario.types import Scenario
+
+    match = re.fullmatch(r"(?P<base>.+)-s(?P<seed>\d+)", name)
+    if match is None:
+        return None
+    make = GENERATED_BUILTINS.get(match["base"])
+    if not isinstance(make, partial) or not make.args:
+        return None
+    try:  # the built-ins are partials whose last argument is the seed
+        scenario = make.func(*make.args[:-1], int(match["seed"]), **make.keywords)
+    except (TypeError, ValueError):
+        return None
+    return scenario if isinstance(scenario, Scenario) and scenario.name == name else None
 
 
 def read_result(folder: str | Path) -> ResultDir:
@@ -355,7 +437,7 @@ def check_scenario(result: ResultDir, scenario: Scenario) -> None:
 
     Raises :class:`ResultDirError` naming the trajectory file.
     """
-    from apfplan.params import PlannerParams
+    from apfplan.core.params import PlannerParams
 
     fleet = scenario.fleet
     what = f"scenario {scenario.name!r} ({scenario.source})"

@@ -2,7 +2,7 @@
 
 Groundwork for comparing the planners with sampling-based ones (OMPL): every generator
 draws from ``numpy.random.default_rng(seed)`` only, so the same arguments give the same
-:class:`~apfplan.scenario.Scenario`, and every scenario passes the schema validator.
+:class:`~apfplan.scenario.types.Scenario`, and every scenario passes the schema validator.
 
 * :func:`urban` -- box buildings on a block grid with thin poles in the streets.
 * :func:`trap` -- the classic APF local-minimum trap: a concave U wall or a cup facing
@@ -36,11 +36,11 @@ from typing import Literal, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from apfplan.generators import forest
-from apfplan.geometry import Box, Cylinder, Obstacle
-from apfplan.scenario import Scenario
-from apfplan.schema import load_scenario
-from apfplan.world import Bounds, World
+from apfplan.core.geometry import Box, Cylinder, Obstacle
+from apfplan.core.world import Bounds, World
+from apfplan.scenario.generators import forest
+from apfplan.scenario.schema import load_scenario
+from apfplan.scenario.types import Scenario
 
 Point = tuple[float, float, float]
 Voxel = tuple[int, int, int]
@@ -572,8 +572,8 @@ def _cube_free(free: NDArray[np.bool_], v: Voxel, m: tuple[int, ...]) -> bool:
 
 # --------------------------------------------------------------------------- harder sets
 
-# bug trap, floors, window wall, big forests, cities; apfplan.hard_sets does not import
+# bug trap, floors, window wall, big forests, cities; apfplan.scenario.hard_sets does not import
 # this module, so importing it here makes no cycle
-from apfplan.hard_sets import HARD_SETS  # noqa: E402
+from apfplan.scenario.hard_sets import HARD_SETS  # noqa: E402
 
 SETS.update(HARD_SETS)

@@ -26,9 +26,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-from apfplan.geometry import FloatArray
-from apfplan.result import RRTResult
-from apfplan.world import World
+from apfplan.core.geometry import FloatArray
+from apfplan.core.result import RRTResult
+from apfplan.core.world import World, packed_shapes
 
 #: below this many nodes a brute-force scan beats a k-d tree query
 _KDTREE_MIN_NODES = 4096
@@ -47,7 +47,7 @@ class _NearestIndex:
             self.tree = cKDTree(self.nodes[:n])
             self.indexed = n
         if self.tree is None:
-            from apfplan import _kernels
+            from apfplan._engine import kernels as _kernels
 
             near: NDArray[np.intp] = _kernels.nearest_nodes(points, self.nodes, n)
             return near
@@ -93,7 +93,7 @@ def rrt(
     shortcut : shortcut the backtracked path.
     refine : densify-and-shortcut rounds after the shortcut (:func:`shortcut_path`).
 
-    >>> from apfplan.world import Bounds
+    >>> from apfplan.core.world import Bounds
     >>> w = World(Bounds((0, 0, 0), (10, 10, 10)))
     >>> r = rrt(w, [1, 1, 1], [9, 9, 9], np.random.default_rng(0), step=1.0)
     >>> r.success, r.path.tolist()
@@ -182,7 +182,7 @@ def rrt_connect(
     ``max_iter`` bounds the samples drawn; ``shortcut``, ``refine`` and ``spacing`` as
     in :func:`rrt`.
 
-    >>> from apfplan.world import Bounds
+    >>> from apfplan.core.world import Bounds
     >>> w = World(Bounds((0, 0, 0), (10, 10, 10)))
     >>> r = rrt_connect(w, [1, 1, 1], [9, 9, 9], np.random.default_rng(0), step=2.0)
     >>> r.success, r.path.tolist(), r.iterations
@@ -217,22 +217,9 @@ def rrt_connect_measured(
 def straight_free(world: World, p0: FloatArray, pg: FloatArray) -> bool:
     """Whether the straight segment ``p0 -> pg`` (m) is the pre-plan: in the bounds and
     free (the exact test with the clearance), the test RRT-Connect makes first."""
-    from apfplan import _rrt_kernels as RK
+    from apfplan._engine import rrt_kernels as RK
 
-    return bool(RK.straight_free(p0, pg, *_packed(world)))
-
-
-#: packed obstacles and edge-test grid of a world (see ``_rrt_kernels``): geo, fpar,
-#: ipar, cstart, citems
-Packed: TypeAlias = tuple[
-    FloatArray, FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]
-]
-
-#: from this many obstacles on, compiled edge tests look them up in a uniform grid (below,
-#: in one cell)
-_GRID_MIN_SHAPES = 32
-#: most grid cells per axis
-_GRID_MAX_CELLS = 64
+    return bool(RK.straight_free(p0, pg, *packed_shapes(world)))
 
 
 def prepare(world: World) -> None:
@@ -240,46 +227,7 @@ def prepare(world: World) -> None:
     now rather than in the first plan: they are kept with the world, so a planning time
     measured afterwards excludes this one-off preprocessing (as OMPL's excludes its
     setup)."""
-    _packed(world)
-
-
-def edge_grid(
-    world: World,
-) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
-    """The edge-test grid of ``world``'s shapes for the compiled kernels: ``fpar``,
-    ``ipar``, ``cstart``, ``citems`` (layouts in ``_rrt_kernels``), built once."""
-    _, fpar, ipar, cstart, citems = _packed(world)
-    return fpar, ipar, cstart, citems
-
-
-def _packed(world: World) -> Packed:
-    """The arrays the compiled RRT kernels test edges with, built once per world."""
-    return world.derived("rrt.packed", _pack)
-
-
-def _pack(world: World) -> Packed:
-    from apfplan import _kernels as K
-
-    s = world.shapes
-    m = len(s)
-    geo = world.geo
-    lo, hi = world.bounds.lo, world.bounds.hi
-    clearance = float(world.clearance)
-    ext = hi - lo
-    if m >= _GRID_MIN_SHAPES:
-        # about one cell per obstacle
-        width = float(np.prod(ext) / m) ** (1.0 / 3.0)
-        dims = np.clip(np.ceil(ext / width), 1, _GRID_MAX_CELLS).astype(np.int64)
-    else:
-        dims = np.ones(3, dtype=np.int64)
-    # far above the rounding error of any coordinate of the scene
-    size = world.scene_size
-    pad, qpad = 1e-9 * (1.0 + size), 1e-5 * (1.0 + size)
-    cell = ext / dims
-    cstart, citems = K.build_grid(geo, lo, hi, cell, dims, clearance, pad)
-    fpar = np.concatenate([lo, hi, [clearance], cell, [pad, qpad]])
-    ipar = np.asarray(dims, dtype=np.int64)
-    return geo, fpar, ipar, cstart, citems
+    packed_shapes(world)
 
 
 #: a roll-out for :func:`connect_flown` to fly: (longest route flown, m; the kernel
@@ -309,9 +257,9 @@ def connect_flown(
     longer than ``fly[0]``, flown in the growth's last compiled call (None otherwise):
     the improved planner's pre-plan and flight in as few calls as there are chunks of
     samples."""
-    from apfplan import _rrt_kernels as RK
+    from apfplan._engine import rrt_kernels as RK
 
-    packed = _packed(world)
+    packed = packed_shapes(world)
     flight: Flight | None = None
     if RK.straight_free(p0, pg, *packed):
         if fly is None:
@@ -368,10 +316,12 @@ def shortcut_path(
     p = np.asarray(path, dtype=np.float64)
     if len(p) <= 2:
         return p.copy()
-    from apfplan import _rrt_kernels as RK
+    from apfplan._engine import rrt_kernels as RK
 
     return np.asarray(
-        RK.shortcut(np.ascontiguousarray(p), int(refine), float(spacing or 0.0), *_packed(world))
+        RK.shortcut(
+            np.ascontiguousarray(p), int(refine), float(spacing or 0.0), *packed_shapes(world)
+        )
     )
 
 
@@ -386,19 +336,19 @@ def taut_length(world: World, path: ArrayLike, rounds: int) -> float:
     the taut length tells which route flies shorter better than the refined length,
     whose slack varies from tree to tree. Never longer than ``path``.
     """
-    from apfplan import _rrt_kernels as RK
+    from apfplan._engine import rrt_kernels as RK
 
     p = np.asarray(path, dtype=np.float64)
-    return float(RK.taut_length(np.ascontiguousarray(p), int(rounds), *_packed(world)))
+    return float(RK.taut_length(np.ascontiguousarray(p), int(rounds), *packed_shapes(world)))
 
 
 def taut_path(world: World, path: ArrayLike, rounds: int) -> tuple[FloatArray, float]:
     """The free polyline ``path`` pulled taut as :func:`taut_length` pulls it, and its
     length (m); every edge of the result is free and it is never longer than ``path``."""
-    from apfplan import _rrt_kernels as RK
+    from apfplan._engine import rrt_kernels as RK
 
     p = np.asarray(path, dtype=np.float64)
-    q, length = RK.taut_path(np.ascontiguousarray(p), int(rounds), *_packed(world))
+    q, length = RK.taut_path(np.ascontiguousarray(p), int(rounds), *packed_shapes(world))
     return np.asarray(q), float(length)
 
 
@@ -426,6 +376,6 @@ def cut_waypoints(path: ArrayLike, spacing: float) -> FloatArray:
     p = np.asarray(path, dtype=np.float64)
     if len(p) < 2:
         return p.copy()
-    from apfplan import _rrt_kernels as RK
+    from apfplan._engine import rrt_kernels as RK
 
     return np.asarray(RK.cut_waypoints(np.ascontiguousarray(p), float(spacing)))

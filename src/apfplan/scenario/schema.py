@@ -10,7 +10,7 @@ A scenario file is YAML (``.yaml``/``.yml``) or JSON (``.json``); see
    obstacle inflated by the clearance, the fleet's separation, and moving obstacles
    against the bounds.
 
-Every problem is raised as :class:`~apfplan.errors.ScenarioError` with a dotted
+Every problem is raised as :class:`~apfplan.core.errors.ScenarioError` with a dotted
 ``field`` path (``obstacles[2].radius``); no pydantic or YAML error escapes.
 
 To add a top-level key, add one field to :class:`ScenarioSpec` (and use it in
@@ -47,13 +47,21 @@ from pydantic import (
 )
 from pydantic_core import ErrorDetails, PydanticCustomError
 
-from apfplan import generators
-from apfplan.errors import ScenarioError
-from apfplan.fleet import MOTIONS, Comms, Motion, MovingObstacleSpec, Sensing, Separation, UAVSpec
-from apfplan.geometry import Box, Cylinder, Obstacle, Sphere
-from apfplan.params import MAX_LENGTH, ParameterError, PlannerParams, did_you_mean
-from apfplan.scenario import Scenario
-from apfplan.world import Bounds, World
+from apfplan.core.errors import ScenarioError
+from apfplan.core.geometry import Box, Cylinder, Obstacle, Sphere
+from apfplan.core.params import MAX_LENGTH, ParameterError, PlannerParams, did_you_mean
+from apfplan.core.world import Bounds, World
+from apfplan.scenario import generators
+from apfplan.scenario.specs import (
+    MOTIONS,
+    Comms,
+    Motion,
+    MovingObstacleSpec,
+    Sensing,
+    Separation,
+    UAVSpec,
+)
+from apfplan.scenario.types import Scenario
 
 _YAML_SUFFIXES = (".yaml", ".yml")
 #: largest coordinate or length a scenario may hold, m: a local frame 10 000 km across
@@ -435,7 +443,7 @@ def load_scenario(path_or_name: str | os.PathLike[str]) -> Scenario:
     """Load a scenario from a ``.yaml``/``.yml``/``.json`` file or a built-in name.
 
     An existing file wins over a built-in of the same name. Raises
-    :class:`~apfplan.errors.ScenarioError` when the argument is neither, or the
+    :class:`~apfplan.core.errors.ScenarioError` when the argument is neither, or the
     scenario is invalid. Lengths in the result are metres.
     """
     text = os.fspath(path_or_name)
@@ -483,7 +491,7 @@ def parse_scenario(data: object, source: str) -> Scenario:
     """Validate already-parsed data (a mapping, as read from a file) into a Scenario.
 
     ``source`` names where the data came from, for error messages. Raises
-    :class:`~apfplan.errors.ScenarioError` on the first problem found.
+    :class:`~apfplan.core.errors.ScenarioError` on the first problem found.
     """
     if data is None:
         raise ScenarioError(source, "", "file is empty")
@@ -521,7 +529,7 @@ def save_scenario(scenario: Scenario, path: str | os.PathLike[str]) -> None:
 
 def _builtin_files() -> dict[str, Traversable]:
     """Built-in name -> packaged YAML file (a Traversable)."""
-    folder = files("apfplan").joinpath("scenarios")
+    folder = files("apfplan.scenario").joinpath("builtin")
     if not folder.is_dir():
         return {}
     return {f.name.rsplit(".", 1)[0]: f for f in folder.iterdir() if f.name.endswith(".yaml")}

@@ -74,7 +74,7 @@ class PlannerParams:
         roll-out time.
     approach_repulsion : improved fields: scale each static obstacle's repulsion by how
         the UAV approaches it (full head-on, none flying along or away from it beyond
-        rho0; :func:`apfplan.fields.approach_factor`). A flight that collides or leaves
+        rho0; :func:`apfplan.core.fields.approach_factor`). A flight that collides or leaves
         the bounds with it is flown again as the earlier defaults fly it (the paper's
         gain, taking off for the goal; Readings 20-21), then without it. None: on for
         one UAV, off for fleets (docs/model.md, Reading 18).
@@ -124,10 +124,10 @@ class PlannerParams:
         straight, i.e. all ``rrt_tries`` of them): a second tree where the route
         detours, none where it is nearly straight (docs/model.md, Defaults).
     rrt_refine : densify-and-shortcut rounds after the greedy shortcut (0: the greedy
-        shortcut only), pulling the path taut (:func:`apfplan.rrt.shortcut_path`).
+        shortcut only), pulling the path taut (:func:`apfplan.planning.rrt.shortcut_path`).
     rrt_taut : with ``rrt_tries`` > 1, the trees' routes are compared (and the detour
         test made) by their length pulled taut with up to this many rounds of corner
-        cutting (:func:`apfplan.rrt.taut_length`), not by their refined length; the
+        cutting (:func:`apfplan.planning.rrt.taut_length`), not by their refined length; the
         route flown is still the refined one. 0 (default): by the refined length.
     rrt_hard_samples : with ``rrt_tries`` > 1, a first RRT-Connect tree that drew at
         least this many samples (a narrow passage: the bug trap, the stacked floors)

@@ -1,0 +1,8 @@
+"""The compiled engine: apfplan's only implementation of its hot loops (numba).
+
+:mod:`~apfplan._engine.kernels` holds the geometry queries, the field, the roll-out and
+the fleet step; :mod:`~apfplan._engine.rrt_kernels` the pre-planner (RRT growth,
+shortcut, taut, waypoint cutting, the probe and overflight flights). Nothing outside
+this package imports numba. Private: the public layers call these kernels with plain
+arrays, and their numpy references live in ``tests/reference.py``.
+"""
