@@ -123,7 +123,7 @@ def rollout_numpy(
     step_len = v * dt
     floor = params.force_floor * rho0
     influence = 2.0 * rho0 if strategy.improved_fields else rho0
-    shield = _f(params.goal_shield)
+    shield = _f(params.goal_shield) if params.goal_shielding else None
     clearance = world.clearance
     max_steps = int(_f(params.max_steps))
     window = max(2, math.ceil(_f(params.stuck_window) / step_len))
@@ -171,7 +171,11 @@ def rollout_numpy(
             d = sd - clearance
         else:
             d, normals = np.zeros(0), np.zeros((0, 3))
-        walls = wall_force(p, lo, hi, _f(params.k_rep), _f(params.scale), floor)
+        walls = (
+            wall_force(p, lo, hi, _f(params.k_rep), _f(params.scale), floor)
+            if params.bounds_repulsion
+            else None
+        )
         if strategy.improved_fields:
             approach = approach_factor(d, normals, heading, rho0) if by_approach else None
             force = improved_force(
@@ -186,14 +190,16 @@ def rollout_numpy(
             dmin = float(np.min(d)) if len(d) else math.inf
             # Reading 19: out of the turning circle until the goal is a step outside it
             margin = step_len if flying_out and params.goal_homing else 0.0
-            flying_out = goal_in_turn_circle(
+            flying_out = params.goal_capture and goal_in_turn_circle(
                 p, heading, goal, attractor, dmin, influence, v, max_turn, lo, hi, margin
             )
             if flying_out:
                 p_new = p + (v * dt) * heading
             else:
                 full = params.goal_homing and homing(attractor, goal, dmin, influence)
-                p_new, heading = heading_step(p, heading, force, v, dt, max_turn, full)
+                p_new, heading = heading_step(
+                    p, heading, force, v, dt, max_turn, full, params.backward_turn
+                )
         else:
             p_new, heading = gradient_step(p, heading, force, v, dt)
         if first_velocity is None:

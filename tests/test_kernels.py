@@ -406,7 +406,7 @@ def test_parameter_slots_tile_the_vector_in_declaration_order() -> None:
         ends += width
     assert ends == K.N_PARAMS
     slots = K.PARAM_SLOTS
-    assert [slots["lo"][0], slots["hi"][0], K.N_PARAMS - 1] == [K.P_LO, K.P_HI, K.P_TAKEOFF]
+    assert [slots["lo"][0], slots["hi"][0], K.N_PARAMS - 1] == [K.P_LO, K.P_HI, K.P_BACKWARD]
 
 
 def test_pack_params_refuses_a_missing_or_unknown_slot() -> None:

@@ -543,15 +543,16 @@ def _perpendicular(u0, u1, u2):
 
 
 @njit(cache=True, inline="always")
-def _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn, full_rate):
+def _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn, full_rate, backward=True):
     # scalar arithmetic, no arrays: the same operations, element by element, as
-    # vehicle.heading_step; returns the new unit heading
+    # vehicle.heading_step; returns the new unit heading. ``backward``: Reading 9's
+    # rules for a force with a backward component (vehicle.heading_step's backward_turn)
     along = f0 * h0 + f1 * h1 + f2 * h2
     p0, p1, p2 = f0 - along * h0, f1 - along * h1, f2 - along * h2
     n_perp = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
     fmag = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
     if n_perp <= 1e-9 * max(fmag, 1e-12):
-        if along >= 0.0 or fmag <= 1e-12:
+        if along >= 0.0 or fmag <= 1e-12 or not backward:
             return h0, h1, h2
         e0, e1, e2 = _perpendicular(h0, h1, h2)
         target = math.pi
@@ -559,7 +560,8 @@ def _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn, full_rate):
     else:
         e0, e1, e2 = p0 / n_perp, p1 / n_perp, p2 / n_perp
         target = math.atan2(n_perp, along)
-        rate = max_turn if along < 0.0 or full_rate else min(n_perp / speed, max_turn)
+        fast = (along < 0.0 and backward) or full_rate
+        rate = max_turn if fast else min(n_perp / speed, max_turn)
     theta = min(rate * dt, target)
     c, s = math.cos(theta), math.sin(theta)
     u0, u1, u2 = c * h0 + s * e0, c * h1 + s * e1, c * h2 + s * e2
@@ -829,6 +831,16 @@ P_HOMING = _P("homing")
 P_CRUISE = _P("cruise")
 #: 1: a UAV following its waypoints from take-off heads for the first one (Reading 21)
 P_TAKEOFF = _P("takeoff")
+#: 1: the bounds' faces repel (Reading 12); 0: no walls, as in the paper
+P_WALLS = _P("walls")
+#: 1: the improved repulsion fades within the goal shield (P_SHIELD); 0: it does not
+P_SHIELDING = _P("shielding")
+#: 1: heading kinematics fly straight while the goal is inside the turning circle
+#: (Reading 15); 0: they always turn by the force
+P_CAPTURE = _P("capture")
+#: 1: a force with a backward component turns the heading at the full rate, an
+#: opposed one towards a fixed perpendicular (Reading 9); 0: the normal component alone
+P_BACKWARD = _P("backward")
 N_PARAMS = _P.size
 #: slot name -> (start, width) in the parameter vector
 PARAM_SLOTS = dict(_P.slots)
@@ -1199,6 +1211,10 @@ def uav_fly(
     hi = prm[P_HI : P_HI + 3]
     improved = prm[P_IMPROVED] > 0.5
     homing_on = prm[P_HOMING] > 0.5
+    walls_on = prm[P_WALLS] > 0.5
+    shielding = prm[P_SHIELDING] > 0.5
+    capture = prm[P_CAPTURE] > 0.5
+    backward = prm[P_BACKWARD] > 0.5
     guided = prm[P_GUIDED] > 0.5
     window = int(prm[P_WINDOW])
     step_len = speed * dt
@@ -1293,17 +1309,19 @@ def uav_fly(
             r1 += w * moving[j, 2]
             r2 += w * moving[j, 3]
         # the bounds' faces repel like obstacle surfaces (not part of eta)
-        wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, wall_reach, floor)
-        wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, wall_reach, floor)
-        wall1 = 0.0 + _rep_mag(p1 - lo[1], k_rep, wall_reach, floor)
-        wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, wall_reach, floor)
-        wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, wall_reach, floor)
-        wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, wall_reach, floor)
+        wall0 = wall1 = wall2 = 0.0
+        if walls_on:
+            wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, wall_reach, floor)
+            wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, wall_reach, floor)
+            wall1 = 0.0 + _rep_mag(p1 - lo[1], k_rep, wall_reach, floor)
+            wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, wall_reach, floor)
+            wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, wall_reach, floor)
+            wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, wall_reach, floor)
         # component by component, in the numpy reference's order of operations
         sensed = nc + ne > 0
         if improved:
             e = _eta(dmin, rho0) if sensed else 1.0
-            r = min(_dist(p, goal) / prm[P_SHIELD], 1.0)
+            r = min(_dist(p, goal) / prm[P_SHIELD], 1.0) if shielding else 1.0
             ek = e * k_att
             rr = r * r
             if sensed:
@@ -1331,7 +1349,7 @@ def uav_fly(
             # Reading 19: once flying out of the turning circle, out until the goal is a
             # step outside it, so the turn that follows meets the goal
             margin = step_len if homing_on and Z[i, Z_OUT] != 0 else 0.0
-            if goal_in_turn_circle(
+            if capture and goal_in_turn_circle(
                 p, heading, goal, att, dmin, influence, speed, max_turn, lo, hi, margin
             ):
                 Z[i, Z_OUT] = 1
@@ -1339,7 +1357,9 @@ def uav_fly(
                 Z[i, Z_OUT] = 0
                 # and homing on the goal in free space turns at the full rate
                 homing = homing_on and _dist(att, goal) == 0.0 and dmin > influence
-                h0, h1, h2 = _heading_turn(h0, h1, h2, f0, f1, f2, speed, dt, max_turn, homing)
+                h0, h1, h2 = _heading_turn(
+                    h0, h1, h2, f0, f1, f2, speed, dt, max_turn, homing, backward
+                )
         else:
             fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
             if fn > 1e-12:

@@ -223,7 +223,7 @@ def improved_force(
     k_rep: float,
     rho0: float,
     floor: float,
-    shield: float,
+    shield: float | None,
     walls: FloatArray | None = None,
     approach: FloatArray | None = None,
 ) -> FloatArray:
@@ -233,7 +233,8 @@ def improved_force(
     coefficient) + goal_shield(d_goal) * sum_i a_i lambda(d_i) |F_rep,i| n_i  (eqs 9-10).
     ``d_min`` is the distance to the nearest inflated surface; ``walls`` (the bounds'
     faces, :func:`wall_force`) are shielded like obstacles but do not enter eta;
-    ``approach`` (K,): the factors ``a_i`` of :func:`approach_factor` (None: all 1).
+    ``approach`` (K,): the factors ``a_i`` of :func:`approach_factor` (None: all 1);
+    ``shield`` None: no goal shield (eqs 9-10 alone, the ``paper`` planner's field).
 
     >>> improved_force(np.zeros(3), np.array([2.0, 0, 0]), np.array([2.0, 0, 0]),
     ...                np.array([5.0]), np.array([[0.0, 1, 0]]),
@@ -250,7 +251,7 @@ def improved_force(
         rep = walls if rep is None else rep + walls
     if rep is not None:
         dg = float(np.linalg.norm(p - goal))
-        f = f + float(goal_shield(dg, shield)) * rep
+        f = f + (1.0 if shield is None else float(goal_shield(dg, shield))) * rep
     return f
 
 

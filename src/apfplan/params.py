@@ -64,7 +64,8 @@ class PlannerParams:
         derives from it stay), up to this many times (0: never).
     escape_reach : on a shock, the farthest waypoint in plain sight within this many
         waypoints either side of the next one becomes the attractor. None: all of them
-        (in a cup trap the visible one can be far back along the path).
+        (in a cup trap the visible one can be far back along the path). 0: the next one
+        itself, as in the paper.
     follow_waypoints : guided planners: True follows the RRT waypoints from take-off and
         turns to the goal once the line to it is clear of every influence zone; False
         (the paper) flies to the goal and uses the waypoints only after a shock. None:
@@ -107,6 +108,18 @@ class PlannerParams:
     force_floor : repulsion is evaluated at max(d, force_floor * rho0): caps the force.
     goal_shield : improved planner only: repulsion is scaled by min(1, d_g / goal_shield)^2
         so obstacles near the goal cannot make it unreachable, m. None: 2 rho0.
+    goal_shielding : improved fields: apply the goal shield (``goal_shield``). False: the
+        repulsion of eqs 9-10 acts unscaled up to the goal, as in the paper.
+    bounds_repulsion : the six faces of the flight bounds repel within ``scale`` of
+        them, like obstacle surfaces (docs/model.md, Reading 12). False: no walls, as
+        in the paper (a UAV turned towards a face flies out of the bounds).
+    goal_capture : heading kinematics: fly straight while the goal lies inside the
+        turning circle, so the turn that follows meets it (docs/model.md, Reading 15).
+        False: the heading always turns by the force, as in the paper.
+    backward_turn : heading kinematics: a force with a backward component turns the
+        heading at the full rate, an exactly opposed one towards a fixed perpendicular
+        (docs/model.md, Reading 9). False: only the force's normal component turns it,
+        at ``|F_perp| / v``, as the paper says (an opposed force does not turn it).
     rrt_method : pre-planner: "connect" (bidirectional RRT-Connect: two trees, from the
         start and from the goal) or "rrt" (the paper's Steps 1-8, one tree).
     rrt_step : RRT extension step Delta, m. None: max(L, E / 5) (long steps: fewer
@@ -162,6 +175,10 @@ class PlannerParams:
     overflight: bool | None = None
     force_floor: float = 0.05
     goal_shield: float | None = None
+    goal_shielding: bool = True
+    bounds_repulsion: bool = True
+    goal_capture: bool = True
+    backward_turn: bool = True
     rrt_method: RRTMethod = "connect"
     rrt_step: float | None = None
     rrt_goal_bias: float = 0.05
@@ -378,6 +395,7 @@ _RANGES: dict[str, tuple[float, bool]] = {
     "rrt_detour": (0.0, False),
     "stuck_retries": (0.0, False),
     "stuck_progress": (0.0, False),
+    "escape_reach": (0.0, False),
 }
 
 

@@ -728,6 +728,10 @@ def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> Fl
             "homing": float(params.goal_homing),
             "cruise": 1.0,
             "takeoff": float(bool(params.takeoff_along_route)),
+            "walls": float(params.bounds_repulsion),
+            "shielding": float(params.goal_shielding),
+            "capture": float(params.goal_capture),
+            "backward": float(params.backward_turn),
         }
     )
 

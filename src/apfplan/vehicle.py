@@ -58,6 +58,7 @@ def heading_step(
     dt: float,
     max_turn_rate: float,
     full_rate: bool = False,
+    backward_turn: bool = True,
 ) -> tuple[FloatArray, FloatArray]:
     """One ``heading`` step: turn by the force's normal component, then fly ``speed * dt``.
 
@@ -67,7 +68,9 @@ def heading_step(
     full rate; an exactly opposed force turns towards :func:`perpendicular`, so the
     collinear trap gives a deterministic turn, never NaN. ``full_rate``: turn at
     ``max_turn_rate`` (still never past the force direction) whatever the force's size
-    (homing on the goal, :func:`homing`).
+    (homing on the goal, :func:`homing`). ``backward_turn`` False: the two rules for a
+    backward force are off, and only the normal component turns the heading, at
+    ``|F_perp| / v`` (the paper's law; an exactly opposed force leaves it as it is).
 
     >>> p, u = heading_step(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]),
     ...                     1.0, 0.1, math.pi)
@@ -79,7 +82,7 @@ def heading_step(
     n_perp = math.sqrt(float(f_perp @ f_perp))
     fmag = math.sqrt(float(force @ force))
     if n_perp <= 1e-9 * max(fmag, _TINY):
-        if along >= 0.0 or fmag <= _TINY:
+        if along >= 0.0 or fmag <= _TINY or not backward_turn:
             return p + (speed * dt) * heading, heading
         e_perp = perpendicular(heading)
         target = math.pi
@@ -87,7 +90,8 @@ def heading_step(
     else:
         e_perp = f_perp / n_perp
         target = math.atan2(n_perp, along)
-        rate = max_turn_rate if along < 0.0 or full_rate else min(n_perp / speed, max_turn_rate)
+        fast = (along < 0.0 and backward_turn) or full_rate
+        rate = max_turn_rate if fast else min(n_perp / speed, max_turn_rate)
     theta = min(rate * dt, target)
     u = _unit(math.cos(theta) * heading + math.sin(theta) * e_perp)
     return p + (speed * dt) * u, u
