@@ -1,9 +1,14 @@
-"""The three planners of the paper's Figure 5, behind one interface.
+"""The planners of the paper's Figure 5 and apfplan's own, behind one interface.
 
 * ``traditional`` -- traditional fields to the goal only, ``gradient`` kinematics.
 * ``guided``      -- traditional fields plus the RRT waypoints, ``gradient`` kinematics.
-* ``improved``    -- guided plus the dynamic coefficients (eta, lambda, goal shield),
-  ``heading`` kinematics.
+* ``paper``       -- the paper's improved method as written: the one-tree RRT (Steps
+  1-8), shortcut and cut into waypoints that act only after a shock, the fields of eqs
+  7-10 (repulsion limited to rho1 = 2 rho0), ``heading`` kinematics turning by the
+  force's normal component; every mechanism beyond the paper off (:data:`PAPER_PROFILE`,
+  docs/model.md "What the paper lacks").
+* ``improved``    -- apfplan's: guided plus the dynamic coefficients (eta, lambda, goal
+  shield), ``heading`` kinematics, and the mechanisms below.
 
 Local minimum ("shock", paper section 4): over the last ``stuck_window`` metres of
 flight the distance to the attractor shrank by less than ``stuck_progress`` times the
@@ -76,6 +81,15 @@ class Strategy:
     #: single UAV follows a certified route, and the weaker push rounds its corners
     #: closer (Reading 20)
     k_rep_factor: float = 1.0
+    #: parameter values this planner starts from, under the scenario's ``planner:``
+    #: block and the caller's overrides (:meth:`given`); () for the planners whose
+    #: defaults are :class:`~apfplan.params.PlannerParams`' own
+    profile: tuple[tuple[str, Any], ...] = ()
+
+    def given(self, scenario: Scenario, **overrides: Any) -> PlannerParams:
+        """The parameters this planner is given on ``scenario`` (unresolved): its
+        ``profile``, then the scenario's ``planner:`` block, then ``overrides``."""
+        return PlannerParams.from_mapping({**dict(self.profile), **scenario.planner, **overrides})
 
     def resolve(self, params: PlannerParams, world: World) -> PlannerParams:
         """``params`` with every derived default filled in for this planner on ``world``
@@ -108,11 +122,76 @@ class Strategy:
         return k_rep if given.k_rep is not None else k_rep / self.k_rep_factor
 
 
+#: the ``paper`` planner's profile: every mechanism the paper does not have, off (the
+#: table "What the paper lacks" of docs/model.md lists each with its group and reason;
+#: tests/test_planners.py checks the two agree)
+PAPER_PROFILE: dict[str, Any] = {
+    # pre-plan: the one-tree RRT of Steps 1-8, uniform samples one at a time, the
+    # greedy shortcut only; no probe, overflight, second tree or probe finish
+    "rrt_method": "rrt",
+    "rrt_goal_bias": 0.0,
+    "rrt_batch": 1,
+    "rrt_refine": 0,
+    "rrt_tries": 1,
+    "rrt_taut": 0,
+    "rrt_hard_samples": 0,
+    "apf_probe": False,
+    "overflight": False,
+    "probe_finish": False,
+    # waypoints: the goal first, the waypoints only after a shock
+    "follow_waypoints": False,
+    "takeoff_along_route": False,
+    "fly_both": False,
+    # stuck: the waypoint after the nearest one, no plain-sight search, no retry
+    "escape_reach": 0,
+    "stuck_retries": 0,
+    # field: eqs 7-10 alone
+    "approach_repulsion": False,
+    "goal_shielding": False,
+    "bounds_repulsion": False,
+    # vehicle: the turn by the force's normal component alone
+    "goal_homing": False,
+    "goal_capture": False,
+    "backward_turn": False,
+}
+
 PLANNERS: dict[str, Strategy] = {
     "traditional": Strategy("traditional", False, False, "gradient"),
     "guided": Strategy("guided", True, False, "gradient"),
     "improved": Strategy("improved", True, True, "heading", rho0_factor=0.5, k_rep_factor=0.1),
+    # the paper's single rho0 (rho1 = 2 rho0) and its gain carried to the scale
+    "paper": Strategy("paper", True, True, "heading", profile=tuple(PAPER_PROFILE.items())),
 }
+
+
+#: the rules of the heading kinematics beyond the paper (docs/model.md, group "vehicle")
+VEHICLE_RULES = ("backward_turn", "goal_capture", "goal_homing")
+
+
+def as_written(scenario: Scenario, **overrides: Any) -> dict[str, Any]:
+    """Overrides that fly any planner of :data:`PLANNERS` with the paper's mechanisms
+    alone: :data:`PAPER_PROFILE` under ``scenario``'s ``planner:`` block and
+    ``overrides``, stacked as :meth:`Strategy.given` stacks a profile (``apfplan
+    compare`` flies the paper's traditional and RRT-guided planners so)."""
+    return {**PAPER_PROFILE, **scenario.planner, **overrides}
+
+
+def vehicle_model(params: PlannerParams) -> str:
+    """The vehicle model the resolved ``params`` fly: ``gradient``; ``heading``, the
+    paper's turn by the force's normal component alone; ``heading+`` with every rule of
+    :data:`VEHICLE_RULES` on (apfplan's: Readings 9, 15, 19), or ``heading+`` and the
+    names of those on.
+
+    >>> p = PlannerParams(vehicle="heading")
+    >>> vehicle_model(p), vehicle_model(dataclasses.replace(p, goal_homing=False))
+    ('heading+', 'heading+backward_turn,goal_capture')
+    """
+    if params.vehicle != "heading":
+        return str(params.vehicle)
+    on = [name for name in VEHICLE_RULES if getattr(params, name)]
+    if not on:
+        return "heading"
+    return "heading+" if len(on) == len(VEHICLE_RULES) else "heading+" + ",".join(on)
 
 
 def plan(
@@ -126,10 +205,11 @@ def plan(
     Parameters
     ----------
     scenario : the problem (see :func:`apfplan.load_scenario`).
-    planner : "traditional", "guided" or "improved".
+    planner : a key of :data:`PLANNERS`: "traditional", "guided", "improved" or "paper".
     seed : seed of the run's ``numpy.random.Generator``; None: the scenario's seed, or 0.
     overrides : planner parameters (:class:`~apfplan.params.PlannerParams` fields) on
-        top of the scenario's ``planner:`` block.
+        top of the scenario's ``planner:`` block, itself on top of the planner's
+        profile (:meth:`Strategy.given`).
 
     Returns
     -------
@@ -139,7 +219,7 @@ def plan(
         raise ValueError(f"unknown planner '{planner}' (choose from {', '.join(PLANNERS)})")
     strategy = PLANNERS[planner]
     world = scenario.world
-    given = scenario.planner_params(**overrides)
+    given = strategy.given(scenario, **overrides)
     params = strategy.resolve(given, world)
     params.check_budget()
     full_k_rep = strategy.full_repulsion_gain(given, params)
@@ -199,7 +279,7 @@ def plan(
             "follow_waypoints": params.follow_waypoints,
             "approach_repulsion": params.approach_repulsion,
         }
-        params = strategy.resolve(scenario.planner_params(**{**overrides, **smaller}), world)
+        params = strategy.resolve(strategy.given(scenario, **{**overrides, **smaller}), world)
         status, pos, vel, params = _fly(
             world, start, goal, waypoints, params, strategy, notes, full_k_rep=full_k_rep
         )

@@ -132,10 +132,10 @@ def check_overrides(
 
     for scenarios in scenario_sets.values():
         for scenario in scenarios:
-            given = scenario.planner_params(**options.overrides)
             for name in planners:
                 if name in PLANNERS:
-                    PLANNERS[name].resolve(given, scenario.world)
+                    strategy = PLANNERS[name]
+                    strategy.resolve(strategy.given(scenario, **options.overrides), scenario.world)
                 elif name == RRT_PLANNER:
                     resolved_params(scenario, options.overrides)
 
