@@ -42,11 +42,23 @@ def test_compare_prints_table_and_writes_csv(
 ) -> None:
     assert main(["compare", "paper", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    for word in ("traditional", "guided", "improved", "stuck", "reached", "length_m"):
+    for word in ("traditional", "guided", "paper", "improved", "stuck", "reached", "length_m"):
         assert word in out
     with (tmp_path / "compare.csv").open() as fh:
         rows = list(csv.DictReader(fh))
-    assert [r["planner"] for r in rows] == ["traditional", "guided", "improved"]
+    # the paper's three planners as written, the first one's field with apfplan's
+    # heading vehicle, and apfplan's improved, each naming its vehicle model
+    runs = [(r["planner"], r["vehicle"], r["status"]) for r in rows]
+    assert runs == [
+        ("traditional", "gradient", "stuck"),
+        ("guided", "gradient", "reached"),
+        ("paper", "heading", "collided"),
+        ("traditional", "heading+", "reached"),
+        ("improved", "heading+", "reached"),
+    ]
+    summary = json.loads((tmp_path / "result.json").read_text())
+    assert list(summary) == ["traditional", "guided", "paper", "traditional-heading", "improved"]
+    assert summary["guided"]["rrt"]["source"] == "rrt"  # the paper's one tree, as written
     assert (tmp_path / "compare.png").exists()
 
 

@@ -1,8 +1,10 @@
 """Command line: parse -> load -> run -> write. No planning logic lives here.
 
-Commands: ``plan`` (one UAV, one planner), ``compare`` (the three planners on one
-scenario), ``swarm`` (a fleet, :func:`apfplan.swarm.simulate`), ``export``, ``view``,
-``bench`` (planners side by side, :mod:`apfplan.bench`) and ``tune`` (parameter search).
+Commands: ``plan`` (one UAV, one planner), ``compare`` (the paper's three planners as
+written, the traditional field with apfplan's heading vehicle, and apfplan's
+``improved``, on one scenario), ``swarm`` (a fleet, :func:`apfplan.swarm.simulate`),
+``export``, ``view``, ``bench`` (planners side by side, :mod:`apfplan.bench`) and
+``tune`` (parameter search).
 
 Exit status: 0 when the goal was reached (``plan``), the comparison ran (``compare``)
 or every UAV reached its goal (``swarm``), 1 when planning failed, 2 on bad input
@@ -28,7 +30,7 @@ from apfplan.bench.command import add_bench_parser, add_tune_parser, choice, cmd
 from apfplan.errors import InputError, ScenarioError
 from apfplan.output import prepare_out
 from apfplan.params import ParameterError, PlannerParams, did_you_mean
-from apfplan.planners import PLANNERS, plan, warm_up
+from apfplan.planners import PLANNERS, as_written, plan, vehicle_model, warm_up
 from apfplan.result import PlanResult
 from apfplan.scenario import Scenario
 from apfplan.schema import load_scenario, parse_yaml_value
@@ -38,7 +40,28 @@ if TYPE_CHECKING:
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
-COMPARE_COLUMNS = ("planner", "status", "length_m", "min_clearance_m", "turns", "time_ms")
+COMPARE_COLUMNS = (
+    "planner", "vehicle", "status", "length_m", "min_clearance_m", "turns", "time_ms",
+)  # fmt: skip
+#: ``compare``'s runs in order: (name of the run, planner, with the paper's mechanisms
+#: only, parameters under the user's ``--set``). The first three are the paper's
+#: Figure 5 as written; the fourth flies the first one's field with apfplan's heading
+#: vehicle, so the table tells the field's part from the kinematics'
+COMPARE_RUNS: tuple[tuple[str, str, bool, dict[str, Any]], ...] = (
+    ("traditional", "traditional", True, {}),
+    ("guided", "guided", True, {}),
+    ("paper", "paper", True, {}),
+    ("traditional-heading", "traditional", True, {
+        "vehicle": "heading", "backward_turn": True, "goal_capture": True, "goal_homing": True,
+    }),
+    ("improved", "improved", False, {}),
+)  # fmt: skip
+COMPARE_LEGEND = (
+    "traditional, guided, paper: the paper's three planners as written (every mechanism "
+    "beyond it off,\ndocs/model.md); improved: apfplan's. vehicle heading: turns by the "
+    "force's normal component alone\n(the paper's); heading+: also apfplan's rules for a "
+    "backward force, the goal in the turning circle\nand homing (Readings 9, 15, 19)"
+)
 
 
 def parse_set(items: Sequence[str], flag: str = "--set") -> dict[str, Any]:
@@ -114,7 +137,9 @@ def build_parser() -> argparse.ArgumentParser:
         default="improved",
         help="planner (default: %(default)s)",
     )
-    p_cmp = sub.add_parser("compare", help="run the three planners on one scenario and seed")
+    p_cmp = sub.add_parser(
+        "compare", help="run the paper's three planners as written and apfplan's improved"
+    )
     common(p_cmp)
     p_swarm = sub.add_parser(
         "swarm",
@@ -425,17 +450,19 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 
 def compare_rows(results: dict[str, PlanResult]) -> list[dict[str, Any]]:
-    """One table row per planner (the columns of :data:`COMPARE_COLUMNS`)."""
+    """One table row per run (the columns of :data:`COMPARE_COLUMNS`): its planner and
+    the vehicle model it flew (:func:`apfplan.planners.vehicle_model`)."""
     return [
         {
-            "planner": name,
+            "planner": r.planner,
+            "vehicle": vehicle_model(r.params),
             "status": r.status.value,
             "length_m": round(r.metrics.length, 3),
             "min_clearance_m": round(r.metrics.min_clearance, 4),
             "turns": r.metrics.turns,
             "time_ms": round(1e3 * r.metrics.planning_time, 2),
         }
-        for name, r in results.items()
+        for r in results.values()
     ]
 
 
@@ -460,7 +487,12 @@ def _cmd_compare(
     from apfplan.viz import plot_compare, plot_field_slice
 
     warm_up()  # keep numba's one-off compilation out of the first planner's time
-    results = {name: plan(scenario, name, seed=seed, **overrides) for name in PLANNERS}
+    results: dict[str, PlanResult] = {}
+    for name, planner, paper_only, extra in COMPARE_RUNS:
+        given = {**extra, **overrides}
+        if paper_only:
+            given = as_written(scenario, **given)
+        results[name] = plan(scenario, planner, seed=seed, **given)
     rows = compare_rows(results)
     with (out / "compare.csv").open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=COMPARE_COLUMNS)
@@ -481,6 +513,7 @@ def _cmd_compare(
         _write_view(out)
     print(f"scenario {scenario.name}, seed {next(iter(results.values())).seed}")
     print(format_table(rows))
+    print(COMPARE_LEGEND)
     print(f"wrote {out / 'compare.png'}, {out / 'field.png'}, {out / 'compare.csv'}")
     return EXIT_OK
 

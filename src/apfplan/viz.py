@@ -40,16 +40,22 @@ __all__ = ["animate_fleet", "draw_obstacles", "plot_compare", "plot_fleet", "plo
 #: colour of every obstacle surface
 OBSTACLE_COLOR = "0.5"
 #: line style of each known planner (others are drawn solid), after the paper's Figure 5
-PLANNER_STYLES: dict[str, str] = {"traditional": ":", "guided": "--", "improved": "-"}
-#: colour of each known planner; others take the next colour of ``_EXTRA_COLORS``
+PLANNER_STYLES: dict[str, str] = {
+    "traditional": ":", "guided": "--", "paper": "-", "traditional-heading": "-.",
+    "improved": "-",
+}  # fmt: skip
+#: colour of each known planner (and ``compare``'s other runs); others take the next
+#: colour of ``_EXTRA_COLORS``
 PLANNER_COLORS: dict[str, str] = {
     "traditional": "tab:orange",
     "guided": "tab:blue",
+    "paper": "tab:green",
+    "traditional-heading": "tab:red",
     "improved": "tab:purple",
 }
 _EXTRA_COLORS = ("tab:brown", "tab:cyan", "tab:olive", "tab:pink", "black")
 #: drawing order when lines overlap: dotted over dashed over solid
-_STYLE_ZORDER = {":": 5.0, "--": 4.5, "-": 4.0}
+_STYLE_ZORDER = {":": 5.0, "--": 4.5, "-.": 4.2, "-": 4.0}
 #: colour of the moving obstacles (final positions, animation markers)
 MOVING_COLOR = "0.15"
 #: colour of the moving obstacles' tracks
