@@ -59,16 +59,17 @@ def _literal(cell: str) -> Any:
 
 
 def documented_switches() -> dict[str, tuple[str, Any]]:
-    """name -> (group, value in ``paper``) from the table of docs/model.md."""
+    """name -> (group, value in ``paper``) from the switch table of docs/model.md (the
+    first table of its section "What the paper lacks")."""
     lines = MODEL.read_text().splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("## What the paper lacks"))
+    head = next(i for i in range(start, len(lines)) if lines[i].startswith("| switch |"))
     out: dict[str, tuple[str, Any]] = {}
-    for line in lines[start + 1 :]:
-        if line.startswith("## "):
+    for line in lines[head + 2 :]:
+        if not line.startswith("|"):
             break
-        if line.startswith("| `"):
-            cells = [c.strip() for c in line.strip("|").split("|")]
-            out[cells[0].strip("`")] = (cells[1], _literal(cells[3]))
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        out[cells[0].strip("`")] = (cells[1], _literal(cells[3]))
     return out
 
 
