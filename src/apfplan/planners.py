@@ -39,7 +39,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, TypeAlias
 
 import numpy as np
@@ -124,8 +126,8 @@ class Strategy:
 
 #: the ``paper`` planner's profile: every mechanism the paper does not have, off (the
 #: table "What the paper lacks" of docs/model.md lists each with its group and reason;
-#: tests/test_planners.py checks the two agree)
-PAPER_PROFILE: dict[str, Any] = {
+#: tests/test_paper.py checks the two agree)
+PAPER_PROFILE: Mapping[str, Any] = MappingProxyType({
     # pre-plan: the one-tree RRT of Steps 1-8, uniform samples one at a time, the
     # greedy shortcut only; no probe, overflight, second tree or probe finish
     "rrt_method": "rrt",
@@ -138,7 +140,7 @@ PAPER_PROFILE: dict[str, Any] = {
     "apf_probe": False,
     "overflight": False,
     "probe_finish": False,
-    # waypoints: the goal first, the waypoints only after a shock
+    # guidance: the goal first, the waypoints only after a shock
     "follow_waypoints": False,
     "takeoff_along_route": False,
     "fly_both": False,
@@ -153,7 +155,7 @@ PAPER_PROFILE: dict[str, Any] = {
     "goal_homing": False,
     "goal_capture": False,
     "backward_turn": False,
-}
+})  # fmt: skip
 
 PLANNERS: dict[str, Strategy] = {
     "traditional": Strategy("traditional", False, False, "gradient"),
