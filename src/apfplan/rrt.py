@@ -20,15 +20,17 @@ over the nodes added since) on large ones. Failure is a result, not an exception
 
 from __future__ import annotations
 
-from typing import TypeAlias
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 from apfplan.geometry import FloatArray
 from apfplan.result import RRTResult
 from apfplan.world import World
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 #: below this many nodes a brute-force scan beats a k-d tree query
 _KDTREE_MIN_NODES = 4096
@@ -44,6 +46,8 @@ class _NearestIndex:
 
     def query(self, points: FloatArray, n: int) -> NDArray[np.intp]:
         if n >= _KDTREE_MIN_NODES and n >= 2 * self.indexed:
+            from scipy.spatial import cKDTree  # scipy only for trees this large
+
             self.tree = cKDTree(self.nodes[:n])
             self.indexed = n
         if self.tree is None:

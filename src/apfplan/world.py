@@ -14,11 +14,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 from apfplan.geometry import (
     FloatArray,
@@ -27,6 +26,9 @@ from apfplan.geometry import (
     pack,
     paired_signed_distance_and_gradient,
 )
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 #: up to this many obstacles a brute-force scan beats a k-d tree query
 _BRUTE_FORCE_MAX = 2048
@@ -104,7 +106,11 @@ class World:
         shapes = pack(self.obstacles)
         object.__setattr__(self, "shapes", shapes)
         object.__setattr__(self, "_radius", np.ascontiguousarray(shapes.bounding_radius))
-        tree = cKDTree(shapes.center) if len(shapes) > _BRUTE_FORCE_MAX else None
+        tree: cKDTree | None = None
+        if len(shapes) > _BRUTE_FORCE_MAX:
+            from scipy.spatial import cKDTree  # scipy only for maps this large
+
+            tree = cKDTree(shapes.center)
         object.__setattr__(self, "_tree", tree)
         object.__setattr__(self, "_derived", {})
 

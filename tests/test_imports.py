@@ -1,0 +1,65 @@
+"""Start-up: what ``import apfplan`` and the CLI import, and where numba is imported."""
+
+from __future__ import annotations
+
+import ast
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import apfplan
+
+SRC = Path(apfplan.__file__).parent
+#: packages a plain ``import apfplan`` must not load (each costs 0.1-1 s or more)
+HEAVY = ("numba", "llvmlite", "scipy", "matplotlib", "pydantic", "plotly", "yaml")
+
+
+def imported_after(code: str) -> set[str]:
+    """The top-level packages in ``sys.modules`` of a fresh interpreter after ``code``."""
+    probe = f"{code}\nimport json, sys\nprint(json.dumps(sorted(sys.modules)))"
+    proc = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True, timeout=120
+    )
+    return {name.split(".")[0] for name in json.loads(proc.stdout.splitlines()[-1])}
+
+
+def test_import_apfplan_loads_no_heavy_package() -> None:
+    loaded = imported_after("import apfplan")
+    assert not loaded & set(HEAVY), f"import apfplan loaded {sorted(loaded & set(HEAVY))}"
+
+
+@pytest.mark.parametrize("module", ["apfplan.cli", "apfplan.planners", "apfplan.world"])
+def test_modules_on_the_plan_path_load_neither_numba_nor_scipy(module: str) -> None:
+    # the CLI's parser, the planners and the world import the kernels (numba) only
+    # when a call needs them, and scipy only for maps and trees large enough
+    heavy = imported_after(f"import {module}") & {"numba", "scipy", "matplotlib"}
+    assert not heavy, f"import {module} loaded {sorted(heavy)}"
+
+
+def test_the_lazy_names_are_the_modules_objects() -> None:
+    from apfplan.planners import plan
+    from apfplan.swarm import simulate
+
+    assert apfplan.plan is plan and apfplan.simulate is simulate
+    assert set(apfplan.__all__) <= set(dir(apfplan))
+    for name in apfplan.__all__:
+        assert getattr(apfplan, name) is not None
+    with pytest.raises(AttributeError, match="no attribute 'nonexistent'"):
+        apfplan.nonexistent  # noqa: B018
+
+
+def test_numba_is_imported_by_the_kernel_modules_only() -> None:
+    importers = set()
+    for path in SRC.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [node.module]
+            if any(n == "numba" or n.startswith("numba.") for n in names):
+                importers.add(path.relative_to(SRC).as_posix())
+    assert importers == {"_kernels.py", "_rrt_kernels.py"}
