@@ -28,7 +28,7 @@ from apfplan.bench.command import add_bench_parser, add_tune_parser, choice, cmd
 from apfplan.errors import InputError, ScenarioError
 from apfplan.output import prepare_out
 from apfplan.params import ParameterError, PlannerParams, did_you_mean
-from apfplan.planners import PLANNERS, plan, warm_up
+from apfplan.planners import PLANNERS, plan
 from apfplan.result import PlanResult
 from apfplan.scenario import Scenario
 from apfplan.schema import load_scenario, parse_yaml_value
@@ -325,8 +325,7 @@ def _cmd_plan(
     )
     from apfplan.viz import plot_plan
 
-    warm_up()
-    result = plan(scenario, planner, seed=seed, **overrides)
+    result = _timed_plan(scenario, planner, seed, overrides)
     write_trajectory_csv(result, out / "trajectory.csv")
     write_preplan_csvs(result, out)
     write_json(result_summary(result), out / "result.json")
@@ -342,6 +341,22 @@ def _cmd_plan(
         f"{m.turns} turns, {1e3 * m.planning_time:.1f} ms{source} -> {out}"
     )
     return EXIT_OK if result.reached else EXIT_FAILED
+
+
+def _timed_plan(
+    scenario: Scenario, planner: str, seed: int | None, overrides: dict[str, Any]
+) -> PlanResult:
+    """``plan(scenario, planner, ...)`` with numba's one-off work outside its clock.
+
+    The same plan runs twice (a plan is a function of its seed): the first run loads
+    the kernels it calls from numba's cache (or compiles them, the first time) and
+    runs their machine code once; the second, the one returned, is timed warm. Only
+    the kernels this plan calls are loaded, not every planner's and the fleets' (as
+    :func:`apfplan.planners.warm_up` does): for a plan of a few ms, doing it twice
+    costs less than loading the rest.
+    """
+    plan(scenario, planner, seed=seed, **overrides)
+    return plan(scenario, planner, seed=seed, **overrides)
 
 
 def _write_view(out: Path) -> None:
@@ -459,8 +474,7 @@ def _cmd_compare(
     )
     from apfplan.viz import plot_compare, plot_field_slice
 
-    warm_up()  # keep numba's one-off compilation out of the first planner's time
-    results = {name: plan(scenario, name, seed=seed, **overrides) for name in PLANNERS}
+    results = {name: _timed_plan(scenario, name, seed, overrides) for name in PLANNERS}
     rows = compare_rows(results)
     with (out / "compare.csv").open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=COMPARE_COLUMNS)
@@ -500,6 +514,7 @@ def _cmd_swarm(
         write_json,
         write_obstacles_csv,
     )
+    from apfplan.planners import warm_up
     from apfplan.swarm import simulate
     from apfplan.viz import animate_fleet, plot_fleet
 
