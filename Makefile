@@ -16,6 +16,10 @@ UV_DIR := .tools/uv
 UV := $(UV_DIR)/bin/uv
 export UV_PYTHON_DOWNLOADS := never
 export UV_PROJECT_ENVIRONMENT := $(VENV)
+# and compiles the installed modules' bytecode, as pip does: without it, where .pyc files
+# may not be written (PYTHONDONTWRITEBYTECODE), every process compiled numba, scipy,
+# matplotlib, ... from source again (3-5 s of each `apfplan` call, docs/performance.md)
+export UV_COMPILE_BYTECODE := 1
 
 .PHONY: demo test lint typecheck bench clean numba-cache lock lock-check
 
