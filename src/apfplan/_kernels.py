@@ -1761,7 +1761,8 @@ def fleet_step(
                 for c in range(3):
                     others[j, c] = BPOS[i, j, c] + BVEL[i, j, c] * age if valid[j] else 0.0
         # moving obstacles within the sensing range
-        ne = 0
+        # int64 from the start: typed first as the literal 0, uav_fly compiled once more
+        ne = np.int64(0)
         if nm > 0:
             dm, gm = sd_grad_point(p, mc0, m_half, m_round, m_radial)
             for m in range(nm):

@@ -153,7 +153,7 @@ def _greedy_shortcut(p, geo, fpar, ipar, cstart, citems, mark, work):
     keep = np.empty(n, dtype=np.intp)
     keep[0] = 0
     k = 1
-    i = 0
+    i = np.int64(0)  # not the literal 0: that compiled _farthest_free once more
     while i < n - 1:
         j = _farthest_free(p, i, geo, fpar, ipar, cstart, citems, mark, work)
         keep[k] = j
