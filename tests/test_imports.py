@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -63,3 +64,32 @@ def test_numba_is_imported_by_the_kernel_modules_only() -> None:
             if any(n == "numba" or n.startswith("numba.") for n in names):
                 importers.add(path.relative_to(SRC).as_posix())
     assert importers == {"_kernels.py", "_rrt_kernels.py"}
+
+
+def test_cli_plan_loads_only_the_kernels_it_calls(tmp_path: Path) -> None:
+    # `apfplan plan` warms up on its own plan, not with warm_up(): the fleets' and the
+    # trees' kernels stay unloaded (and, on a first call, uncompiled) on the paper's
+    # room, whose pre-plan is the APF probe's route
+    probe = (
+        "import json\n"
+        "from apfplan.cli import main\n"
+        f"assert main(['plan', 'paper', '--out', {str(tmp_path / 'out')!r}]) == 0\n"
+        "from apfplan import _kernels as K, _rrt_kernels as RK\n"
+        "used = {f.__name__: len(f.signatures) for f in (K.fleet_step, RK.probe_flown,"
+        " RK.connect_flown, RK.connect, RK.overflight_flown)}\n"
+        "print(json.dumps(used))\n"
+    )
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.run(
+        [sys.executable, "-c", probe],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+        env=env,
+    )
+    used = json.loads(proc.stdout.splitlines()[-1])
+    assert used["probe_flown"] == 1, used
+    assert not any(
+        used[k] for k in ("fleet_step", "connect_flown", "connect", "overflight_flown")
+    ), used
