@@ -27,7 +27,8 @@ from collections import defaultdict
 import yaml
 
 from apfplan.bench.tune import overrides_for
-from apfplan.planning.planners import plan, prepare, warm_up
+from apfplan.fleet.warmup import warm_up
+from apfplan.planning.planners import plan, prepare
 from apfplan.scenario.sets import SETS
 
 

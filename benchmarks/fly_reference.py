@@ -23,7 +23,8 @@ import statistics
 import yaml
 
 from apfplan.bench.ompl_planners import ompl_missing, reference
-from apfplan.planning.planners import PLANNERS, _f, _fly, kernel_params, plan, prepare, warm_up
+from apfplan.fleet.warmup import warm_up
+from apfplan.planning.planners import PLANNERS, _f, _fly, kernel_params, plan, prepare
 from apfplan.planning.rrt import cut_waypoints, path_length
 from apfplan.scenario.sets import SETS
 

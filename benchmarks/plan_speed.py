@@ -24,8 +24,9 @@ import time
 from pathlib import Path
 
 from apfplan import PLANNERS, __version__, plan
+from apfplan.fleet.warmup import warm_up
 from apfplan.io.output import ENGINE
-from apfplan.planning.planners import rollout, warm_up
+from apfplan.planning.planners import rollout
 from apfplan.scenario.generators import forest
 from apfplan.scenario.schema import load_scenario
 

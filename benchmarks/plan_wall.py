@@ -16,7 +16,8 @@ import argparse
 import statistics
 import time
 
-from apfplan.planning.planners import plan, prepare, warm_up
+from apfplan.fleet.warmup import warm_up
+from apfplan.planning.planners import plan, prepare
 from apfplan.scenario.sets import SETS
 
 DEFAULT_SETS = "paper,forest-150,urban,voxel,forest-1000,city"

@@ -20,7 +20,8 @@ import time
 import numpy as np
 
 from apfplan.core.world import World
-from apfplan.planning.planners import PLANNERS, prepare, preplan, warm_up
+from apfplan.fleet.warmup import warm_up
+from apfplan.planning.planners import PLANNERS, prepare, preplan
 from apfplan.scenario.sets import SETS
 
 DEFAULT_SETS = "paper,forest-20,urban,trap,voxel,window,forest-500,forest-1000,city"

@@ -26,7 +26,8 @@ import yaml
 
 from apfplan import load_scenario, simulate
 from apfplan.bench.tune import default_candidate, evaluate, load_sets
-from apfplan.planning.planners import PLANNERS, plan, preplan, warm_up
+from apfplan.fleet.warmup import warm_up
+from apfplan.planning.planners import PLANNERS, plan, preplan
 from apfplan.scenario.sets import SETS
 from apfplan.scenario.types import Scenario
 

@@ -18,7 +18,8 @@ import time
 
 import numpy as np
 
-from apfplan.planning.planners import PLANNERS, preplan, rollout, warm_up
+from apfplan.fleet.warmup import warm_up
+from apfplan.planning.planners import PLANNERS, preplan, rollout
 from apfplan.scenario.sets import SETS
 
 DEFAULT_SETS = "paper,forest-20,forest-150,urban,trap,voxel,window,forest-500,forest-1000,city"

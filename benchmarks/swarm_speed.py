@@ -27,8 +27,8 @@ from typing import Any
 
 from apfplan import __version__, simulate
 from apfplan.core.result import Status
+from apfplan.fleet.warmup import warm_up
 from apfplan.io.output import ENGINE
-from apfplan.planning.planners import warm_up
 from apfplan.scenario.schema import load_scenario
 
 

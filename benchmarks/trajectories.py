@@ -19,7 +19,8 @@ import argparse
 import numpy as np
 
 from apfplan.fleet.swarm import simulate
-from apfplan.planning.planners import PLANNERS, plan, warm_up
+from apfplan.fleet.warmup import warm_up
+from apfplan.planning.planners import PLANNERS, plan
 from apfplan.scenario.schema import load_scenario
 from apfplan.scenario.sets import SETS
 

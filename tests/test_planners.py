@@ -375,7 +375,7 @@ def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
         from apfplan._engine import kernels as _kernels
         from apfplan._engine import rrt_kernels as _rrt_kernels
         from apfplan.scenario.generators import forest
-        from apfplan.planning.planners import warm_up
+        from apfplan.fleet.warmup import warm_up
 
         def compiled():
             mods = (_kernels, _rrt_kernels)

@@ -16,6 +16,9 @@ generators, benchmark sets), :mod:`apfplan.planning` (rrt, planners),
 export, figures, viewer), :mod:`apfplan.bench`, and :mod:`apfplan.cli` on top; the
 compiled engine (``apfplan._engine``) sits below them all. The parts stay public for
 people who compose their own planner.
+
+``import apfplan`` is cheap: the names below are imported on first use (PEP 562), so
+numba, scipy, pydantic and matplotlib load only when a call needs them.
 """
 
 from __future__ import annotations
@@ -27,15 +30,37 @@ import importlib.util
 import sys
 import warnings
 from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 from apfplan._version import __version__
-from apfplan.core.errors import ScenarioError
-from apfplan.core.params import ParameterError, PlannerParams
-from apfplan.core.result import Metrics, PlanResult, RRTResult, Status
-from apfplan.fleet.swarm import FleetMetrics, FleetResult, simulate
-from apfplan.planning.planners import PLANNERS, plan
-from apfplan.scenario.schema import load_scenario, save_scenario
-from apfplan.scenario.types import Scenario
+
+if TYPE_CHECKING:  # what the lazy names are, for type checkers and IDEs
+    from apfplan.core.errors import ScenarioError
+    from apfplan.core.params import ParameterError, PlannerParams
+    from apfplan.core.result import Metrics, PlanResult, RRTResult, Status
+    from apfplan.fleet.swarm import FleetMetrics, FleetResult, simulate
+    from apfplan.planning.planners import PLANNERS, plan
+    from apfplan.scenario.schema import load_scenario, save_scenario
+    from apfplan.scenario.types import Scenario
+
+#: each public name -> the module that defines it
+_LAZY = {
+    "ScenarioError": "apfplan.core.errors",
+    "ParameterError": "apfplan.core.params",
+    "PlannerParams": "apfplan.core.params",
+    "PLANNERS": "apfplan.planning.planners",
+    "plan": "apfplan.planning.planners",
+    "Metrics": "apfplan.core.result",
+    "PlanResult": "apfplan.core.result",
+    "RRTResult": "apfplan.core.result",
+    "Status": "apfplan.core.result",
+    "Scenario": "apfplan.scenario.types",
+    "load_scenario": "apfplan.scenario.schema",
+    "save_scenario": "apfplan.scenario.schema",
+    "FleetMetrics": "apfplan.fleet.swarm",
+    "FleetResult": "apfplan.fleet.swarm",
+    "simulate": "apfplan.fleet.swarm",
+}
 
 #: the flat module paths of the first layout -> where each module lives now. An old
 #: path still imports (the same module object, with a DeprecationWarning);
@@ -111,3 +136,17 @@ __all__ = [
     "save_scenario",
     "simulate",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """A public name, imported from its module on first use (then kept here)."""
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'apfplan' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -31,7 +31,7 @@ from apfplan.core.errors import InputError, ScenarioError
 from apfplan.core.params import ParameterError, PlannerParams, did_you_mean
 from apfplan.core.result import PlanResult
 from apfplan.io.output import prepare_out
-from apfplan.planning.planners import PLANNERS, as_written, plan, vehicle_model, warm_up
+from apfplan.planning.planners import PLANNERS, as_written, plan, vehicle_model
 from apfplan.scenario.schema import load_scenario, parse_yaml_value
 from apfplan.scenario.types import Scenario
 
@@ -350,8 +350,7 @@ def _cmd_plan(
     )
     from apfplan.io.viz import plot_plan
 
-    warm_up()
-    result = plan(scenario, planner, seed=seed, **overrides)
+    result = _timed_plan(scenario, planner, seed, overrides)
     write_trajectory_csv(result, out / "trajectory.csv")
     write_preplan_csvs(result, out)
     write_json(result_summary(result), out / "result.json")
@@ -367,6 +366,22 @@ def _cmd_plan(
         f"{m.turns} turns, {1e3 * m.planning_time:.1f} ms{source} -> {out}"
     )
     return EXIT_OK if result.reached else EXIT_FAILED
+
+
+def _timed_plan(
+    scenario: Scenario, planner: str, seed: int | None, overrides: dict[str, Any]
+) -> PlanResult:
+    """``plan(scenario, planner, ...)`` with numba's one-off work outside its clock.
+
+    The same plan runs twice (a plan is a function of its seed): the first run loads
+    the kernels it calls from numba's cache (or compiles them, the first time) and
+    runs their machine code once; the second, the one returned, is timed warm. Only
+    the kernels this plan calls are loaded, not every planner's and the fleets' (as
+    :func:`apfplan.fleet.warmup.warm_up` does): for a plan of a few ms, doing it twice
+    costs less than loading the rest.
+    """
+    plan(scenario, planner, seed=seed, **overrides)
+    return plan(scenario, planner, seed=seed, **overrides)
 
 
 def _write_view(out: Path) -> None:
@@ -486,13 +501,12 @@ def _cmd_compare(
     )
     from apfplan.io.viz import plot_compare, plot_field_slice
 
-    warm_up()  # keep numba's one-off compilation out of the first planner's time
     results: dict[str, PlanResult] = {}
     for name, planner, paper_only, extra in COMPARE_RUNS:
         given = {**extra, **overrides}
         if paper_only:
             given = as_written(scenario, **given)
-        results[name] = plan(scenario, planner, seed=seed, **given)
+        results[name] = _timed_plan(scenario, planner, seed, given)
     rows = compare_rows(results)
     with (out / "compare.csv").open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=COMPARE_COLUMNS)
@@ -527,6 +541,7 @@ def _cmd_swarm(
     view: bool,
 ) -> int:
     from apfplan.fleet.swarm import simulate
+    from apfplan.fleet.warmup import warm_up
     from apfplan.io.output import (
         fleet_summary,
         write_fleet_csv,

@@ -37,7 +37,6 @@ from apfplan.bench.runners import (
 )
 from apfplan.core.metrics import TURN_THRESHOLD_DEG, max_curvature, min_clearance, turn_angles
 from apfplan.io.output import ENGINE
-from apfplan.planning.planners import warm_up
 from apfplan.planning.rrt import cut_waypoints
 from apfplan.scenario.types import Scenario
 
@@ -164,6 +163,8 @@ def known_optimal(scenario: Scenario) -> float | None:
 @functools.cache
 def _warmed_up() -> bool:
     # once per process: compile (or load) the numba kernels before anything is timed
+    from apfplan.fleet.warmup import warm_up
+
     warm_up()
     return True
 
