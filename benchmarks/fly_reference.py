@@ -23,7 +23,7 @@ import statistics
 import yaml
 
 from apfplan.bench.ompl_planners import ompl_missing, reference
-from apfplan.planning.planners import PLANNERS, _f, _fly, kernel_params, plan, prepare, warm_up
+from apfplan.planning.planners import PLANNERS, _fly, kernel_params, plan, prepare, warm_up
 from apfplan.planning.rrt import cut_waypoints, path_length
 from apfplan.scenario.sets import SETS
 
@@ -69,7 +69,7 @@ def main() -> None:
             ref_length = path_length(ref.path)
             given = sc.planner_params(**overrides)
             params = strategy.resolve(given, world)
-            waypoints = cut_waypoints(ref.path, _f(params.waypoint_spacing))
+            waypoints = cut_waypoints(ref.path, params.guidance.waypoint_spacing)
             status, pos, _vel, _ = _fly(
                 world, sc.start_array, sc.goal_array, waypoints, params, strategy, [],
                 kernel_params(params, strategy, world), None,

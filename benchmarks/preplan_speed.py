@@ -20,7 +20,8 @@ import time
 import numpy as np
 
 from apfplan.core.world import World
-from apfplan.planning.planners import PLANNERS, prepare, preplan, warm_up
+from apfplan.fleet.swarm import FLEET
+from apfplan.planning.planners import prepare, preplan, warm_up
 from apfplan.scenario.sets import SETS
 
 DEFAULT_SETS = "paper,forest-20,urban,trap,voxel,window,forest-500,forest-1000,city"
@@ -32,7 +33,6 @@ def main() -> None:
     ap.add_argument("--sets", default=DEFAULT_SETS, help="comma-separated set names")
     args = ap.parse_args()
     warm_up()
-    vehicle = PLANNERS["improved"].default_vehicle
     print(f"{args.runs} runs x scenarios x 5 seeds per set")
     print("| set | runs | success | median (ms) | p90 (ms) | map preprocessing (ms) |")
     print("|---|---|---|---|---|---|")
@@ -40,7 +40,8 @@ def main() -> None:
         cases = []
         for sc in SETS[name](0):
             w = sc.world
-            params = sc.planner_params().resolve(w.bounds.extent, w.clearance, vehicle)
+            # the trees alone (the fleet's profile: no probe, no overflight)
+            params = FLEET.resolve(sc.planner_params(), w)
             cases += [(w, sc.start_array, sc.goal_array, params, seed) for seed in range(5)]
         prep = []
         for sc in SETS[name](0):

@@ -26,6 +26,7 @@ import yaml
 
 from apfplan import load_scenario, simulate
 from apfplan.bench.tune import default_candidate, evaluate, load_sets
+from apfplan.fleet.swarm import FLEET
 from apfplan.planning.planners import PLANNERS, plan, preplan, warm_up
 from apfplan.scenario.sets import SETS
 from apfplan.scenario.types import Scenario
@@ -51,9 +52,7 @@ VARIANTS: tuple[tuple[str, dict[str, Any], dict[str, Any]], ...] = (
     ("rrt_hard_samples (Reading 22)", {"rrt_hard_samples": 0}, {}),
     ("apf_probe (Reading 23)", {"apf_probe": False}, {}),
     ("overflight (Reading 24)", {"overflight": False}, {}),
-    ("probe_finish (Reading 25)", {"probe_finish": False}, {}),
     ("rrt_tries", {}, {"rrt_tries": 4}),
-    ("fly_both", {}, {"fly_both": True}),
 )
 
 
@@ -65,13 +64,12 @@ def expand(sc: Scenario, overrides: dict[str, Any], planner: str = "improved") -
     rest = {k: v for k, v in overrides.items() if k not in ("rho0_of_scale", "k_rep_of_paper")}
     if "k_rep_of_paper" in overrides:
         world = sc.world
-        paper = sc.planner_params(**rest).resolve(
-            world.bounds.extent, world.clearance, PLANNERS[planner].default_vehicle
-        )
-        rest["k_rep"] = overrides["k_rep_of_paper"] * float(paper.k_rep or 0.0)
+        # the paper's profile derives the paper's gain (k_rep_factor 1)
+        paper = PLANNERS["paper"].resolve(sc.planner_params(**rest), world)
+        rest["k_rep"] = overrides["k_rep_of_paper"] * paper.field.k_rep
     if "rho0_of_scale" not in overrides:
         return rest
-    scale = float(PLANNERS[planner].resolve(sc.planner_params(**rest), sc.world).scale or 0.0)
+    scale = PLANNERS[planner].resolve(sc.planner_params(**rest), sc.world).vehicle.scale
     return {**rest, "rho0": overrides["rho0_of_scale"] * scale, "scale": scale}
 
 
@@ -94,9 +92,8 @@ def measure(scenarios: list[Scenario], seeds: int, overrides: dict[str, Any]) ->
 def preplan_time(name: str, method: str, repeats: int = 50) -> float:
     """Median wall time of the pre-plan alone on a built-in scenario, ms."""
     sc = load_scenario(name)
-    params = sc.planner_params(rrt_method=method).resolve(
-        sc.world.bounds.extent, sc.world.clearance, "heading"
-    )
+    # the trees alone (the fleet's profile: no probe, no overflight)
+    params = FLEET.resolve(sc.planner_params(rrt_method=method), sc.world)
     out = []
     for seed in range(repeats):
         rng = np.random.default_rng(seed)

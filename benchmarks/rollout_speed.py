@@ -18,8 +18,18 @@ import time
 
 import numpy as np
 
+from apfplan.core.params import Profile, resolve
 from apfplan.planning.planners import PLANNERS, preplan, rollout, warm_up
 from apfplan.scenario.sets import SETS
+
+#: the roll-out measured: the improved fields and heading vehicle with the paper's rho0
+#: and gain carried to the scale, following the waypoints from take-off (taking off for
+#: the goal), with the approach factor; the pre-plan by trees alone
+ROLLOUT = Profile(
+    "rollout-speed",
+    {"vehicle": "heading", "follow_waypoints": True, "takeoff_along_route": False,
+     "approach_repulsion": True, "apf_probe": False, "overflight": False},
+)  # fmt: skip
 
 DEFAULT_SETS = "paper,forest-20,forest-150,urban,trap,voxel,window,forest-500,forest-1000,city"
 
@@ -38,9 +48,7 @@ def main() -> None:
         cases = []
         for sc in SETS[name](0):
             w = sc.world
-            params = sc.planner_params().resolve(
-                w.bounds.extent, w.clearance, strategy.default_vehicle
-            )
+            params = resolve(sc.planner_params(), ROLLOUT, w)
             for seed in range(3):
                 pre = preplan(w, sc.start_array, sc.goal_array, params, np.random.default_rng(seed))
                 cases.append((w, sc.start_array, sc.goal_array, pre.waypoints, params))

@@ -115,14 +115,14 @@ def trees_by_hand(
 
     start, goal = sc.start_array, sc.goal_array
     rng = np.random.default_rng(seed)
-    limit = (1 + params.rrt_detour) * float(np.linalg.norm(goal - start))
+    limit = (1 + params.preplan.rrt_detour) * float(np.linalg.norm(goal - start))
     lengths: list[float] = []
     samples: list[int] = []
     while len(lengths) < budget:
         r = rrt_connect(
-            sc.world, start, goal, rng, step=float(params.rrt_step or 0),
-            max_iter=params.rrt_max_iter, spacing=params.waypoint_spacing,
-            refine=params.rrt_refine,
+            sc.world, start, goal, rng, step=float(params.preplan.rrt_step or 0),
+            max_iter=params.budget.rrt_max_iter, spacing=params.guidance.waypoint_spacing,
+            refine=params.preplan.rrt_refine,
         )  # fmt: skip
         assert r.success
         samples.append(r.iterations)

@@ -24,24 +24,16 @@ from apfplan.core.geometry import (
     segment_distance,
     signed_distance_and_gradient,
 )
-from apfplan.core.params import PlannerParams
+from apfplan.core.params import ResolvedParams
 from apfplan.core.result import RRTResult, Status
 from apfplan.core.vehicle import goal_in_turn_circle, gradient_step, heading_step, homing
 from apfplan.core.world import World
 from apfplan.planning.planners import (
-    LOOKAHEAD,
-    OVERFLIGHT_TAUT,
     Strategy,
     approach_active,
     follows_from_start,
 )
 from apfplan.planning.rrt import _CHUNK, path_length
-
-
-def _f(x: float | int | None) -> float:
-    assert x is not None, "parameters must be resolved"
-    return float(x)
-
 
 # ------------------------------------------------- shape queries (apfplan.core.world's)
 
@@ -112,25 +104,25 @@ def rollout_numpy(
     start: FloatArray,
     goal: FloatArray,
     waypoints: FloatArray,
-    params: PlannerParams,
+    params: ResolvedParams,
     strategy: Strategy,
 ) -> tuple[Status, FloatArray, FloatArray]:
     """:func:`apfplan.planning.planners.rollout` in numpy, step by step: the same outcome,
     positions and velocities as the compiled roll-out (``_kernels.rollout``) to
     rounding."""
-    v, dt = _f(params.speed), _f(params.dt)
-    rho0 = _f(params.rho0)
+    v, dt = params.vehicle.speed, params.vehicle.dt
+    rho0 = params.field.rho0
     step_len = v * dt
-    floor = params.force_floor * rho0
+    floor = params.field.force_floor * rho0
     influence = 2.0 * rho0 if strategy.improved_fields else rho0
-    shield = _f(params.goal_shield) if params.goal_shielding else None
+    shield = params.field.goal_shield if params.field.goal_shielding else None
     clearance = world.clearance
-    max_steps = int(_f(params.max_steps))
-    window = max(2, math.ceil(_f(params.stuck_window) / step_len))
-    reach_wp = 0.5 * _f(params.waypoint_spacing)
-    use_heading = params.vehicle == "heading"
+    max_steps = params.budget.max_steps
+    window = max(2, math.ceil(params.stuck.stuck_window / step_len))
+    reach_wp = 0.5 * params.guidance.waypoint_spacing
+    use_heading = params.vehicle.kinematics == "heading"
     by_approach = approach_active(params, strategy)
-    max_turn = _f(params.max_turn_rate)
+    max_turn = params.vehicle.max_turn_rate
     lo, hi = world.bounds.lo, world.bounds.hi
 
     # neighbour list: obstacles within influence + skin of the last query point
@@ -148,7 +140,7 @@ def rollout_numpy(
     wp = 0
     attractor = waypoints[0] if following else goal
     # Reading 21: along the route when following it from take-off
-    heading = (attractor if following and params.takeoff_along_route else goal) - p
+    heading = (attractor if following and params.guidance.takeoff_along_route else goal) - p
     hn = float(np.linalg.norm(heading))
     if not hn > 0:
         heading, hn = goal - p, float(np.linalg.norm(goal - p))
@@ -172,33 +164,33 @@ def rollout_numpy(
         else:
             d, normals = np.zeros(0), np.zeros((0, 3))
         walls = (
-            wall_force(p, lo, hi, _f(params.k_rep), _f(params.scale), floor)
-            if params.bounds_repulsion
+            wall_force(p, lo, hi, params.field.k_rep, params.vehicle.scale, floor)
+            if params.field.bounds_repulsion
             else None
         )
         if strategy.improved_fields:
             approach = approach_factor(d, normals, heading, rho0) if by_approach else None
             force = improved_force(
-                p, attractor, goal, d, normals, params.k_att, _f(params.k_rep), rho0, floor,
+                p, attractor, goal, d, normals, params.field.k_att, params.field.k_rep, rho0, floor,
                 shield, walls, approach,
             )  # fmt: skip
         else:
             force = traditional_force(
-                p, attractor, d, normals, params.k_att, _f(params.k_rep), rho0, floor, walls
+                p, attractor, d, normals, params.field.k_att, params.field.k_rep, rho0, floor, walls
             )
         if use_heading:
             dmin = float(np.min(d)) if len(d) else math.inf
             # Reading 19: out of the turning circle until the goal is a step outside it
-            margin = step_len if flying_out and params.goal_homing else 0.0
-            flying_out = params.goal_capture and goal_in_turn_circle(
+            margin = step_len if flying_out and params.vehicle.goal_homing else 0.0
+            flying_out = params.vehicle.goal_capture and goal_in_turn_circle(
                 p, heading, goal, attractor, dmin, influence, v, max_turn, lo, hi, margin
             )
             if flying_out:
                 p_new = p + (v * dt) * heading
             else:
-                full = params.goal_homing and homing(attractor, goal, dmin, influence)
+                full = params.vehicle.goal_homing and homing(attractor, goal, dmin, influence)
                 p_new, heading = heading_step(
-                    p, heading, force, v, dt, max_turn, full, params.backward_turn
+                    p, heading, force, v, dt, max_turn, full, params.vehicle.backward_turn
                 )
         else:
             p_new, heading = gradient_step(p, heading, force, v, dt)
@@ -218,7 +210,7 @@ def rollout_numpy(
         seg = p_new - p
         t = float(np.clip((goal - p) @ seg / (seg @ seg), 0.0, 1.0))
         closest = p + t * seg
-        if float(np.linalg.norm(goal - closest)) <= params.goal_tolerance:
+        if float(np.linalg.norm(goal - closest)) <= params.guidance.goal_tolerance:
             positions[k] = closest
             status = Status.REACHED
             break
@@ -231,7 +223,8 @@ def rollout_numpy(
             if k % 5 == 0 and pulls:
                 # string-pull: the farthest of the next few waypoints in plain sight
                 # (exact test with the clearance)
-                ahead = waypoints[wp + 1 : min(len(waypoints), wp + 1 + LOOKAHEAD)]
+                lookahead = params.guidance.follow_lookahead
+                ahead = waypoints[wp + 1 : min(len(waypoints), wp + 1 + lookahead)]
                 if len(ahead):
                     seen = world.segments_free(np.broadcast_to(p, (len(ahead), 3)), ahead)
                     if seen.any():
@@ -246,7 +239,7 @@ def rollout_numpy(
         att_dist[k] = float(np.linalg.norm(attractor - p))
         if k - last_switch >= window:
             progress = att_dist[k - window] - att_dist[k]
-            if progress < params.stuck_progress * window * step_len:
+            if progress < params.stuck.stuck_progress * window * step_len:
                 if not strategy.guided or escapes >= max_escapes or len(waypoints) == 0:
                     status = Status.STUCK
                     break
@@ -259,7 +252,7 @@ def rollout_numpy(
                     following = True
                 # prefer the farthest waypoint in plain sight: one behind a wall pulls the
                 # UAV into that wall (a cup trap), so never aim past what it can see
-                reach = len(waypoints) if params.escape_reach is None else params.escape_reach
+                reach = params.stuck.escape_reach  # ALL_WAYPOINTS: more than any path
                 lo_j, hi_j = max(0, wp - reach), min(len(waypoints) - 1, wp + reach)
                 span = waypoints[lo_j : hi_j + 1]
                 seen = world.segments_free(np.broadcast_to(p, (len(span), 3)), span)
@@ -519,9 +512,9 @@ def probe(
     world: World,
     start: FloatArray,
     goal: FloatArray,
-    params: PlannerParams,
+    params: ResolvedParams,
     strategy: Strategy,
-    pp: PlannerParams,
+    pp: ResolvedParams,
 ) -> tuple[RRTResult | None, float]:
     """``planners._probe`` without a flight: ``strategy``'s field flown goal first with
     the probe's parameters ``pp`` (:func:`rollout_numpy`); where it reaches and its end
@@ -531,7 +524,7 @@ def probe(
     if not (status is Status.REACHED and bool(world.segments_free(traj[-1], goal)[0])):
         return None, 0.0
     route = shortcut_path(world, np.vstack([traj, goal]))
-    wps = cut_waypoints(route, _f(params.waypoint_spacing))
+    wps = cut_waypoints(route, params.guidance.waypoint_spacing)
     parents = np.arange(-1, len(traj) - 1, dtype=np.intp)
     found = RRTResult(True, traj, parents, traj, route, wps, 0, "apf-probe")
     return found, path_length(route)
@@ -541,20 +534,20 @@ def overflight(
     world: World,
     start: FloatArray,
     goal: FloatArray,
-    params: PlannerParams,
+    params: ResolvedParams,
     strategy: Strategy,
 ) -> tuple[RRTResult | None, float]:
     """``planners._overflight`` without a flight: up to the transit altitude, level,
     down onto the goal; where free, pulled taut and cut into waypoints, and its pulled
     length (m). (None, 0.0) where blocked or an end is at or above that altitude."""
-    reach = _f(params.rho0) * (2.0 if strategy.improved_fields else 1.0)
+    reach = params.field.rho0 * (2.0 if strategy.improved_fields else 1.0)
     level = world.bounds.hi[2] - reach
     if level <= max(start[2], goal[2]):
         return None, 0.0
     line = np.array([start, [start[0], start[1], level], [goal[0], goal[1], level], goal])
     if not path_free(world, line):
         return None, 0.0
-    route, length = taut_path(world, line, OVERFLIGHT_TAUT)
-    wps = cut_waypoints(route, _f(params.waypoint_spacing))
+    route, length = taut_path(world, line, params.preplan.overflight_taut)
+    wps = cut_waypoints(route, params.guidance.waypoint_spacing)
     parents = np.arange(-1, len(line) - 1, dtype=np.intp)
     return RRTResult(True, line, parents, line, route, wps, 0, "overflight"), float(length)

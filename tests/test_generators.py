@@ -10,7 +10,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from apfplan.core.geometry import Cylinder, Sphere
-from apfplan.planning.planners import PLANNERS
 from apfplan.scenario.generators import GENERATED_BUILTINS, forest, swarm_demo, swarm_large
 from apfplan.scenario.schema import load_scenario, parse_scenario
 from apfplan.scenario.types import Scenario
@@ -161,12 +160,10 @@ def test_swarm_builtin(name: str) -> None:
 @pytest.mark.parametrize("name", ["crossing", *sorted(SWARMS)])
 def test_fleet_builtin_separation_is_feasible(name: str) -> None:
     """The simulator accepts the interval with the scenario's own planner settings."""
-    from apfplan.fleet.swarm import resolve_separation
+    from apfplan.fleet.swarm import FLEET, resolve_separation
 
     s = load_scenario(name)
-    params = s.planner_params().resolve(
-        s.bounds.extent, s.clearance, PLANNERS["improved"].default_vehicle
-    )
+    params = FLEET.resolve(s.planner_params(), s.world)
     resolve_separation(s.separation, params, s.bounds.extent, s.clearance)  # raises if not
 
 

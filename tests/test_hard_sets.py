@@ -13,7 +13,7 @@ from scipy import ndimage
 
 from apfplan.core.geometry import Box
 from apfplan.core.result import Status
-from apfplan.planning.planners import plan
+from apfplan.planning.planners import PLANNERS, plan
 from apfplan.planning.rrt import rrt
 from apfplan.scenario import sets as scenario_sets
 from apfplan.scenario.hard_sets import (
@@ -261,9 +261,7 @@ def test_city_scaling_keeps_the_bounds() -> None:
     assert [len(s.obstacles) for s in family] == list(CITY_SCALING)
     assert len({s.bounds for s in family}) == 1
     assert len({s.start[:2] + s.goal[:2] for s in family}) == 1
-    params = {
-        s.planner_params().resolve(s.world.bounds.extent, s.clearance, "heading") for s in family
-    }
+    params = {PLANNERS["paper"].resolve(s.planner_params(), s.world) for s in family}
     assert len(params) == 1  # every derived planner parameter is the same for every N
 
 
@@ -301,9 +299,10 @@ def test_sets_deterministic_valid_and_solvable(name: str) -> None:
     # an RRT with the planners' step finds a way (a larger budget than the default 5,000
     # samples: threading 3 or 4 windows takes up to ~15,000)
     s = scenarios[0]
-    p = s.planner_params().resolve(s.world.bounds.extent, s.clearance, "heading")
-    assert p.rrt_step is not None
-    r = rrt(s.world, s.start, s.goal, np.random.default_rng(0), step=p.rrt_step, max_iter=40000)
+    p = PLANNERS["paper"].resolve(s.planner_params(), s.world)
+    r = rrt(
+        s.world, s.start, s.goal, np.random.default_rng(0), step=p.preplan.rrt_step, max_iter=40000
+    )
     assert r.success and s.world.path_free(r.path)
 
 

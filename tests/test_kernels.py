@@ -383,7 +383,7 @@ def test_a_followed_flight_takes_off_along_its_route_in_both_twins(along: bool) 
     aim = route_aim if along else goal_aim
     # row 0 is the heading after the first step's turn: within one step's turn of the
     # take-off heading (none along the route, where the attraction points along it)
-    turn = float(ref.params.max_turn_rate) * float(ref.params.dt)
+    turn = float(ref.params.vehicle.max_turn_rate) * float(ref.params.vehicle.dt)
     for _, _pos, vel in _both_twins(sc, ref):
         u = vel[0] / np.linalg.norm(vel[0])
         angle = float(np.arccos(np.clip(u @ aim, -1.0, 1.0)))

@@ -39,14 +39,14 @@ def test_the_city_is_flown_over() -> None:
     r = runs[0]
     assert r.reached and r.rrt is not None
     assert r.rrt.source == "overflight" and r.rrt.iterations == 0
-    level = sc.world.bounds.hi[2] - 2 * float(r.params.rho0 or 0)
+    level = sc.world.bounds.hi[2] - 2 * float(r.params.field.rho0 or 0)
     raw = r.rrt.raw_path
     expected = [sc.start, (*sc.start[:2], level), (*sc.goal[:2], level), sc.goal]
     assert np.array_equal(raw, np.array(expected))
     path = r.rrt.path
     assert np.array_equal(path[0], sc.start_array) and np.array_equal(path[-1], sc.goal_array)
     assert sc.world.path_free(path) and sc.world.path_free(raw)
-    limit = (1 + r.params.rrt_detour) * math.dist(sc.start, sc.goal)
+    limit = (1 + r.params.preplan.rrt_detour) * math.dist(sc.start, sc.goal)
     assert path_length(path) <= min(path_length(raw), limit)
     assert np.max(path[:, 2]) <= level + 1e-9  # pulled down, never up
     assert np.array_equal(runs[1].positions, r.positions)
@@ -69,7 +69,7 @@ def test_no_overflight_where_an_end_is_at_the_transit_altitude() -> None:
     sc = SETS["city"](0)[0]
     (got, _, _), params = _overflight(sc, rho0=80.0)  # level 150 - 160 m: below the ends
     assert got is None
-    assert sc.world.bounds.hi[2] - 2 * float(params.rho0 or 0) <= max(sc.start[2], sc.goal[2])
+    assert sc.world.bounds.hi[2] - 2 * float(params.field.rho0 or 0) <= max(sc.start[2], sc.goal[2])
 
 
 @pytest.mark.parametrize("index", range(4))
@@ -83,15 +83,15 @@ def test_a_longer_overflight_competes_with_the_trees(index: int) -> None:
     sc = SETS["trap"](0)[index]
     (over, over_length, _), params = _overflight(sc)
     start, goal = sc.start_array, sc.goal_array
-    limit = (1 + params.rrt_detour) * math.dist(start, goal)
+    limit = (1 + params.preplan.rrt_detour) * math.dist(start, goal)
     assert over is not None and over_length > limit
     assert over_length == pytest.approx(taut_length(sc.world, over.raw_path, 2), abs=1e-12)
     for seed in range(3):
         rng = np.random.default_rng(seed)
         got = P.preplan(sc.world, start, goal, params, rng)
         # the overflight is one route of the budget
-        trees, samples, hand = trees_by_hand(sc, params, seed, params.rrt_tries - 1, 0)
-        assert all(n < params.rrt_hard_samples for n in samples)
+        trees, samples, hand = trees_by_hand(sc, params, seed, params.preplan.rrt_tries - 1, 0)
+        assert all(n < params.preplan.rrt_hard_samples for n in samples)
         lengths = [over_length, *trees]
         kept = over_length if got.source == "overflight" else path_length(got.path)
         assert got.source in ("overflight", "rrt")

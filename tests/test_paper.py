@@ -21,7 +21,7 @@ from test_planners import check_invariants
 
 from apfplan._engine import kernels as K
 from apfplan.cli import main
-from apfplan.core.params import PlannerParams
+from apfplan.core.params import PlannerParams, ResolvedParams
 from apfplan.core.result import Status
 from apfplan.core.vehicle import heading_step
 from apfplan.core.world import Bounds, World, edge_grid
@@ -40,7 +40,6 @@ from apfplan.scenario.schema import load_scenario
 from apfplan.scenario.types import Scenario
 
 MODEL = Path(__file__).resolve().parents[1] / "docs" / "model.md"
-GROUPS = {"preplan", "guidance", "stuck", "field", "vehicle", "budget"}
 
 
 def _literal(cell: str) -> Any:
@@ -72,15 +71,18 @@ def documented_switches() -> dict[str, tuple[str, Any]]:
     return out
 
 
-def _resolved(strategy: Strategy, sc: Scenario, **overrides: Any) -> PlannerParams:
+def _resolved(strategy: Strategy, sc: Scenario, **overrides: Any) -> ResolvedParams:
     return strategy.resolve(strategy.given(sc, **overrides), sc.world)
 
 
 def test_the_documented_switches_are_the_papers_profile_and_every_boolean() -> None:
     doc = documented_switches()
-    assert len(doc) >= 20
+    assert len(doc) >= 18
     assert set(doc) == set(PAPER_PROFILE)
-    assert {group for group, _ in doc.values()} <= GROUPS
+    # each switch in the group the table names (the group of ResolvedParams it is in)
+    where = {g: {f.name for f in dataclasses.fields(c)} for g, c in ResolvedParams.groups().items()}
+    for name, (group, _) in doc.items():
+        assert name in where.get(group, set()), f"{name} is not in the group {group}"
     names = set(PlannerParams.names())
     assert set(doc) <= names
     booleans = {f.name for f in dataclasses.fields(PlannerParams) if str(f.type).startswith("bool")}
@@ -96,11 +98,12 @@ def test_the_paper_planner_has_every_extra_off(name: str) -> None:
     sc = load_scenario(name)
     strategy = PLANNERS["paper"]
     params = _resolved(strategy, sc)
+    flat = params.to_dict()
     for switch, (_, off) in documented_switches().items():
-        assert getattr(params, switch) == off, switch
+        assert flat[switch] == off, switch
     assert strategy.guided and strategy.improved_fields
-    assert strategy.rho0_factor == 1.0 and strategy.k_rep_factor == 1.0
-    assert params.vehicle == "heading"
+    assert strategy.profile.rho0_factor == 1.0 and strategy.profile.k_rep_factor == 1.0
+    assert params.vehicle.kinematics == "heading"
     prm = kernel_params(params, strategy, sc.world)
     for slot in ("follow", "approach", "homing", "takeoff", "walls", "shielding", "capture"):
         assert prm[K.PARAM_SLOTS[slot][0]] == 0.0, slot
@@ -108,14 +111,19 @@ def test_the_paper_planner_has_every_extra_off(name: str) -> None:
     # and no other planner's defaults moved: every new switch is on for them
     for other in ("traditional", "guided", "improved"):
         q = _resolved(PLANNERS[other], sc)
-        assert q.bounds_repulsion and q.goal_shielding and q.goal_capture and q.backward_turn
+        assert (
+            q.field.bounds_repulsion
+            and q.field.goal_shielding
+            and q.vehicle.goal_capture
+            and q.vehicle.backward_turn
+        )
 
 
 def test_a_given_parameter_beats_the_papers_profile() -> None:
     sc = load_scenario("paper")
     params = _resolved(PLANNERS["paper"], sc, backward_turn=True, stuck_retries=2)
-    assert params.backward_turn and params.stuck_retries == 2
-    assert params.rho0 == 0.5 and params.k_rep == 3.0  # the scenario's block
+    assert params.vehicle.backward_turn and params.stuck.stuck_retries == 2
+    assert params.field.rho0 == 0.5 and params.field.k_rep == 3.0  # the scenario's block
 
 
 def test_the_paper_planner_collides_on_the_collinear_trap() -> None:
@@ -223,15 +231,10 @@ def test_goal_capture_flies_straight_while_the_goal_is_in_the_turning_circle() -
     turned = _one_step(p, u, goal, goal_capture=False)
     assert turned[1] > 0.01
     params = _resolved(PLANNERS["paper"], _room(start=tuple(p), goal=tuple(goal)))
-    force = params.k_att * (goal - p)
-    args = (_f(params.speed), _f(params.dt), _f(params.max_turn_rate), False, False)
+    force = params.field.k_att * (goal - p)
+    args = (params.vehicle.speed, params.vehicle.dt, params.vehicle.max_turn_rate, False, False)
     _, expect = heading_step(p, u, force, *args)
     assert np.allclose(turned, expect, atol=1e-12)
-
-
-def _f(x: float | int | None) -> float:
-    assert x is not None
-    return float(x)
 
 
 def test_backward_turn_turns_a_backward_force_at_the_full_rate() -> None:
@@ -240,7 +243,7 @@ def test_backward_turn_turns_a_backward_force_at_the_full_rate() -> None:
     |F_perp| / v, and not at all when the force has no normal component."""
     p, u = np.array([5.0, 5, 5]), np.array([1.0, 0, 0])
     params = _resolved(PLANNERS["paper"], _room())
-    v, dt, turn = _f(params.speed), _f(params.dt), _f(params.max_turn_rate)
+    v, dt, turn = params.vehicle.speed, params.vehicle.dt, params.vehicle.max_turn_rate
     behind = np.array([3.0, 5.5, 5])  # F_perp = k_att * 0.5 = 2.5, below v * max_turn = 4
     assert 2.5 / v < turn
     on = _one_step(p, u, behind, backward_turn=True)
@@ -248,7 +251,7 @@ def test_backward_turn_turns_a_backward_force_at_the_full_rate() -> None:
     assert _angle(on, u) == pytest.approx(turn * dt, abs=1e-12)
     assert _angle(off, u) == pytest.approx(2.5 / v * dt, abs=1e-12)
     for rule, got in ((True, on), (False, off)):
-        force = params.k_att * (behind - p)
+        force = params.field.k_att * (behind - p)
         _, expect = heading_step(p, u, force, v, dt, turn, False, rule)
         assert np.allclose(got, expect, atol=1e-12)
     opposed = np.array([3.0, 5, 5])
@@ -268,7 +271,7 @@ def test_goal_shielding_fades_the_repulsion_near_the_goal_only() -> None:
     p, u = np.array([5.0, 5, 5]), np.array([1.0, 0, 0])
     ball = Sphere((5.0, 5.0, 5.6), 0.3)
     params = _resolved(PLANNERS["paper"], _room(ball))
-    rho0, shield = _f(params.rho0), _f(params.goal_shield)
+    rho0, shield = params.field.rho0, params.field.goal_shield
     assert (rho0, shield) == (0.5, 1.0)
     d, n = np.array([0.2]), np.array([[0.0, 0.0, -1.0]])
     for goal, inside in ((np.array([5.3, 5, 5]), True), (np.array([9.0, 5, 5]), False)):
@@ -278,8 +281,8 @@ def test_goal_shielding_fades_the_repulsion_near_the_goal_only() -> None:
         }
         for on, heading in got.items():
             force = improved_force(
-                p, goal, goal, d, n, params.k_att, _f(params.k_rep), rho0,
-                params.force_floor * rho0, shield if on else None,
+                p, goal, goal, d, n, params.field.k_att, params.field.k_rep, rho0,
+                params.field.force_floor * rho0, shield if on else None,
             )  # fmt: skip
             assert np.allclose(heading, force / np.linalg.norm(force), atol=1e-12)
         if inside:

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from apfplan import PLANNERS, Status, plan
 from apfplan.core.geometry import Sphere
-from apfplan.core.params import PlannerParams
+from apfplan.core.params import PlannerParams, ResolvedParams
 from apfplan.core.world import Bounds
 from apfplan.scenario.generators import forest
 from apfplan.scenario.schema import load_scenario
@@ -22,14 +22,17 @@ from apfplan.scenario.types import Scenario
 def check_invariants(r, sc: Scenario) -> None:  # type: ignore[no-untyped-def]
     """Constant speed always; a reached path ends at the goal and is certified free."""
     speeds = np.linalg.norm(r.velocities, axis=1)
-    assert np.allclose(speeds, r.params.speed, rtol=0, atol=1e-12), (sc.name, r.seed)
+    assert np.allclose(speeds, r.params.vehicle.speed, rtol=0, atol=1e-12), (sc.name, r.seed)
     steps = np.linalg.norm(np.diff(r.positions, axis=0), axis=1)
-    full = r.params.speed * r.params.dt
+    full = r.params.vehicle.speed * r.params.vehicle.dt
     assert np.allclose(steps[:-1], full, atol=1e-12)
     assert steps[-1] <= full + 1e-12 if len(steps) else True
     assert np.all(np.diff(r.times) > 0)
     if r.status is Status.REACHED:
-        assert np.linalg.norm(r.positions[-1] - sc.goal_array) <= r.params.goal_tolerance + 1e-12
+        assert (
+            np.linalg.norm(r.positions[-1] - sc.goal_array)
+            <= r.params.guidance.goal_tolerance + 1e-12
+        )
         assert sc.world.path_free(r.positions), f"reproduce: {sc.name} seed={r.seed}"
         assert r.metrics.min_clearance > sc.clearance
 
@@ -53,7 +56,7 @@ def test_improved_turns_less_than_guided_on_paper() -> None:
     sc = load_scenario("paper")
     g, i = plan(sc, "guided", seed=0), plan(sc, "improved", seed=0)
     assert i.metrics.turns < g.metrics.turns
-    assert i.metrics.max_curvature <= i.params.max_turn_rate / i.params.speed + 1e-9
+    assert i.metrics.max_curvature <= i.params.vehicle.max_turn_rate / i.params.vehicle.speed + 1e-9
 
 
 @pytest.mark.parametrize("name", list(PLANNERS))
@@ -93,7 +96,7 @@ def test_goal_next_to_obstacle_is_reachable_with_shield() -> None:
 def test_vehicle_override_changes_kinematics() -> None:
     sc = load_scenario("paper")
     r = plan(sc, "improved", seed=0, vehicle="gradient")
-    assert r.params.vehicle == "gradient"
+    assert r.params.vehicle.kinematics == "gradient"
     assert r.positions.tobytes() != plan(sc, "improved", seed=0).positions.tobytes()
     check_invariants(r, sc)
 
@@ -160,11 +163,11 @@ def test_rrt_tries_keeps_the_shortest_pre_plan() -> None:
     trees = {"apf_probe": False, "overflight": False}  # the trees alone
     one = plan(sc, "improved", seed=0, rrt_tries=1, **trees)
     four = plan(sc, "improved", seed=0, rrt_tries=4, **trees)
-    # shortest as refined (rrt_taut 0), or pulled taut (rrt_taut > 0)
+    # shortest as refined (no hard first tree here), or pulled taut after a hard one
     assert path_length(four.rrt_path) <= path_length(one.rrt_path) + 1e-9
     assert four.rrt is not None and four.rrt.iterations > 0
-    by_taut = plan(sc, "improved", seed=0, rrt_tries=4, rrt_taut=2, **trees)
-    assert taut_length(sc.world, by_taut.rrt_path, 2) <= taut_length(sc.world, one.rrt_path, 2)
+    hard = plan(sc, "improved", seed=0, rrt_tries=4, rrt_hard_samples=1, **trees)
+    assert taut_length(sc.world, hard.rrt_path, 2) <= taut_length(sc.world, one.rrt_path, 2)
 
 
 def _gauge(sc: Scenario, path: np.ndarray, taut: int) -> float:
@@ -173,24 +176,22 @@ def _gauge(sc: Scenario, path: np.ndarray, taut: int) -> float:
     return taut_length(sc.world, path, taut) if taut else path_length(path)
 
 
-@pytest.mark.parametrize(("detour", "taut"), [(0.0, 2), (0.05, 0), (0.05, 2), (0.3, 2)])
-def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float, taut: int) -> None:
+@pytest.mark.parametrize("detour", [0.0, 0.05, 0.3])
+def test_rrt_detour_grows_trees_until_one_is_short_enough(detour: float) -> None:
     from apfplan.planning.planners import PLANNERS as STRATEGIES
     from apfplan.planning.planners import preplan
     from apfplan.scenario.sets import urban
 
     sc = urban(1)
     params = STRATEGIES["improved"].resolve(
-        sc.planner_params(
-            rrt_tries=5, rrt_detour=detour, rrt_taut=taut, apf_probe=False, overflight=False
-        ),
+        sc.planner_params(rrt_tries=5, rrt_detour=detour, apf_probe=False, overflight=False),
         sc.world,
     )
     used = np.random.default_rng(3)
     got = preplan(sc.world, sc.start_array, sc.goal_array, params, used)
-    lengths, samples, rng = trees_by_hand(sc, params, 3, 5, taut)
-    assert samples[0] < params.rrt_hard_samples  # no hard first tree here
-    assert _gauge(sc, got.path, taut) == min(lengths)
+    lengths, samples, rng = trees_by_hand(sc, params, 3, 5, 0)
+    assert samples[0] < params.preplan.rrt_hard_samples  # no hard first tree here
+    assert _gauge(sc, got.path, 0) == min(lengths)
     # as many trees: the generator is left where the last one left it
     assert used.random() == rng.random()
     if detour == 0.0:
@@ -213,11 +214,12 @@ def test_a_hard_first_tree_raises_the_tree_budget(hard_samples: int) -> None:
     params = STRATEGIES["improved"].resolve(
         sc.planner_params(rrt_hard_samples=hard_samples), sc.world
     )
-    assert params.rrt_tries == 2 and params.rrt_taut == 0 and params.rrt_hard_tries == 6
+    pre = params.preplan
+    assert pre.rrt_tries == 2 and pre.rrt_hard_taut == 2 and pre.rrt_hard_tries == 6
     used = np.random.default_rng(1)
     got = preplan(sc.world, sc.start_array, sc.goal_array, params, used)
     hard = hard_samples > 0
-    taut = 2 if hard else 0
+    taut = pre.rrt_hard_taut if hard else 0
     lengths, samples, rng = trees_by_hand(sc, params, 1, 6 if hard else 2, taut)
     assert samples[0] >= 500  # a hard first tree
     assert _gauge(sc, got.path, taut) == min(lengths)
@@ -240,23 +242,23 @@ def test_a_stuck_run_is_flown_again_with_half_the_influence_radius() -> None:
     # 1 m corridors against rho1 = 2 rho0 = 1 m (the zone of the traditional reach,
     # twice the default since Reading 17), the full repulsion (no Reading 18) and the
     # paper's gain (ten times the default since Reading 20): stuck at full radius
-    paper_gain = PlannerParams(scale=0.5).resolve(sc.world.bounds.extent, 0.0, "heading").k_rep
+    paper_gain = PLANNERS["paper"].resolve(PlannerParams(scale=0.5), sc.world).field.k_rep
     wide = {"rho0": 0.5, "scale": 0.5, "approach_repulsion": False, "k_rep": paper_gain}
     once = plan(sc, "improved", seed=0, stuck_retries=0, **wide)
     again = plan(sc, "improved", seed=0, **wide)
     assert once.status is Status.STUCK
-    assert again.reached and again.params.rho0 == once.params.rho0 / 2
+    assert again.reached and again.params.field.rho0 == once.params.field.rho0 / 2
     assert again.notes and "flown again" in again.notes[0]
     assert again.rrt is not None and once.rrt is not None
     assert np.array_equal(again.rrt_path, once.rrt_path)  # the same pre-plan
     # the same vehicle: only the fields narrow
     for name in ("scale", "speed", "dt", "max_turn_rate", "waypoint_spacing", "k_rep"):
-        assert getattr(again.params, name) == getattr(once.params, name), name
+        assert again.params.to_dict()[name] == once.params.to_dict()[name], name
     assert np.array_equal(again.waypoints, once.waypoints)
     # the default field is that narrower one, and needs no retry here
     default = plan(sc, "improved", seed=0)
     assert default.reached and not default.notes
-    assert default.params.rho0 == again.params.rho0
+    assert default.params.field.rho0 == again.params.field.rho0
     check_invariants(again, sc)
 
 
@@ -276,22 +278,6 @@ def test_a_uav_that_misses_its_goal_homes_on_it_instead_of_orbiting() -> None:
     assert old.status is Status.STUCK and old.notes
 
 
-@pytest.mark.parametrize("seed", range(2))
-def test_fly_both_keeps_the_shorter_of_the_two_flights(seed: int) -> None:
-    from apfplan.scenario.generators import forest as make_forest
-
-    sc = make_forest(150, seed)
-    follow = plan(sc, "improved", seed=seed, follow_waypoints=True)
-    direct = plan(sc, "improved", seed=seed, follow_waypoints=False)
-    both = plan(sc, "improved", seed=seed, fly_both=True)
-    assert both.reached
-    lengths = [r.metrics.length for r in (follow, direct) if r.reached]
-    assert both.metrics.length == pytest.approx(min(lengths), abs=1e-12)
-    chosen = follow if follow.reached and follow.metrics.length == min(lengths) else direct
-    assert np.array_equal(both.positions, chosen.positions)
-    check_invariants(both, sc)
-
-
 @pytest.mark.parametrize("name", ["paper", "trap"])
 @pytest.mark.parametrize("earlier_crashes", [True, False])
 def test_a_flight_that_crashes_with_the_approach_factor_is_flown_again(
@@ -308,9 +294,11 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_again(
     sc = load_scenario("paper") if name == "paper" else SETS["trap"](0)[0]
     real = P.rollout
 
-    def crashes(params: PlannerParams) -> bool:
+    def crashes(params: ResolvedParams) -> bool:
         # every flight with the factor, or only the first (taking off along the route)
-        return bool(params.approach_repulsion) and (earlier_crashes or params.takeoff_along_route)
+        return bool(params.field.approach_repulsion) and (
+            earlier_crashes or params.guidance.takeoff_along_route
+        )
 
     def crashing(*args: Any, **kwargs: Any) -> Any:
         status, pos, vel = real(*args, **kwargs)
@@ -335,8 +323,8 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_again(
     monkeypatch.setattr(P, "_preplan", crashing_preplan)
     fell_back = P.plan(sc, "improved", seed=0)
     default = P.PLANNERS["improved"].resolve(sc.planner_params(), sc.world)
-    factor = 1.0 if name == "paper" else P.PLANNERS["improved"].k_rep_factor
-    gain = float(default.k_rep or 0.0) / factor
+    factor = 1.0 if name == "paper" else P.PLANNERS["improved"].profile.k_rep_factor
+    gain = float(default.field.k_rep or 0.0) / factor
     earlier = {"k_rep": gain, "takeoff_along_route": False}
     full = {**earlier, "approach_repulsion": not earlier_crashes}
     monkeypatch.undo()
@@ -347,9 +335,9 @@ def test_a_flight_that_crashes_with_the_approach_factor_is_flown_again(
         sc.world, sc.start_array, sc.goal_array, fell_back.rrt.waypoints, params,
         P.PLANNERS["improved"],
     )  # fmt: skip
-    assert fell_back.reached and fell_back.params.k_rep == pytest.approx(gain, rel=1e-12)
-    assert fell_back.params.takeoff_along_route is False
-    assert fell_back.params.approach_repulsion is (not earlier_crashes)
+    assert fell_back.reached and fell_back.params.field.k_rep == pytest.approx(gain, rel=1e-12)
+    assert fell_back.params.guidance.takeoff_along_route is False
+    assert fell_back.params.field.approach_repulsion is (not earlier_crashes)
     assert any("earlier defaults" in n for n in fell_back.notes)
     assert any("full repulsion" in n for n in fell_back.notes) is earlier_crashes
     assert np.array_equal(fell_back.positions, expected)
@@ -387,7 +375,7 @@ def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
         from apfplan.scenario.schema import load_scenario
         from apfplan.planning.planners import plan
         paper = load_scenario("paper")
-        for options in ({}, {"rrt_method": "rrt"}, {"fly_both": True}):
+        for options in ({}, {"rrt_method": "rrt"}):
             plan(paper, "improved", seed=0, **options)
         # the probe kept (urban), failed with an overflight candidate (trap), finishing
         # a hard route (bug trap); the overflight kept and flown in its call (a city)
@@ -418,20 +406,20 @@ def test_warm_up_compiles_the_world_queries_of_big_maps() -> None:
 
 
 @pytest.mark.parametrize("name", ["paper", "forest-20", "urban", "trap", "window"])
-@pytest.mark.parametrize(("tries", "taut"), [(1, 0), (2, 0), (3, 0), (3, 2)])
+@pytest.mark.parametrize(("tries", "hard"), [(1, 500), (2, 500), (3, 500), (3, 1)])
 def test_pre_plan_flown_in_its_last_call_is_the_pre_plan_then_the_roll_out(
-    name: str, tries: int, taut: int
+    name: str, tries: int, hard: int
 ) -> None:
     """plan()'s improved flight flown inside the pre-plan's last compiled call (the
     tree it keeps) is the same, bit for bit, as preplan() then rollout(), with either
-    gauge."""
+    gauge (``rrt_hard_samples`` 1: every first tree hard, compared pulled taut)."""
     from apfplan.planning.planners import PLANNERS as STRATEGIES
     from apfplan.planning.planners import preplan, rollout
     from apfplan.scenario.sets import SETS
 
     sc = SETS[name](0)[0]
     strategy = STRATEGIES["improved"]
-    opts = {"rrt_tries": tries, "rrt_taut": taut, "stuck_retries": 0}
+    opts = {"rrt_tries": tries, "rrt_hard_samples": hard, "stuck_retries": 0}
     for seed in range(3):
         got = plan(sc, "improved", seed=seed, **opts)
         params = strategy.resolve(sc.planner_params(**opts), sc.world)

@@ -33,11 +33,11 @@ def test_the_probe_is_on_for_the_improved_single_uav_only() -> None:
     sc = SETS["urban"](0)[0]
     for name, on in [("improved", True), ("guided", False), ("traditional", False)]:
         resolved = PLANNERS[name].resolve(sc.planner_params(), sc.world)
-        assert resolved.apf_probe is on and resolved.overflight is on
+        assert resolved.preplan.apf_probe is on and resolved.preplan.overflight is on
     from apfplan.scenario.schema import load_scenario
 
     fleet = simulate(load_scenario("swarm-demo"), seed=0, duration=0.2)
-    assert fleet.params.apf_probe is False and fleet.params.overflight is False
+    assert fleet.params.preplan.apf_probe is False and fleet.params.preplan.overflight is False
 
 
 @pytest.mark.parametrize("index", range(3))
@@ -53,8 +53,8 @@ def test_a_probed_route_is_free_and_joins_start_to_goal(index: int) -> None:
     assert np.array_equal(path[0], sc.start_array) and np.array_equal(path[-1], sc.goal_array)
     assert np.array_equal(r.rrt.waypoints[-1], sc.goal_array)
     assert sc.world.path_free(path) and sc.world.path_free(traj)
-    assert path_length(path) <= min(path_length(traj), _limit(sc, r.params.rrt_detour))
-    assert np.linalg.norm(traj[-1] - sc.goal_array) <= r.params.goal_tolerance + 1e-12
+    assert path_length(path) <= min(path_length(traj), _limit(sc, r.params.preplan.rrt_detour))
+    assert np.linalg.norm(traj[-1] - sc.goal_array) <= r.params.guidance.goal_tolerance + 1e-12
     for other in runs[1:]:
         assert np.array_equal(other.positions, r.positions)
     # the flight flown in the probe's compiled call is the roll-out of its waypoints
@@ -175,7 +175,9 @@ def test_a_hard_route_is_finished_by_the_probe_where_that_is_shorter(index: int)
     finished = 0
     for seed in range(3):
         params = strategy.resolve(sc.planner_params(), sc.world)
-        trees = strategy.resolve(sc.planner_params(probe_finish=False), sc.world)
+        # without the probe (its finish is part of it): the trees alone, where the probe
+        # flown from the start fails
+        trees = strategy.resolve(sc.planner_params(apf_probe=False), sc.world)
         rng, hand = np.random.default_rng(seed), np.random.default_rng(seed)
         got = preplan(sc.world, start, goal, params, rng)
         own = preplan(sc.world, start, goal, trees, hand)

@@ -260,7 +260,7 @@ def test_fleet_builtins_run_and_repeat_bit_for_bit(name: str) -> None:
     assert a.positions.shape == (len(a.times), len(sc.uavs), 3)
     speeds = np.linalg.norm(a.velocities, axis=2)
     flying = speeds > 0
-    assert np.allclose(speeds[flying], a.params.speed)
+    assert np.allclose(speeds[flying], a.params.vehicle.speed)
 
 
 def test_fleets_take_off_for_their_goals_by_default() -> None:
@@ -272,15 +272,15 @@ def test_fleets_take_off_for_their_goals_by_default() -> None:
 
     sc = load_scenario("swarm-demo")
     one = PLANNERS["improved"].resolve(PlannerParams(), sc.world)
-    assert one.takeoff_along_route is True
+    assert one.guidance.takeoff_along_route is True
     following = simulate(sc, seed=1, duration=0.5, follow_waypoints=True)
     along = simulate(sc, seed=1, duration=0.5, follow_waypoints=True, takeoff_along_route=True)
-    assert following.params.takeoff_along_route is False
-    assert along.params.takeoff_along_route is True
+    assert following.params.guidance.takeoff_along_route is False
+    assert along.params.guidance.takeoff_along_route is True
     goals = np.array([u.goal for u in sc.uavs]) - np.array([u.start for u in sc.uavs])
     goals = goals / np.linalg.norm(goals, axis=1)[:, None]
     h0 = following.velocities[0] / np.linalg.norm(following.velocities[0], axis=1)[:, None]
     # the first row is the heading after one step: within one step's turn of the goal's
-    turn = float(following.params.max_turn_rate) * float(following.params.dt)
+    turn = float(following.params.vehicle.max_turn_rate) * float(following.params.vehicle.dt)
     assert np.all(np.einsum("ij,ij->i", h0, goals) >= math.cos(turn) - 1e-9)
     assert not np.array_equal(following.velocities[0], along.velocities[0])

@@ -52,7 +52,7 @@ def test_default_candidate_gives_the_derived_defaults() -> None:
     scenario = load_sets(["trap"], 0)[0]
     base = resolved_params(scenario, {})
     overrides = overrides_for(scenario, default_candidate())
-    assert overrides == {name: getattr(base, name) for name in ("scale", *PARAMETERS)}
+    assert overrides == {name: base.to_dict()[name] for name in ("scale", *PARAMETERS)}
     assert resolved_params(scenario, overrides) == base
 
 
@@ -60,15 +60,17 @@ def test_factors_scale_every_map_and_keep_the_vehicle() -> None:
     small, big = load_sets(["paper"], 0)[0], load_sets(["urban"], 0)[0]
     for scenario in (small, big):
         base = resolved_params(scenario, {})
-        radius = float(base.speed or 0) / float(base.max_turn_rate or 1)
+        radius = float(base.vehicle.speed or 0) / float(base.vehicle.max_turn_rate or 1)
         o = overrides_for(scenario, {"speed": 2.0, "rho0": 0.5, "k_rep": 3.0})
-        assert o["speed"] == pytest.approx(2.0 * float(base.speed or 0))
-        assert o["rho0"] == pytest.approx(0.5 * float(base.rho0 or 0))
-        assert o["k_rep"] == pytest.approx(3.0 * float(base.k_rep or 0))
+        assert o["speed"] == pytest.approx(2.0 * float(base.vehicle.speed or 0))
+        assert o["rho0"] == pytest.approx(0.5 * float(base.field.rho0 or 0))
+        assert o["k_rep"] == pytest.approx(3.0 * float(base.field.k_rep or 0))
         # the turn radius is the vehicle's, whatever the speed and rho0 factors
         assert o["speed"] / o["max_turn_rate"] == pytest.approx(radius)
         tuned = resolved_params(scenario, o)
-        assert tuned.scale == base.scale and tuned.dt == pytest.approx(float(base.dt or 0) / 2)
+        assert tuned.vehicle.scale == base.vehicle.scale and tuned.vehicle.dt == pytest.approx(
+            float(base.vehicle.dt or 0) / 2
+        )
         o = overrides_for(scenario, {"speed": 2.0, "max_turn_rate": 2.0})
         assert o["speed"] / o["max_turn_rate"] == pytest.approx(radius / 2.0)
         PlannerParams.from_mapping({**scenario.planner, **o})

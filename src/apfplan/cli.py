@@ -28,7 +28,7 @@ import yaml
 from apfplan._version import __version__
 from apfplan.bench.command import add_bench_parser, add_tune_parser, choice, cmd_bench, cmd_tune
 from apfplan.core.errors import InputError, ScenarioError
-from apfplan.core.params import ParameterError, PlannerParams, did_you_mean
+from apfplan.core.params import REMOVED, ParameterError, PlannerParams, did_you_mean
 from apfplan.core.result import PlanResult
 from apfplan.io.output import prepare_out
 from apfplan.planning.planners import PLANNERS, as_written, plan, vehicle_model, warm_up
@@ -78,6 +78,8 @@ def parse_set(items: Sequence[str], flag: str = "--set") -> dict[str, Any]:
         key = key.strip()
         if not sep or not key:
             raise InputError(f"{flag} {item!r}: expected key=value")
+        if key in REMOVED:
+            raise InputError(f"{flag} {key}: removed parameter: {REMOVED[key]}")
         if key not in names:
             raise InputError(f"{flag} {key}: unknown planner parameter{did_you_mean(key, names)}")
         try:

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from apfplan.bench.outcome import Outcome
-from apfplan.core.params import PlannerParams
+from apfplan.core.params import PlannerParams, ResolvedParams
 from apfplan.planning.planners import PLANNERS, plan, preplan
 from apfplan.planning.rrt import prepare as prepare_preplan
 from apfplan.scenario.types import Scenario
@@ -67,7 +67,7 @@ def check_planners(names: list[str]) -> None:
             raise ValueError(f"unknown planner '{name}' (choose from {', '.join(ALL_PLANNERS)})")
 
 
-def resolved_params(scenario: Scenario, overrides: dict[str, Any]) -> PlannerParams:
+def resolved_params(scenario: Scenario, overrides: dict[str, Any]) -> ResolvedParams:
     """The improved planner's resolved parameters on ``scenario`` (also used by ``rrt``
     and for the vehicle's turn limit)."""
     return PLANNERS["improved"].resolve(scenario.planner_params(**overrides), scenario.world)

@@ -189,15 +189,16 @@ def score(task: Task, outcome: Outcome) -> dict[str, Any]:
     world = scenario.world
     limits = resolved_params(scenario, task.options.overrides)
     path = np.asarray(outcome.path, dtype=np.float64).reshape(-1, 3)
-    certified = outcome.success and certify(scenario, path, float(limits.goal_tolerance))
+    certified = outcome.success and certify(scenario, path, limits.guidance.goal_tolerance)
     angles = turn_angles(path)
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1))) if len(path) > 1 else 0
     # the vehicle as flown: an APF run reports its own parameters (a stuck retry flies
     # slower, turning tighter at the same rate); other planners get the scenario's
     flown = outcome.params or {}
-    speed = float(flown.get("speed") or limits.speed or 1.0)
-    turn_limit = float(flown.get("max_turn_rate") or limits.max_turn_rate or 0.0) / speed
-    curvature = flown_curvature(path, speed * float(flown.get("dt") or limits.dt or 0.0))
+    vehicle = limits.vehicle
+    speed = float(flown.get("speed") or vehicle.speed or 1.0)
+    turn_limit = float(flown.get("max_turn_rate") or vehicle.max_turn_rate or 0.0) / speed
+    curvature = flown_curvature(path, speed * float(flown.get("dt") or vehicle.dt or 0.0))
     row: dict[str, Any] = {
         "set": task.set_name,
         "scenario": scenario.name,
@@ -261,7 +262,7 @@ def run_parameters(scenario: Scenario, task: Task) -> dict[str, Any]:
     if task.planner == RRT_PLANNER:
         params = resolved_params(scenario, options.overrides)
         return {k: v for k, v in params.to_dict().items() if k.startswith("rrt_")} | {
-            "waypoint_spacing": params.waypoint_spacing
+            "waypoint_spacing": params.guidance.waypoint_spacing
         }
     if task.planner in OMPL_NAMES:
         return {"time_limit": options.ompl_time_limit, "simplify": options.ompl_simplify}

@@ -8,7 +8,7 @@ named sets and writes the history, the best ``planner:`` block and tuned scenari
 Factors, not values
 -------------------
 Good values scale with the map (a 10 m room and a 1 km city; see
-:meth:`apfplan.core.params.PlannerParams.resolve`), so a candidate is a set of
+:func:`apfplan.core.params.resolve`), so a candidate is a set of
 *multipliers* of each scenario's derived defaults, one per tuned parameter
 (:data:`PARAMETERS`): the same candidate applies to every scenario of a set, and the
 candidate with every factor 1 is the untuned planner. Factors are searched in log space
@@ -224,15 +224,16 @@ def overrides_for(scenario: Scenario, candidate: Mapping[str, float]) -> dict[st
     check_candidate(candidate)
     f = {n: float(candidate.get(n, 1.0)) for n in PARAMETERS}
     base = resolved_params(scenario, {})
-    turn = float(base.max_turn_rate or 0.0) * f["speed"]
+    field, vehicle = base.field, base.vehicle
+    turn = vehicle.max_turn_rate * f["speed"]
     return {
-        "scale": float(base.scale or 0.0),
-        "k_att": f["k_att"] * float(base.k_att),
-        "k_rep": f["k_rep"] * float(base.k_rep or 0.0),
-        "rho0": f["rho0"] * float(base.rho0 or 0.0),
-        "speed": f["speed"] * float(base.speed or 0.0),
+        "scale": vehicle.scale,
+        "k_att": f["k_att"] * field.k_att,
+        "k_rep": f["k_rep"] * field.k_rep,
+        "rho0": f["rho0"] * field.rho0,
+        "speed": f["speed"] * vehicle.speed,
         "max_turn_rate": f["max_turn_rate"] * turn,
-        "waypoint_spacing": f["waypoint_spacing"] * float(base.waypoint_spacing or 0.0),
+        "waypoint_spacing": f["waypoint_spacing"] * base.guidance.waypoint_spacing,
     }
 
 
@@ -286,7 +287,7 @@ def run_job(job: RunJob) -> RunRecord:
     outcome = run(scenario, PLANNER, job.seed, options)
     params = resolved_params(scenario, options.overrides)
     path = np.asarray(outcome.path, dtype=np.float64).reshape(-1, 3)
-    ok = bool(outcome.success) and certify(scenario, path, float(params.goal_tolerance))
+    ok = bool(outcome.success) and certify(scenario, path, params.guidance.goal_tolerance)
     length = math.nan
     if ok:
         flown = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))

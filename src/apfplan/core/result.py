@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from apfplan.core.geometry import FloatArray
-from apfplan.core.params import PlannerParams
+from apfplan.core.params import ResolvedParams
 
 
 def plain_fields(obj: object) -> dict[str, Any]:
@@ -78,7 +78,7 @@ class RRTResult:
         are the probe's trajectory) or "overflight" (``PlannerParams.overflight``:
         ``raw_path`` is the climb, level leg and descent before pulling taut); those two
         draw no sample: ``iterations`` is 0 and no tree was grown. "rrt+apf-probe": a
-        tree's route finished by the probe (``PlannerParams.probe_finish``).
+        tree's route finished by the probe (``PlannerParams.apf_probe``).
     """
 
     success: bool
@@ -101,7 +101,7 @@ class PlanResult:
     planner : planner name.
     times : (N,) time of each sample, s.
     positions : (N, 3) UAV positions, m.
-    velocities : (N, 3) UAV velocities, m/s (speed exactly ``params.speed``).
+    velocities : (N, 3) UAV velocities, m/s (speed exactly ``params.vehicle.speed``).
     rrt : the pre-planner's outcome (None for planners that use none).
     metrics : scalar figures.
     params : the resolved parameters used.
@@ -118,7 +118,7 @@ class PlanResult:
     velocities: FloatArray
     rrt: RRTResult | None
     metrics: Metrics
-    params: PlannerParams
+    params: ResolvedParams
     seed: int
     scenario: str
     notes: tuple[str, ...] = field(default=())

@@ -21,7 +21,6 @@ interleave; the same seed gives the same run bit for bit.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -31,15 +30,37 @@ import numpy as np
 
 from apfplan._engine import kernels as K
 from apfplan.core.geometry import FloatArray
-from apfplan.core.params import MAX_STEPS, ParameterError, PlannerParams
+from apfplan.core.params import (
+    MAX_STEPS,
+    PLANNER_DEFAULTS,
+    ParameterError,
+    Profile,
+    ResolvedParams,
+)
 from apfplan.core.result import RRTResult, Status, plain_fields
 from apfplan.core.world import edge_grid
 from apfplan.fleet.comms import Network
 from apfplan.fleet.moving import MovingState, advance, initial_state, model_of
-from apfplan.planning.planners import PLANNERS, _f, kernel_params, prepare, preplan
+from apfplan.planning.planners import Strategy, kernel_params, prepare, preplan
 from apfplan.planning.rrt import path_length
 from apfplan.scenario.specs import Separation
 from apfplan.scenario.types import Scenario
+
+#: the fleet's row: the improved planner's code (guided, improved fields), with its own
+#: defaults. rho0 = L (not the single improved UAV's L / 2): the wider zone keeps the
+#: UAVs further apart (docs/model.md, Reading 17), and the paper's gain carried to the
+#: scale. The paper's way by default (waypoints after a shock): following them from
+#: take-off lowered swarm-large's median arrivals (benchmarks/readings.py); with the
+#: full repulsion: a fleet has no fallback flight (Reading 18); taking off for the goal:
+#: along the route cost fleets that follow their waypoints separation
+#: (benchmarks/readings.py --fleets, Reading 21); and with trees for their pre-plans:
+#: the probe and the overflight are a single UAV's (Readings 23-24)
+FLEET = Strategy(
+    "fleet",
+    True,
+    True,
+    Profile("fleet", {**PLANNER_DEFAULTS, "vehicle": "heading", "takeoff_along_route": False}),
+)
 
 _CODES = {
     K.REACHED: Status.REACHED,
@@ -71,7 +92,7 @@ class InfeasibleSeparation(ValueError):
 
 
 def resolve_separation(
-    sep: Separation | None, params: PlannerParams, extent: float, clearance: float
+    sep: Separation | None, params: ResolvedParams, extent: float, clearance: float
 ) -> SeparationGains:
     """Fill the derived interval gains and check the vehicle can honour the interval.
 
@@ -91,21 +112,23 @@ def resolve_separation(
         return SeparationGains(1e-9, math.inf, 5e-10, 0.0, 0.0, 0.0, 1e-12)
     d_c = sep.collision_distance(clearance)
     gap = sep.d_min - d_c
-    radius = _f(params.speed) / _f(params.max_turn_rate)
+    speed, turn = params.vehicle.speed, params.vehicle.max_turn_rate
+    radius = speed / turn
     need = 2.0 * math.sqrt(radius * d_c)
     if gap < need:
         raise InfeasibleSeparation(
             f"separation: d_min - collision = {gap:.3g} m is too tight for a UAV at "
-            f"{_f(params.speed):.3g} m/s turning at most {_f(params.max_turn_rate):.3g} rad/s "
+            f"{speed:.3g} m/s turning at most {turn:.3g} rad/s "
             f"(turning radius {radius:.3g} m): a head-on pair needs {need:.3g} m; raise d_min "
             f"to {d_c + need:.3g} m, lower the collision distance, or raise max_turn_rate to "
-            f"{4 * _f(params.speed) * d_c / gap**2:.3g} rad/s"
+            f"{4 * speed * d_c / gap**2:.3g} rad/s"
         )
     diag = math.sqrt(3.0) * extent
-    k_att = sep.k_att if sep.k_att is not None else params.k_att
-    k_rep = sep.k_rep if sep.k_rep is not None else params.k_att * diag * gap**3 / 8.0
+    goal_gain = params.field.k_att
+    k_att = sep.k_att if sep.k_att is not None else goal_gain
+    k_rep = sep.k_rep if sep.k_rep is not None else goal_gain * diag * gap**3 / 8.0
     return SeparationGains(
-        sep.d_min, sep.d_max, d_c, k_rep, k_att, 0.5 * params.k_att * sep.d_max, 0.05 * gap
+        sep.d_min, sep.d_max, d_c, k_rep, k_att, 0.5 * goal_gain * sep.d_max, 0.05 * gap
     )
 
 
@@ -177,7 +200,7 @@ class FleetResult:
     obstacle_radius: FloatArray
     rrt: tuple[RRTResult, ...]
     metrics: FleetMetrics
-    params: PlannerParams
+    params: ResolvedParams
     separation: SeparationGains
     seed: int
     scenario: str
@@ -203,41 +226,20 @@ def simulate(
     overrides : planner parameters on top of the scenario's ``planner:`` block.
     """
     world = scenario.world
-    strategy = PLANNERS["improved"]
-    # fleets keep rho0 = L (not the single improved UAV's L / 2): the wider zone keeps
-    # the UAVs further apart (docs/model.md, Reading 17)
-    params = scenario.planner_params(**overrides).resolve(
-        world.bounds.extent, world.clearance, strategy.default_vehicle, rho0_factor=1.0
-    )
-    if params.follow_waypoints is None:
-        # fleets fly the paper's way by default (waypoints after a shock): following them
-        # from take-off lowered swarm-large's median arrivals (benchmarks/readings.py)
-        params = dataclasses.replace(params, follow_waypoints=False)
-    if params.approach_repulsion is None:
-        # and with the full repulsion: a fleet has no fallback flight (Reading 18)
-        params = dataclasses.replace(params, approach_repulsion=False)
-    if params.takeoff_along_route is None:
-        # and taking off for the goal: along the route cost fleets that follow their
-        # waypoints separation (benchmarks/readings.py --fleets, Reading 21)
-        params = dataclasses.replace(params, takeoff_along_route=False)
-    if params.apf_probe is None:
-        # and with trees for their pre-plans: the probe and the overflight are a single
-        # UAV's (Readings 23-24)
-        params = dataclasses.replace(params, apf_probe=False)
-    if params.overflight is None:
-        params = dataclasses.replace(params, overflight=False)
+    strategy = FLEET
+    params = strategy.resolve(scenario.planner_params(**overrides), world)
     # the step budget: the duration's steps when given (whatever max_steps says), checked
     # before anything is planned or allocated
     if duration is None:
-        steps = _f(params.max_steps)
+        steps = float(params.budget.max_steps)
     else:
         if not (math.isfinite(duration) and duration > 0):
             raise ValueError(f"duration must be a number of seconds > 0, got {duration!r}")
-        steps = duration / _f(params.dt) - 1e-9
+        steps = duration / params.vehicle.dt - 1e-9
         if not steps <= MAX_STEPS:
             raise ParameterError(
                 "duration",
-                f"{duration:g} s is {steps:.3g} steps of dt {_f(params.dt):g} s, more than "
+                f"{duration:g} s is {steps:.3g} steps of dt {params.vehicle.dt:g} s, more than "
                 f"the {MAX_STEPS:.0e} one run may take",
             )
     params.check_budget(steps, "max_steps" if duration is None else "duration")
@@ -260,7 +262,7 @@ def simulate(
     # per waypoint, the shape that hid it at the last string-pull (the kernel's hint)
     wblock = np.full(len(wps), -1, dtype=np.int64)
 
-    dt, speed = _f(params.dt), _f(params.speed)
+    dt, speed = params.vehicle.dt, params.vehicle.speed
     prm = kernel_params(params, strategy, world)
     window = int(prm[K.P_WINDOW])
     F, Z, CAND = K.new_uav_state(starts, goals, len(world.shapes), window)

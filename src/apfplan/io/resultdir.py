@@ -437,7 +437,7 @@ def check_scenario(result: ResultDir, scenario: Scenario) -> None:
 
     Raises :class:`ResultDirError` naming the trajectory file.
     """
-    from apfplan.core.params import PlannerParams
+    from apfplan.core.params import DEFAULTS
 
     fleet = scenario.fleet
     what = f"scenario {scenario.name!r} ({scenario.source})"
@@ -462,7 +462,7 @@ def check_scenario(result: ResultDir, scenario: Scenario) -> None:
                 )
         tol = traj.goal_tolerance
         if tol is None:
-            tol = float(scenario.planner.get("goal_tolerance", PlannerParams().goal_tolerance))
+            tol = float(scenario.planner.get("goal_tolerance", DEFAULTS["goal_tolerance"]))
         for j, (uav, status) in enumerate(zip(fleet, traj.statuses, strict=True)):
             if status != Status.REACHED.value:
                 continue

@@ -260,8 +260,8 @@ def plot_field_slice(
     This is what shows why traditional APF stalls: the goal's bowl, the obstacle on the
     start-goal line, and the point in front of it where the arrows meet head-on.
     Trajectories (N, 3) are drawn projected onto the plane. The potential uses the
-    scenario's resolved planner parameters (``params``: a resolved
-    :class:`~apfplan.core.params.PlannerParams`; None: the scenario's own, for the
+    scenario's resolved planner parameters (``params``:
+    :class:`~apfplan.core.params.ResolvedParams`; None: the scenario's own, for the
     traditional planner).
 
     Parameters
@@ -286,7 +286,9 @@ def plot_field_slice(
 
     world = scenario.world
     if params is None:
-        params = scenario.planner_params().resolve(world.bounds.extent, world.clearance, "gradient")
+        from apfplan.planning.planners import PLANNERS
+
+        params = PLANNERS["traditional"].resolve(scenario.planner_params(), world)
     o, e1, e2 = slice_axes(scenario)
     length = float(np.linalg.norm(scenario.goal_array - o))
     diag = float(np.linalg.norm(world.bounds.hi - world.bounds.lo))
@@ -295,7 +297,8 @@ def plot_field_slice(
     aa, bb = np.meshgrid(a, b)
     pts = o + aa.reshape(-1, 1) * e1 + bb.reshape(-1, 1) * e2
     inside = world.bounds.contains(pts)
-    rho0 = float(params.rho0)
+    field = params.field
+    rho0 = field.rho0
     if len(world.shapes):
         sd, normals = signed_distance_and_gradient(pts, world.shapes)
         sd = sd - world.clearance
@@ -304,8 +307,8 @@ def plot_field_slice(
         sd, normals = np.full((len(pts), 0), np.inf), np.zeros((len(pts), 0, 3))
         blocked = np.zeros(len(pts), dtype=bool)
     u, f = traditional_field(
-        pts, scenario.goal_array, sd, normals, params.k_att, float(params.k_rep), rho0,
-        params.force_floor * rho0,
+        pts, scenario.goal_array, sd, normals, field.k_att, field.k_rep, rho0,
+        field.force_floor * rho0,
     )  # fmt: skip
     u = np.where(inside & ~blocked, u, np.nan).reshape(aa.shape)
     fig = Figure(figsize=(8.0, 6.0))

@@ -28,7 +28,12 @@ vehicle's scale ``L`` (Reading 17); and its repulsion acts on the approach
 Before any tree, the improved single UAV's pre-plan asks its own field: a goal-first
 probe that reaches gives the route (``apf_probe``, Reading 23); then the overflight,
 straight up, level and down, where free (``overflight``, Reading 24); and the probe
-finishes a hard map's route where that is shorter (``probe_finish``, Reading 25).
+finishes a hard map's route where that is shorter (with ``apf_probe``, Reading 25).
+
+Each planner is one row, a :class:`Strategy`: what its code does (guided, improved
+fields) and its :class:`~apfplan.core.params.Profile` of defaults, from which
+:func:`~apfplan.core.params.resolve` makes the :class:`~apfplan.core.params.ResolvedParams`
+everything below takes.
 
 A run ends with a :class:`~apfplan.core.result.Status`; a ``reached`` trajectory has passed
 the exact segment check with the clearance on every step.
@@ -48,7 +53,7 @@ import numpy as np
 
 from apfplan.core.geometry import FloatArray
 from apfplan.core.metrics import compute_metrics
-from apfplan.core.params import PlannerParams, Vehicle
+from apfplan.core.params import PLANNER_DEFAULTS, PlannerParams, Profile, ResolvedParams, resolve
 from apfplan.core.result import PlanResult, RRTResult, Status
 from apfplan.core.world import World, edge_grid
 from apfplan.planning.rrt import (
@@ -56,7 +61,6 @@ from apfplan.planning.rrt import (
     FlyArgs,
     connect_flown,
     cut_waypoints,
-    path_length,
     rrt,
     rrt_connect_measured,
     shortcut_path,
@@ -69,58 +73,32 @@ from apfplan.scenario.types import Scenario
 
 @dataclass(frozen=True)
 class Strategy:
-    """What distinguishes the planners."""
+    """What distinguishes the planners: what their code does, and their row of defaults
+    (``profile``: the vehicle, the switches whose default is the planner's, the factors
+    of rho0 and k_rep; docs/model.md)."""
 
     name: str
     guided: bool
     improved_fields: bool
-    default_vehicle: Vehicle
-    #: default rho0 over the scale L: the improved repulsion reaches rho1 = 2 rho0, so
-    #: half the scale makes both fields reach L (Reading 17)
-    rho0_factor: float = 1.0
-    #: default k_rep over the paper's gain carried to the map's scale: the improved
-    #: single UAV follows a certified route, and the weaker push rounds its corners
-    #: closer (Reading 20)
-    k_rep_factor: float = 1.0
-    #: parameter values this planner starts from, under the scenario's ``planner:``
-    #: block and the caller's overrides (:meth:`given`); () for the planners whose
-    #: defaults are :class:`~apfplan.core.params.PlannerParams`' own
-    profile: tuple[tuple[str, Any], ...] = ()
+    profile: Profile
 
     def given(self, scenario: Scenario, **overrides: Any) -> PlannerParams:
-        """The parameters this planner is given on ``scenario`` (unresolved): its
-        ``profile``, then the scenario's ``planner:`` block, then ``overrides``."""
-        return PlannerParams.from_mapping({**dict(self.profile), **scenario.planner, **overrides})
+        """The parameters this planner is given on ``scenario`` (the user's, partial):
+        the scenario's ``planner:`` block, then ``overrides``."""
+        return PlannerParams.from_mapping({**scenario.planner, **overrides})
 
-    def resolve(self, params: PlannerParams, world: World) -> PlannerParams:
-        """``params`` with every derived default filled in for this planner on ``world``
-        (``approach_repulsion``: on for the improved fields, off for the others;
-        ``takeoff_along_route``: on; ``apf_probe`` and ``overflight``: on for the
-        improved fields)."""
-        out = params.resolve(
-            world.bounds.extent,
-            world.clearance,
-            self.default_vehicle,
-            self.rho0_factor,
-            self.k_rep_factor,
-        )
-        if out.approach_repulsion is None:
-            out = dataclasses.replace(out, approach_repulsion=self.improved_fields)
-        if out.takeoff_along_route is None:
-            out = dataclasses.replace(out, takeoff_along_route=True)
-        if out.apf_probe is None:
-            out = dataclasses.replace(out, apf_probe=self.improved_fields)
-        if out.overflight is None:
-            out = dataclasses.replace(out, overflight=self.improved_fields)
-        return out
+    def resolve(self, params: PlannerParams, world: World) -> ResolvedParams:
+        """``params`` with every default filled in for this planner on ``world``: its
+        profile's, then the derived ones (:func:`apfplan.core.params.resolve`)."""
+        return resolve(params, self.profile, world)
 
-    def full_repulsion_gain(self, given: PlannerParams, resolved: PlannerParams) -> float:
+    def full_repulsion_gain(self, given: PlannerParams, resolved: ResolvedParams) -> float:
         """The repulsion gain of the flights after a crash (Reading 18's fallback, both
         of them): the paper's gain carried to the scale where ``k_rep`` is derived
         (undoing this planner's ``k_rep_factor``, Reading 20), the given one where
         ``given`` sets it."""
-        k_rep = _f(resolved.k_rep)
-        return k_rep if given.k_rep is not None else k_rep / self.k_rep_factor
+        k_rep = resolved.field.k_rep
+        return k_rep if given.k_rep is not None else k_rep / self.profile.k_rep_factor
 
 
 #: the ``paper`` planner's profile: every mechanism the paper does not have, off (the
@@ -128,21 +106,18 @@ class Strategy:
 #: tests/test_paper.py checks the two agree)
 PAPER_PROFILE: Mapping[str, Any] = MappingProxyType({
     # pre-plan: the one-tree RRT of Steps 1-8, uniform samples one at a time, the
-    # greedy shortcut only; no probe, overflight, second tree or probe finish
+    # greedy shortcut only; no probe (nor its finish), overflight or second tree
     "rrt_method": "rrt",
     "rrt_goal_bias": 0.0,
     "rrt_batch": 1,
     "rrt_refine": 0,
     "rrt_tries": 1,
-    "rrt_taut": 0,
     "rrt_hard_samples": 0,
     "apf_probe": False,
     "overflight": False,
-    "probe_finish": False,
     # guidance: the goal first, the waypoints only after a shock
     "follow_waypoints": False,
     "takeoff_along_route": False,
-    "fly_both": False,
     # stuck: the waypoint after the nearest one, no plain-sight search, no retry
     "escape_reach": 0,
     "stuck_retries": 0,
@@ -156,13 +131,34 @@ PAPER_PROFILE: Mapping[str, Any] = MappingProxyType({
     "backward_turn": False,
 })  # fmt: skip
 
+#: the planners, each one row: what its code does (guided, improved fields) and its
+#: profile of defaults (the parameters not listed take :data:`PLANNER_DEFAULTS` and
+#: :data:`apfplan.core.params.DEFAULTS`)
 PLANNERS: dict[str, Strategy] = {
-    "traditional": Strategy("traditional", False, False, "gradient"),
-    "guided": Strategy("guided", True, False, "gradient"),
-    "improved": Strategy("improved", True, True, "heading", rho0_factor=0.5, k_rep_factor=0.1),
+    "traditional": Strategy(
+        "traditional", False, False,
+        Profile("traditional", {**PLANNER_DEFAULTS, "vehicle": "gradient"}),
+    ),
+    "guided": Strategy(
+        "guided", True, False, Profile("guided", {**PLANNER_DEFAULTS, "vehicle": "gradient"})
+    ),
+    # rho0 = L / 2, so that the improved zone rho1 = 2 rho0 reaches L (Reading 17), and a
+    # tenth of the paper's gain: the single UAV follows a certified route, and the
+    # weaker push rounds its corners closer (Reading 20)
+    "improved": Strategy(
+        "improved", True, True,
+        Profile(
+            "improved",
+            {**PLANNER_DEFAULTS, "vehicle": "heading", "follow_waypoints": True,
+             "approach_repulsion": True, "apf_probe": True, "overflight": True},
+            rho0_factor=0.5, k_rep_factor=0.1,
+        ),
+    ),
     # the paper's single rho0 (rho1 = 2 rho0) and its gain carried to the scale
-    "paper": Strategy("paper", True, True, "heading", profile=tuple(PAPER_PROFILE.items())),
-}
+    "paper": Strategy(
+        "paper", True, True, Profile("paper", {"vehicle": "heading", **PAPER_PROFILE})
+    ),
+}  # fmt: skip
 
 
 #: the rules of the heading kinematics beyond the paper (docs/model.md, group "vehicle")
@@ -172,24 +168,26 @@ VEHICLE_RULES = ("backward_turn", "goal_capture", "goal_homing")
 def as_written(scenario: Scenario, **overrides: Any) -> dict[str, Any]:
     """Overrides that fly any planner of :data:`PLANNERS` with the paper's mechanisms
     alone: :data:`PAPER_PROFILE` under ``scenario``'s ``planner:`` block and
-    ``overrides``, stacked as :meth:`Strategy.given` stacks a profile (``apfplan
-    compare`` flies the paper's traditional and RRT-guided planners so)."""
+    ``overrides``, stacked as :func:`~apfplan.core.params.resolve` stacks a profile
+    (``apfplan compare`` flies the paper's traditional and RRT-guided planners so)."""
     return {**PAPER_PROFILE, **scenario.planner, **overrides}
 
 
-def vehicle_model(params: PlannerParams) -> str:
-    """The vehicle model the resolved ``params`` fly: ``gradient``; ``heading``, the
-    paper's turn by the force's normal component alone; ``heading+`` with every rule of
+def vehicle_model(params: ResolvedParams) -> str:
+    """The vehicle model ``params`` fly: ``gradient``; ``heading``, the paper's turn by
+    the force's normal component alone; ``heading+`` with every rule of
     :data:`VEHICLE_RULES` on (apfplan's: Readings 9, 15, 19), or ``heading+`` and the
     names of those on.
 
-    >>> p = PlannerParams(vehicle="heading")
-    >>> vehicle_model(p), vehicle_model(dataclasses.replace(p, goal_homing=False))
+    >>> from apfplan.scenario.schema import load_scenario
+    >>> room = load_scenario("paper")
+    >>> p = PLANNERS["improved"].resolve(PlannerParams(), room.world)
+    >>> vehicle_model(p), vehicle_model(p.replace(goal_homing=False))
     ('heading+', 'heading+backward_turn,goal_capture')
     """
-    if params.vehicle != "heading":
-        return str(params.vehicle)
-    on = [name for name in VEHICLE_RULES if getattr(params, name)]
+    if params.vehicle.kinematics != "heading":
+        return str(params.vehicle.kinematics)
+    on = [name for name in VEHICLE_RULES if getattr(params.vehicle, name)]
     if not on:
         return "heading"
     return "heading+" if len(on) == len(VEHICLE_RULES) else "heading+" + ",".join(on)
@@ -210,7 +208,7 @@ def plan(
     seed : seed of the run's ``numpy.random.Generator``; None: the scenario's seed, or 0.
     overrides : planner parameters (:class:`~apfplan.core.params.PlannerParams` fields) on
         top of the scenario's ``planner:`` block, itself on top of the planner's
-        profile (:meth:`Strategy.given`).
+        profile (:func:`~apfplan.core.params.resolve`).
 
     Returns
     -------
@@ -231,7 +229,7 @@ def plan(
     start, goal = scenario.start_array, scenario.goal_array
     waypoints = np.zeros((0, 3))
     # and so is the compiled kernels' parameter vector (the setup, as OMPL's is outside
-    # its clock); flights with other parameters (fallback, retry, fly_both) pack theirs
+    # its clock); flights with other parameters (fallback, retry) pack theirs
     prm = kernel_params(params, strategy, world)
     probe = _probe_setup(world, start, goal, params, strategy)
     t0 = time.perf_counter()
@@ -246,39 +244,25 @@ def plan(
         heading = goal - start
         norm = float(np.linalg.norm(heading))
         heading = heading / norm if norm > 0 else np.array([1.0, 0.0, 0.0])
-        status, pos, vel = Status.NO_PREPLAN, start[None].copy(), _f(params.speed) * heading[None]
+        speed = params.vehicle.speed
+        status, pos, vel = Status.NO_PREPLAN, start[None].copy(), speed * heading[None]
     notes: list[str] = []
     if pre is None or pre.success:
         status, pos, vel, params = _fly(
             world, start, goal, waypoints, params, strategy, notes, prm, flown, full_k_rep
         )
-    if params.fly_both and strategy.guided and pre is not None and pre.success:
-        # the other way too: following the waypoints from take-off, or goal first
-        other = dataclasses.replace(
-            params, follow_waypoints=not follows_from_start(params, strategy)
-        )
-        notes2: list[str] = []
-        status2, pos2, vel2, other = _fly(
-            world, start, goal, waypoints, other, strategy, notes2, full_k_rep=full_k_rep
-        )
-        if status2 is Status.REACHED and (
-            status is not Status.REACHED or path_length(pos2) < path_length(pos)
-        ):
-            status, pos, vel, params = status2, pos2, vel2, other
-            mode = "following the waypoints" if other.follow_waypoints else "goal first"
-            notes.extend([*notes2, f"fly_both: {mode} was shorter"])
     retries = 0
-    while status is Status.STUCK and pre is not None and retries < params.stuck_retries:
+    while status is Status.STUCK and pre is not None and retries < params.stuck.stuck_retries:
         # a passage narrower than the influence zone: fly the same pre-plan again with
         # half the influence radius and the same vehicle (scale, speed, turn rate,
         # waypoints)
         retries += 1
-        notes.append(f"stuck with rho0 = {_f(params.rho0):g} m; flown again with half of it")
+        notes.append(f"stuck with rho0 = {params.field.rho0:g} m; flown again with half of it")
         smaller = {
-            "rho0": _f(params.rho0) / 2.0,
-            "scale": params.scale,
-            "follow_waypoints": params.follow_waypoints,
-            "approach_repulsion": params.approach_repulsion,
+            "rho0": params.field.rho0 / 2.0,
+            "scale": params.vehicle.scale,
+            "follow_waypoints": params.guidance.follow_waypoints,
+            "approach_repulsion": params.field.approach_repulsion,
         }
         params = strategy.resolve(strategy.given(scenario, **{**overrides, **smaller}), world)
         status, pos, vel, params = _fly(
@@ -290,12 +274,12 @@ def plan(
     if status is Status.REACHED and not world.path_free(pos):
         status = Status.COLLIDED
         notes.append("certification failed: a segment violates the clearance")
-    dt = _f(params.dt)
+    dt = params.vehicle.dt
     times = np.arange(len(pos), dtype=np.float64) * dt
     if status is Status.REACHED and len(pos) > 1:
         # the last step may be partial: its time follows from the distance at speed v
         last = float(np.linalg.norm(pos[-1] - pos[-2]))
-        times[-1] = times[-2] + last / _f(params.speed)
+        times[-1] = times[-2] + last / params.vehicle.speed
     metrics = compute_metrics(world, pos, elapsed)
     return PlanResult(
         status=status,
@@ -318,13 +302,13 @@ def _fly(
     start: FloatArray,
     goal: FloatArray,
     waypoints: FloatArray,
-    params: PlannerParams,
+    params: ResolvedParams,
     strategy: Strategy,
     notes: list[str],
     prm: FloatArray | None = None,
     flown: Flight | None = None,
     full_k_rep: float | None = None,
-) -> tuple[Status, FloatArray, FloatArray, PlannerParams]:
+) -> tuple[Status, FloatArray, FloatArray, ResolvedParams]:
     """One roll-out, flown again while it collides or leaves the bounds with the
     approach factor: first as the defaults before Readings 20 and 21 fly it (the
     paper's gain ``full_k_rep``, taking off for the goal) when that differs, then also
@@ -338,9 +322,8 @@ def _fly(
         status, pos, vel = rollout(world, start, goal, waypoints, params, strategy, prm=prm)
     if not (_crashed(status) and approach_active(params, strategy)):
         return status, pos, vel, params
-    earlier = dataclasses.replace(
-        params,
-        k_rep=params.k_rep if full_k_rep is None else full_k_rep,
+    earlier = params.replace(
+        k_rep=params.field.k_rep if full_k_rep is None else full_k_rep,
         takeoff_along_route=False,
     )
     if earlier != params:
@@ -351,7 +334,7 @@ def _fly(
         if not _crashed(status):
             return status, pos, vel, params
     notes.append(f"{status.value} with approach_repulsion; flown again with the full repulsion")
-    params = dataclasses.replace(params, approach_repulsion=False)
+    params = params.replace(approach_repulsion=False)
     status, pos, vel = rollout(world, start, goal, waypoints, params, strategy)
     return status, pos, vel, params
 
@@ -361,12 +344,9 @@ def _crashed(status: Status) -> bool:
     return status in (Status.COLLIDED, Status.OUT_OF_BOUNDS)
 
 
-def approach_active(params: PlannerParams, strategy: Strategy) -> bool:
-    """Whether the improved repulsion is scaled by the approach factor (Reading 18;
-    ``approach_repulsion`` None: on for the improved fields)."""
-    if not strategy.improved_fields:
-        return False
-    return params.approach_repulsion is None or params.approach_repulsion
+def approach_active(params: ResolvedParams, strategy: Strategy) -> bool:
+    """Whether the improved repulsion is scaled by the approach factor (Reading 18)."""
+    return strategy.improved_fields and params.field.approach_repulsion
 
 
 def prepare(world: World) -> None:
@@ -382,7 +362,7 @@ def preplan(
     world: World,
     start: FloatArray,
     goal: FloatArray,
-    params: PlannerParams,
+    params: ResolvedParams,
     rng: np.random.Generator,
     planner: str = "improved",
 ) -> RRTResult:
@@ -394,31 +374,23 @@ def preplan(
     return _preplan(world, start, goal, params, rng, None, strategy, probe)[0]
 
 
-#: the APF probe (Reading 23) steps this many times the flight's time step: a route
-#: finder, not a flight, so the vehicle's own sampling of the field is not needed
-PROBE_DT_FACTOR = 4.0
-#: and flies at most this many times the start-goal distance
-PROBE_REACH = 2.0
-
 #: the probe's parameters and their kernel vector
-ProbeArgs: TypeAlias = tuple[PlannerParams, FloatArray]
+ProbeArgs: TypeAlias = tuple[ResolvedParams, FloatArray]
 
 
-def probe_params(params: PlannerParams, start: FloatArray, goal: FloatArray) -> PlannerParams:
-    """The resolved ``params`` of the APF probe from ``start`` to ``goal`` (m): goal
-    first with no waypoints, taking off for the goal, ``PROBE_DT_FACTOR`` times the
-    time step and at most ``PROBE_REACH`` times the start-goal distance of flight (and
-    no more steps than ``params.max_steps``)."""
-    dt = _f(params.dt) * PROBE_DT_FACTOR
-    step = _f(params.speed) * dt
-    steps = math.ceil(PROBE_REACH * math.dist(start, goal) / step)
-    return dataclasses.replace(
-        params,
+def probe_params(params: ResolvedParams, start: FloatArray, goal: FloatArray) -> ResolvedParams:
+    """The parameters of the APF probe from ``start`` to ``goal`` (m): goal first with no
+    waypoints, taking off for the goal, ``probe_dt_factor`` times the time step and at
+    most ``probe_reach`` times the start-goal distance of flight (and no more steps than
+    ``max_steps``)."""
+    dt = params.vehicle.dt * params.preplan.probe_dt_factor
+    step = params.vehicle.speed * dt
+    steps = math.ceil(params.preplan.probe_reach * math.dist(start, goal) / step)
+    return params.replace(
         dt=dt,
-        max_steps=max(1, min(int(_f(params.max_steps)), steps)),
+        max_steps=max(1, min(params.budget.max_steps, steps)),
         follow_waypoints=False,
         takeoff_along_route=False,
-        fly_both=False,
     )
 
 
@@ -426,13 +398,14 @@ def _probe_setup(
     world: World,
     start: FloatArray,
     goal: FloatArray,
-    params: PlannerParams,
+    params: ResolvedParams,
     strategy: Strategy,
 ) -> ProbeArgs | None:
     """The probe's arguments for :func:`_preplan` when ``params`` fly one (None: no
     probe): its parameters and their kernel vector (made before a plan's clock starts,
     as the flight's own is)."""
-    if not (params.apf_probe and strategy.guided and params.rrt_method == "connect"):
+    pre = params.preplan
+    if not (strategy.guided and pre.apf_probe and pre.rrt_method == "connect"):
         return None
     pp = probe_params(params, start, goal)
     return pp, kernel_params(pp, strategy, world)
@@ -442,7 +415,7 @@ def _probe(
     world: World,
     start: FloatArray,
     goal: FloatArray,
-    params: PlannerParams,
+    params: ResolvedParams,
     probe: ProbeArgs,
     fly: FlyArgs | None,
 ) -> tuple[RRTResult | None, float, Flight | None]:
@@ -456,11 +429,11 @@ def _probe(
     from apfplan._engine import rrt_kernels as RK
 
     pp, pprm = probe
-    spacing = _f(params.waypoint_spacing)
+    spacing = params.guidance.waypoint_spacing
     flight: Flight | None = None
     limit, prm, max_steps = (-1.0, pprm, 0) if fly is None else fly
     found, traj, route, wps, length, code, pos, vel = RK.probe_flown(
-        start, goal, spacing, world.geo, *edge_grid(world), pprm, int(_f(pp.max_steps)),
+        start, goal, spacing, world.geo, *edge_grid(world), pprm, pp.budget.max_steps,
         limit, prm, max_steps,
     )  # fmt: skip
     if code >= 0:
@@ -474,7 +447,7 @@ def _probe(
 def _finished_by_probe(
     world: World,
     goal: FloatArray,
-    params: PlannerParams,
+    params: ResolvedParams,
     probe: ProbeArgs,
     route: RRTResult,
     gauge: float,
@@ -496,21 +469,17 @@ def _finished_by_probe(
         joined = shortcut_path(world, np.vstack([path[:k], probed.path]))
         length = taut_length(world, joined, taut)
         if length < best_gauge:
-            wps = cut_waypoints(joined, _f(params.waypoint_spacing))
+            wps = cut_waypoints(joined, params.guidance.waypoint_spacing)
             best = dataclasses.replace(route, path=joined, waypoints=wps, source="rrt+apf-probe")
             best_gauge = length
     return best
-
-
-#: corner-cutting rounds that pull the overflight taut (Reading 24)
-OVERFLIGHT_TAUT = 2
 
 
 def _overflight(
     world: World,
     start: FloatArray,
     goal: FloatArray,
-    params: PlannerParams,
+    params: ResolvedParams,
     strategy: Strategy,
     fly: FlyArgs | None,
 ) -> tuple[RRTResult | None, float, Flight | None]:
@@ -518,22 +487,22 @@ def _overflight(
     (the bounds' top less the fields' reach: ``2 rho0`` for the improved fields,
     ``rho0`` for the others, so the level leg is out of the ceiling's repulsion), level
     to above ``goal``, straight down onto it. Where the three edges are free, pulled
-    taut (``OVERFLIGHT_TAUT`` rounds) and cut into waypoints, it is a pre-plan. Returns
+    taut (``overflight_taut`` rounds) and cut into waypoints, it is a pre-plan. Returns
     it (None: blocked, or an end at or above that altitude), its pulled length (m) and,
     with ``fly``, its flight when no longer than ``fly[0]``."""
     from apfplan._engine import rrt_kernels as RK
 
-    reach = _f(params.rho0) * (2.0 if strategy.improved_fields else 1.0)
+    reach = params.field.rho0 * (2.0 if strategy.improved_fields else 1.0)
     level = world.bounds.hi[2] - reach
     if level <= max(start[2], goal[2]):
         return None, 0.0, None
-    spacing = _f(params.waypoint_spacing)
+    spacing = params.guidance.waypoint_spacing
     line = np.array([start, [start[0], start[1], level], [goal[0], goal[1], level], goal])
     flight: Flight | None = None
     limit, prm, max_steps = (-1.0, np.zeros(0), 0) if fly is None else fly
     found, route, wps, length, code, pos, vel = RK.overflight_flown(
-        start, goal, float(level), OVERFLIGHT_TAUT, spacing, world.geo, *edge_grid(world),
-        limit, prm, max_steps,
+        start, goal, float(level), params.preplan.overflight_taut, spacing, world.geo,
+        *edge_grid(world), limit, prm, max_steps,
     )  # fmt: skip
     if code >= 0:
         flight = (int(code), pos, vel)
@@ -548,7 +517,7 @@ def _preplan(
     world: World,
     start: FloatArray,
     goal: FloatArray,
-    params: PlannerParams,
+    params: ResolvedParams,
     rng: np.random.Generator,
     prm: FloatArray | None,
     strategy: Strategy,
@@ -560,40 +529,44 @@ def _preplan(
     detour limit -- and flies it there: a compiled call less per plan. None: not flown
     (an earlier tree was kept, or none succeeded, or no ``prm``). Unless the straight
     segment is free, with ``probe`` (:func:`_probe_setup`) the APF probe flies
-    ``strategy``'s field first (Reading 23), then with ``params.overflight`` the
+    ``strategy``'s field first (Reading 23), then with ``overflight`` the
     overflight is tried (Reading 24): a route of theirs within the detour limit is kept
     with no tree grown (and flown in its call); the shorter longer one is a candidate
-    the trees are compared with, and counts as one route of ``rrt_tries``."""
-    if params.rrt_method != "connect":
+    the trees are compared with, and counts as one route of ``rrt_tries``. A hard first
+    tree (``rrt_hard_samples``) raises the budget to ``rrt_hard_tries`` trees compared
+    pulled taut (``rrt_hard_taut``, Reading 22), and with ``probe`` the probe finishes
+    the route kept (Reading 25)."""
+    pre = params.preplan
+    if pre.rrt_method != "connect":
         return rrt(
             world,
             start,
             goal,
             rng,
-            step=_f(params.rrt_step),
-            goal_bias=params.rrt_goal_bias,
-            goal_range=params.rrt_goal_range,
-            max_iter=params.rrt_max_iter,
-            batch=params.rrt_batch,
-            spacing=params.waypoint_spacing,
-            refine=params.rrt_refine,
+            step=pre.rrt_step,
+            goal_bias=pre.rrt_goal_bias,
+            goal_range=pre.rrt_goal_range,
+            max_iter=params.budget.rrt_max_iter,
+            batch=pre.rrt_batch,
+            spacing=params.guidance.waypoint_spacing,
+            refine=pre.rrt_refine,
         ), None
     # up to rrt_tries trees from the same generator, one after the other, another one
     # only while the shortest route so far detours by more than rrt_detour: keep the
-    # shortest (the first of equals), measured pulled taut (rrt_taut) -- what the
-    # flight makes of it -- or as refined. A tree flown in its call is the one kept:
-    # its refined length is within the limit, and so is its taut one (never longer)
-    # A first tree that drew rrt_hard_samples samples or more (a narrow passage) raises
-    # the budget to rrt_hard_tries trees, compared pulled taut (Reading 22)
-    single = params.rrt_tries == 1
-    limit = math.inf if single else (1.0 + params.rrt_detour) * math.dist(start, goal)
-    fly = None if prm is None else (limit, prm, int(_f(params.max_steps)))
+    # shortest (the first of equals), measured as refined. A tree flown in its call is
+    # the one kept: its refined length is within the limit, and so is its taut one
+    # (never longer). A first tree that drew rrt_hard_samples samples or more (a narrow
+    # passage) raises the budget to rrt_hard_tries trees, compared pulled taut with
+    # rrt_hard_taut rounds -- what the flight makes of it (Reading 22); taut 0: refined
+    single = pre.rrt_tries == 1
+    limit = math.inf if single else (1.0 + pre.rrt_detour) * math.dist(start, goal)
+    fly = None if prm is None else (limit, prm, params.budget.max_steps)
     best: RRTResult | None = None
     best_length = math.inf
-    tries, taut = params.rrt_tries, params.rrt_taut
+    tries, taut = pre.rrt_tries, 0
     # the probe and the overflight first, but not where the straight segment is free:
     # the trees' first test keeps it, the shortest route, with no sample
-    wanted = probe is not None or bool(params.overflight)
+    wanted = probe is not None or pre.overflight
     candidates = wanted and not straight_free(world, start, goal)
     if candidates and probe is not None:
         probed, length, probe_flight = _probe(world, start, goal, params, probe, fly)
@@ -603,7 +576,7 @@ def _preplan(
             if length <= limit:
                 return probed, probe_flight
             best, best_length = probed, length
-    if candidates and params.overflight:
+    if candidates and pre.overflight:
         over, length, over_flight = _overflight(world, start, goal, params, strategy, fly)
         if over is not None:
             if length <= limit:
@@ -615,8 +588,8 @@ def _preplan(
     candidate = 0 if best is None else 1
     hard = False
     while candidate + grown_so_far < tries:
-        grown = (world, start, goal, rng, _f(params.rrt_step), params.rrt_max_iter)
-        tree = (_f(params.waypoint_spacing), True, params.rrt_refine)
+        grown = (world, start, goal, rng, pre.rrt_step, params.budget.rrt_max_iter)
+        tree = (params.guidance.waypoint_spacing, True, pre.rrt_refine)
         flight: Flight | None = None
         if fly is None:
             found, length = rrt_connect_measured(*grown, *tree)
@@ -624,13 +597,13 @@ def _preplan(
             found, length, flight = connect_flown(*grown, *tree, fly)
         if single:
             return found, flight  # no length to compare
-        if grown_so_far == 0 and 0 < params.rrt_hard_samples <= found.iterations:
+        if grown_so_far == 0 and 0 < pre.rrt_hard_samples <= found.iterations:
             hard = True
-            tries = max(tries, params.rrt_hard_tries)
-            if best is not None and best.source == "apf-probe" and taut < HARD_TAUT:
+            tries = max(tries, pre.rrt_hard_tries)
+            if best is not None and best.source == "apf-probe" and taut < pre.rrt_hard_taut:
                 # the probe's route, gauged as the trees now are
-                best_length = taut_length(world, best.path, HARD_TAUT)
-            taut = max(taut, HARD_TAUT)
+                best_length = taut_length(world, best.path, pre.rrt_hard_taut)
+            taut = max(taut, pre.rrt_hard_taut)
         grown_so_far += 1
         if found.success:
             if taut > 0:
@@ -642,8 +615,7 @@ def _preplan(
         elif best is None:
             best = found
     assert best is not None
-    finish = hard and params.probe_finish and best.source == "rrt"
-    if finish and probe is not None:
+    if hard and best.source == "rrt" and probe is not None:
         # a hard map's route, finished by the field where it can (Reading 25)
         best = _finished_by_probe(world, goal, params, probe, best, best_length, taut)
     return best, None
@@ -685,7 +657,7 @@ def warm_up() -> None:
     resolved = PLANNERS["improved"].resolve(wall.planner_params(), wall.world)
     pre = preplan(wall.world, wall.start_array, wall.goal_array, resolved, np.random.default_rng(0))
     # and the taut gauge, which hard trees (Reading 22) and their finish (25) compare by
-    taut_length(wall.world, pre.path, HARD_TAUT)
+    taut_length(wall.world, pre.path, resolved.preplan.rrt_hard_taut)
     rrt_connect_measured(
         straight.world, straight.start_array, straight.goal_array, np.random.default_rng(0), 1.0
     )
@@ -722,17 +694,6 @@ def warm_up() -> None:
         plan(room, "improved", seed=seed)
 
 
-def _f(x: float | int | None) -> float:
-    assert x is not None, "parameters must be resolved"
-    return float(x)
-
-
-#: waypoints ahead examined by the string-pulling of ``follow_waypoints``
-LOOKAHEAD = 8
-#: rounds of the taut gauge (``rrt_taut``) at least, when a hard first tree raises the
-#: tree budget (Reading 22)
-HARD_TAUT = 2
-
 _STATUS_CODES = (
     Status.REACHED,
     Status.STUCK,
@@ -747,13 +708,13 @@ def rollout(
     start: FloatArray,
     goal: FloatArray,
     waypoints: FloatArray,
-    params: PlannerParams,
+    params: ResolvedParams,
     strategy: Strategy,
     prm: FloatArray | None = None,
 ) -> tuple[Status, FloatArray, FloatArray]:
     """Fly the field from ``start`` until an outcome; returns (status, positions, velocities).
 
-    ``params`` must be resolved. Velocities have norm ``params.speed`` at every sample.
+    Velocities have norm ``speed`` at every sample.
     The compiled roll-out (``_kernels.rollout``; its numpy reference, which takes the
     same steps, is ``tests/reference.py``). ``prm``: the compiled kernels' vector of
     ``params`` (:func:`kernel_params`), when already made.
@@ -767,61 +728,59 @@ def rollout(
         world.geo,
         *edge_grid(world),
         kernel_params(params, strategy, world) if prm is None else prm,
-        int(_f(params.max_steps)),
+        params.budget.max_steps,
     )
     return _STATUS_CODES[int(code)], pos, vel
 
 
-def kernel_params(params: PlannerParams, strategy: Strategy, world: World) -> FloatArray:
-    """The parameter vector of the compiled kernels on ``world`` (layout in ``_kernels``)."""
+def kernel_params(params: ResolvedParams, strategy: Strategy, world: World) -> FloatArray:
+    """The parameter vector of the compiled kernels on ``world`` (layout in ``_kernels``),
+    each slot filled by name from ``params``' groups."""
     from apfplan._engine import kernels as K
 
-    rho0 = _f(params.rho0)
-    speed, dt = _f(params.speed), _f(params.dt)
+    field, vehicle, guidance, stuck = params.field, params.vehicle, params.guidance, params.stuck
+    rho0 = field.rho0
+    speed, dt = vehicle.speed, vehicle.dt
     lo, hi = world.bounds.min, world.bounds.max  # tuples: no array per call
+    follows = follows_from_start(params, strategy)
     return K.pack_params(
         {
-            "k_att": params.k_att,
-            "k_rep": _f(params.k_rep),
+            "k_att": field.k_att,
+            "k_rep": field.k_rep,
             "rho0": rho0,
-            "floor": params.force_floor * rho0,
-            "shield": _f(params.goal_shield),
+            "floor": field.force_floor * rho0,
+            "shield": field.goal_shield,
             "speed": speed,
             "dt": dt,
-            "turn": _f(params.max_turn_rate),
-            "goal_tol": params.goal_tolerance,
-            "window": max(2, math.ceil(_f(params.stuck_window) / (speed * dt))),
-            "progress": params.stuck_progress,
-            "reach_wp": 0.5 * _f(params.waypoint_spacing),
+            "turn": vehicle.max_turn_rate,
+            "goal_tol": guidance.goal_tolerance,
+            "window": max(2, math.ceil(stuck.stuck_window / (speed * dt))),
+            "progress": stuck.stuck_progress,
+            "reach_wp": 0.5 * guidance.waypoint_spacing,
             "improved": float(strategy.improved_fields),
             "guided": float(strategy.guided),
-            "heading": float(params.vehicle == "heading"),
-            # None: search every waypoint (a bound larger than any path)
-            "escape": 2.0**31 if params.escape_reach is None else float(params.escape_reach),
-            "follow": float(LOOKAHEAD) if follows_from_start(params, strategy) else 0.0,
+            "heading": float(vehicle.kinematics == "heading"),
+            "escape": float(stuck.escape_reach),
+            "follow": float(guidance.follow_lookahead) if follows else 0.0,
             "lo": lo,
             "hi": hi,
             "clear": float(world.clearance),
             # the pad of the exact tests' quick accept (``_kernels._exact_clear``)
             "qpad": 1e-5 * (1.0 + world.scene_size),
-            "scale": _f(params.scale),
+            "scale": vehicle.scale,
             "approach": float(approach_active(params, strategy)),
-            "homing": float(params.goal_homing),
+            "homing": float(vehicle.goal_homing),
             "cruise": 1.0,
-            "takeoff": float(bool(params.takeoff_along_route)),
-            "walls": float(params.bounds_repulsion),
-            "shielding": float(params.goal_shielding),
-            "capture": float(params.goal_capture),
-            "backward": float(params.backward_turn),
+            "takeoff": float(guidance.takeoff_along_route),
+            "walls": float(field.bounds_repulsion),
+            "shielding": float(field.goal_shielding),
+            "capture": float(vehicle.goal_capture),
+            "backward": float(vehicle.backward_turn),
         }
     )
 
 
-def follows_from_start(params: PlannerParams, strategy: Strategy) -> bool:
-    """Whether the UAV follows the waypoints from take-off (``follow_waypoints``; None:
-    the improved planner does, the guided one -- the paper's -- only after a shock)."""
-    if not strategy.guided:
-        return False
-    if params.follow_waypoints is not None:
-        return params.follow_waypoints
-    return strategy.improved_fields
+def follows_from_start(params: ResolvedParams, strategy: Strategy) -> bool:
+    """Whether the UAV follows the waypoints from take-off (``follow_waypoints``; the
+    guided planners only)."""
+    return strategy.guided and params.guidance.follow_waypoints

@@ -331,10 +331,11 @@ def taut_length(world: World, path: ArrayLike, rounds: int) -> float:
     ... 1/16 of the way to its neighbours, where the new edge is free) and greedy
     shortcut, stopping once a round shortens it by less than 0.1 %.
 
-    The gauge the pre-plan's trees are compared by (``PlannerParams.rrt_taut``): the
-    flight string-pulls a route towards the shortest path of its homotopy class, so
-    the taut length tells which route flies shorter better than the refined length,
-    whose slack varies from tree to tree. Never longer than ``path``.
+    The gauge the pre-plan's trees are compared by after a hard first tree
+    (``PlannerParams.rrt_hard_taut``): the flight string-pulls a route towards the
+    shortest path of its homotopy class, so the taut length tells which route flies
+    shorter better than the refined length, whose slack varies from tree to tree. Never
+    longer than ``path``.
     """
     from apfplan._engine import rrt_kernels as RK
 
