@@ -57,7 +57,7 @@ def warm_up() -> None:
         wall.world, wall.start_array, wall.goal_array, resolved, np.random.default_rng(0)
     )
     # and the taut gauge, which hard trees (Reading 22) and their finish (25) compare by
-    taut_length(wall.world, pre.path, planners.HARD_TAUT)
+    taut_length(wall.world, pre.path, resolved.preplan.rrt_hard_taut)
     rrt_connect_measured(
         straight.world, straight.start_array, straight.goal_array, np.random.default_rng(0), 1.0
     )
