@@ -31,7 +31,7 @@ _EPS = 1e-12
 # drop it, compilation fails loudly, and the fix is to make ``_leaf`` a plain
 # ``njit(cache=True)`` (same results, only slower). Callees that do not set ``_nrt``
 # inherit the caller's setting, so a leaf must call only leaves or scalar functions.
-# (uav_fly qualifies too: it calls only leaves and inlined scalar helpers.)
+# (uav_fly qualifies too: it calls only leaves and helpers inlined into it.)
 _leaf = njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # not in numba's stubs
 
 
@@ -1625,8 +1625,11 @@ def uav_fly(i, k, k_end, commit, state, route, world, scr, moving, ne, prm, rec)
 
     Each step: perceive (:func:`_perceive`), force (:func:`_force`), steer
     (:func:`_steer`), the step's end (:func:`_step_end`), the attractor
-    (:func:`_follow`) and stuck/escape (:func:`_stuck_escape`); the helpers are
-    inlined (numba's ``inline="always"``) into this one compiled function.
+    (:func:`_follow`) and stuck/escape (:func:`_stuck_escape`). The helpers are
+    inlined (numba's ``inline="always"``) into this one compiled function, at the
+    monolith's speed per step; as separate compiled calls (``_leaf``) they compiled in
+    about 17 % less CPU time, but the roll-out took 1.7-1.9 times as long per step on
+    the forest-150, urban and trap sets (``benchmarks/rollout_speed.py``).
 
     One UAV in heading kinematics tracks a free-flight margin (:func:`_free_margin`: no
     shape within the influence radius, no face within the walls' reach); while it lasts,
