@@ -1626,8 +1626,9 @@ def uav_fly(i, k, k_end, commit, state, route, world, scr, moving, ne, prm, rec)
     Each step: perceive (:func:`_perceive`), force (:func:`_force`), steer
     (:func:`_steer`), the step's end (:func:`_step_end`), the attractor
     (:func:`_follow`) and stuck/escape (:func:`_stuck_escape`). The helpers are
-    inlined (numba's ``inline="always"``) into this one compiled function, at the
-    monolith's speed per step; as separate compiled calls (``_leaf``) they compiled in
+    inlined (numba's ``inline="always"``) into this one compiled function: a roll-out
+    step as fast as before the split, a fleet step (one call per UAV) about 5 % slower,
+    measured (``benchmarks/swarm_speed.py``); as separate compiled calls they compiled in
     about 17 % less CPU time, but the roll-out took 1.7-1.9 times as long per step on
     the forest-150, urban and trap sets (``benchmarks/rollout_speed.py``).
 
