@@ -72,7 +72,7 @@ def documented_switches() -> dict[str, tuple[str, Any]]:
 
 
 def _resolved(strategy: Strategy, sc: Scenario, **overrides: Any) -> ResolvedParams:
-    return strategy.resolve(strategy.given(sc, **overrides), sc.world)
+    return strategy.resolve(sc.planner_params(**overrides), sc.world)
 
 
 def test_the_documented_switches_are_the_papers_profile_and_every_boolean() -> None:

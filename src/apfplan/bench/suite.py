@@ -135,7 +135,7 @@ def check_overrides(
             for name in planners:
                 if name in PLANNERS:
                     strategy = PLANNERS[name]
-                    strategy.resolve(strategy.given(scenario, **options.overrides), scenario.world)
+                    strategy.resolve(scenario.planner_params(**options.overrides), scenario.world)
                 elif name == RRT_PLANNER:
                     resolved_params(scenario, options.overrides)
 

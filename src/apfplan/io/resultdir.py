@@ -180,22 +180,22 @@ class ResultDir:
             return given
         info = self.trajectories[0].summary
         name, source = info.get("scenario"), info.get("scenario_source")
-        saved = [self.folder / f for f in ("scenario.yaml", "scenario.yml", "scenario.json")]
-        refs: list[str | Path] = [] if given is None else [given]
-        refs += [f for f in saved if f.is_file()][:1]
-        if isinstance(source, str) and source.startswith("builtin:"):
-            refs.append(source.removeprefix("builtin:"))
-        elif isinstance(source, str) and source and Path(source).is_file():
-            refs.append(Path(source))
-        if isinstance(name, str) and name:
-            refs.append(name)
-        if not refs:
+        saved = (self.folder / f for f in ("scenario.yaml", "scenario.yml", "scenario.json"))
+        ref: str | Path | None = given
+        if ref is None:
+            ref = next((f for f in saved if f.is_file()), None)
+        if ref is None and isinstance(source, str) and source.startswith("builtin:"):
+            ref = source.removeprefix("builtin:")
+        elif ref is None and isinstance(source, str) and source and Path(source).is_file():
+            ref = Path(source)
+        if ref is None and isinstance(name, str) and name:
+            ref = name
+        if ref is None:
             _fail(
                 self.summary_path,
                 "scenario",
                 "names no scenario; pass the scenario file (--scenario FILE)",
             )
-        ref = refs[0]
         try:
             found = load_scenario(ref)
         except ScenarioError as exc:

@@ -82,11 +82,6 @@ class Strategy:
     improved_fields: bool
     profile: Profile
 
-    def given(self, scenario: Scenario, **overrides: Any) -> PlannerParams:
-        """The parameters this planner is given on ``scenario`` (the user's, partial):
-        the scenario's ``planner:`` block, then ``overrides``."""
-        return PlannerParams.from_mapping({**scenario.planner, **overrides})
-
     def resolve(self, params: PlannerParams, world: World) -> ResolvedParams:
         """``params`` with every default filled in for this planner on ``world``: its
         profile's, then the derived ones (:func:`apfplan.core.params.resolve`)."""
@@ -218,7 +213,7 @@ def plan(
         raise ValueError(f"unknown planner '{planner}' (choose from {', '.join(PLANNERS)})")
     strategy = PLANNERS[planner]
     world = scenario.world
-    given = strategy.given(scenario, **overrides)
+    given = scenario.planner_params(**overrides)
     params = strategy.resolve(given, world)
     params.check_budget()
     full_k_rep = strategy.full_repulsion_gain(given, params)
@@ -264,7 +259,7 @@ def plan(
             "follow_waypoints": params.guidance.follow_waypoints,
             "approach_repulsion": params.field.approach_repulsion,
         }
-        params = strategy.resolve(strategy.given(scenario, **{**overrides, **smaller}), world)
+        params = strategy.resolve(scenario.planner_params(**{**overrides, **smaller}), world)
         status, pos, vel, params = _fly(
             world, start, goal, waypoints, params, strategy, notes, full_k_rep=full_k_rep
         )
