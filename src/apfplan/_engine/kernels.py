@@ -436,7 +436,7 @@ def _segment_shape_distance(a, b, geo, j, work):
 @njit(cache=True)
 def path_min_distance(p, geo, fpar, ipar, cstart, citems):
     """Exact least distance (m) from the polyline ``p`` (N >= 2, 3) to the shapes ``geo``
-    (``inf`` without shapes), on their grid (``rrt._packed``).
+    (``inf`` without shapes), on their grid (``world.packed_shapes``).
 
     The first segment is measured against every shape; each later one only against the
     shapes the grid finds within the least distance so far plus the segment's half length
@@ -602,7 +602,7 @@ def nearest_nodes(samples, nodes, n):
 
 
 # ---------------------------------------------------------------- edge tests on a grid
-# A world's shapes registered in a uniform grid (``rrt._packed``: ``fpar``, ``ipar``,
+# A world's shapes registered in a uniform grid (``world.packed_shapes``: ``fpar``, ``ipar``,
 # ``cstart``, ``citems``; layouts in ``_rrt_kernels``' docstring), for exact segment
 # tests that only look at the shapes along the segment.
 
@@ -1185,7 +1185,7 @@ def uav_fly(
     1]]``; ``wblock`` (int, one per waypoint, -1 at first): the shape that hid each
     waypoint at the last string-pull (a hint only, checked before use); ``geo``: the
     static shapes (``World.geo``); ``fpar`` ... ``citems``: their edge test grid
-    (``rrt._packed``), ``mark`` its scratch (:func:`scratch`, with ``work``: 16
+    (``world.packed_shapes``), ``mark`` its scratch (:func:`scratch`, with ``work``: 16
     floats); ``moving[:ne]`` (E, 4): distance to the inflated surface and normal of the
     extra (moving) obstacles the UAV perceives; ``prm``: parameters (``P_*``). The extra
     force (other UAVs) is read from ``F[i, F_EXTRA:]``.
@@ -1582,7 +1582,7 @@ def start_following(F, Z, wps, wp_off, prm):
 @njit(cache=True)
 def rollout(start, goal, waypoints, geo, fpar, ipar, cstart, citems, prm, max_steps):
     """Single-UAV roll-out on the shapes ``geo`` and their edge-test grid
-    (``rrt._packed``); its numpy reference is ``rollout_numpy`` of ``tests/reference.py``.
+    (``world.packed_shapes``); its numpy reference is ``rollout_numpy`` of ``tests/reference.py``.
 
     Returns ``(status_code, positions, velocities)``.
     """

@@ -5,7 +5,7 @@ in ``tests/reference.py``; ``tests/test_rrt.py`` checks the two agree.
 Edges are tested exactly: every shape whose bounding sphere comes within the clearance
 of the segment is measured with the exact segment distance (``_kernels``).
 
-A world is packed once (``rrt._packed``, with ``_kernels.build_grid``) into
+A world is packed once (``world.packed_shapes``, with ``kernels.build_grid``) into
 
 * ``geo`` (M, 9): per shape its centre (0-2), half extents (3-5), rounding (6),
   bounding radius (7) and radial flag (8, 1.0 for vertical cylinders), m;
