@@ -2,11 +2,11 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-# numba's cache follows a function's own file only: a kernel of _rrt_kernels.py keeps
-# the machine code of the _kernels.py functions it calls (the roll-out among them)
-# after an edit to _kernels.py alone. One cache per version of the two files makes an
-# edit to either recompile both.
-KERNELS := src/apfplan/_engine/kernels.py src/apfplan/_engine/rrt_kernels.py
+# numba's cache follows a function's own file only: a kernel of rrt_kernels.py (or
+# fieldmath.py) keeps the machine code of the kernels.py functions it calls (the roll-out
+# among them) after an edit to kernels.py alone. One cache per version of the engine's
+# files makes an edit to any recompile them all.
+KERNELS := src/apfplan/_engine/kernels.py src/apfplan/_engine/rrt_kernels.py src/apfplan/_engine/fieldmath.py
 KERNELS_HASH := $(shell $(PYTHON) -c "import hashlib, sys; print(hashlib.sha256(b''.join(open(f, 'rb').read() for f in sys.argv[1:])).hexdigest()[:16])" $(KERNELS))
 export NUMBA_CACHE_DIR := $(CURDIR)/$(VENV)/numba-cache/$(KERNELS_HASH)
 

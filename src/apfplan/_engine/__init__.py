@@ -2,7 +2,10 @@
 
 :mod:`~apfplan._engine.kernels` holds the geometry queries, the field, the roll-out and
 the fleet step; :mod:`~apfplan._engine.rrt_kernels` the pre-planner (RRT growth,
-shortcut, taut, waypoint cutting, the probe and overflight flights). Nothing outside
-this package imports numba. Private: the public layers call these kernels with plain
-arrays, and their numpy references live in ``tests/reference.py``.
+shortcut, taut, waypoint cutting, the probe and overflight flights);
+:mod:`~apfplan._engine.fieldmath` applies the kernels' scalar field, turn and distance
+helpers to arrays for :mod:`apfplan.core`'s public functions. Nothing outside this
+package imports numba. Private: the public layers call these kernels with plain arrays,
+and their numpy references live in ``tests/reference.py`` and
+``tests/reference_maths.py``.
 """

@@ -1,0 +1,119 @@
+"""The engine behind the public maths of :mod:`apfplan.core` (fields, vehicle, geometry).
+
+The roll-outs and the fleet step compute with the scalar helpers of
+:mod:`apfplan._engine.kernels` (``_eta``, ``_lam``, ``_rep_mag``, ``_approach``,
+``_heading_turn``, ``_perpendicular``, ``_sd_grad_one``). This module applies the same
+helpers to arrays for :mod:`apfplan.core.fields`, :mod:`apfplan.core.vehicle` and
+:mod:`apfplan.core.geometry`, so that the package has one implementation of each
+formula: the public functions keep their docstrings (equations, units) and delegate
+here, or to the kernels' ``goal_in_turn_circle`` and ``segment_distance_pairs``
+directly. Their independent numpy references are in ``tests/reference_maths.py``.
+
+Each function loops over flat float64 arrays (the core functions ravel and reshape), so
+that with ``NUMBA_DISABLE_JIT=1`` they run as plain Python like the rest of the engine;
+the core modules import this module only when a function is called, so ``import
+apfplan`` stays free of numba.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from apfplan._engine.kernels import (
+    _approach,
+    _eta,
+    _heading_turn,
+    _lam,
+    _perpendicular,
+    _rep_mag,
+    _sd_grad_one,
+)
+
+
+@njit(cache=True)
+def eta(d, rho0):
+    """``fields.eta`` (eq 8) of each of the distances ``d`` (N,), m: ``kernels._eta``."""
+    out = np.empty(d.shape[0])
+    for i in range(d.shape[0]):
+        out[i] = _eta(d[i], rho0)
+    return out
+
+
+@njit(cache=True)
+def lam(d, rho0):
+    """``fields.lam`` (eq 10) of each of the distances ``d`` (N,), m: ``kernels._lam``."""
+    out = np.empty(d.shape[0])
+    for i in range(d.shape[0]):
+        out[i] = _lam(d[i], rho0)
+    return out
+
+
+@njit(cache=True)
+def rep_mag(d, k_rep, radius, floor):
+    """``fields.repulsive_magnitude`` (eq 4) of each of the distances ``d`` (N,), m:
+    ``kernels._rep_mag``."""
+    out = np.empty(d.shape[0])
+    for i in range(d.shape[0]):
+        out[i] = _rep_mag(d[i], k_rep, radius, floor)
+    return out
+
+
+@njit(cache=True)
+def approach(d, n, u, rho0):
+    """``fields.approach_factor`` (Reading 18) of each shape: distances ``d`` (K,), m,
+    normals ``n`` (K, 3), unit heading ``u`` (3,): ``kernels._approach``."""
+    out = np.empty(d.shape[0])
+    for i in range(d.shape[0]):
+        out[i] = _approach(d[i], n[i, 0], n[i, 1], n[i, 2], u[0], u[1], u[2], rho0)
+    return out
+
+
+@njit(cache=True)
+def perpendicular(u):
+    """``vehicle.perpendicular``: ``kernels._perpendicular`` of the 3-vector ``u``."""
+    out = np.empty(3)
+    out[0], out[1], out[2] = _perpendicular(u[0], u[1], u[2])
+    return out
+
+
+@njit(cache=True)
+def heading_turn(h, f, speed, dt, max_turn, full_rate, backward):
+    """``vehicle.heading_step``'s new unit heading (3,): ``kernels._heading_turn``."""
+    out = np.empty(3)
+    out[0], out[1], out[2] = _heading_turn(
+        h[0], h[1], h[2], f[0], f[1], f[2], speed, dt, max_turn, full_rate, backward
+    )
+    return out
+
+
+@njit(cache=True)
+def sd_grad_all(points, center, half, rounding, radial):
+    """Signed distance (N, M) and outward gradient (N, M, 3) of every point to every
+    shape, m: ``kernels._sd_grad_one`` of each pair."""
+    n = points.shape[0]
+    m = center.shape[0]
+    d = np.empty((n, m))
+    g = np.empty((n, m, 3))
+    for i in range(n):
+        for j in range(m):
+            d[i, j], g[i, j, 0], g[i, j, 1], g[i, j, 2] = _sd_grad_one(
+                points[i, 0], points[i, 1], points[i, 2], center[j, 0], center[j, 1],
+                center[j, 2], half[j, 0], half[j, 1], half[j, 2], rounding[j], radial[j],
+            )  # fmt: skip
+    return d, g
+
+
+@njit(cache=True)
+def sd_grad_pairs(points, center, half, rounding, radial):
+    """Signed distance (K,) and outward gradient (K, 3) of point ``k`` to shape ``k``, m:
+    ``kernels._sd_grad_one`` of each pair."""
+    k = points.shape[0]
+    d = np.empty(k)
+    g = np.empty((k, 3))
+    for i in range(k):
+        d[i], g[i, 0], g[i, 1], g[i, 2] = _sd_grad_one(
+            points[i, 0], points[i, 1], points[i, 2], center[i, 0], center[i, 1],
+            center[i, 2], half[i, 0], half[i, 1], half[i, 2], rounding[i], radial[i],
+        )  # fmt: skip
+    return d, g
