@@ -16,8 +16,8 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from reference_maths import approach_factor, improved_force, traditional_force, wall_force
 
-from apfplan.core.fields import approach_factor, improved_force, traditional_force, wall_force
 from apfplan.core.geometry import (
     FloatArray,
     ShapeArrays,

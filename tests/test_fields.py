@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import reference_maths as ref
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -175,3 +176,81 @@ def test_approach_factor_is_full_head_on_and_none_along_a_far_surface(
     )  # fmt: skip
     att = F.eta(d, RHO0) * K_ATT * np.ones(3)
     assert np.linalg.norm(scaled - att) <= np.linalg.norm(full - att) + 1e-9
+
+
+# ------------------------------------------- the engine against the numpy references
+# apfplan.core.fields computes eta, lambda, the repulsion and the approach factor with
+# the roll-out's own scalar helpers (apfplan._engine); reference_maths.py keeps the
+# numpy implementations they replaced, as the oracle.
+
+rho = st.floats(0.05, 3.0)
+
+
+@st.composite
+def distances(draw: st.DrawFn, rho0: float) -> np.ndarray:
+    """Distances (K,), m: random ones and every zone boundary of eqs 4, 8-10."""
+    edges = [0.0, -0.0, rho0, 2.0 * rho0, FLOOR, -1.0]
+    free = draw(st.lists(st.floats(-1.0, 3.0 * rho0), min_size=0, max_size=8))
+    return np.array(edges + free)
+
+
+@given(rho, st.data())
+def test_coefficients_agree_with_the_numpy_references(rho0: float, data: st.DataObject) -> None:
+    d = data.draw(distances(rho0))
+    floor = FLOOR * rho0
+    for engine, oracle in (
+        (F.eta(d, rho0), ref.eta(d, rho0)),
+        (F.lam(d, rho0), ref.lam(d, rho0)),
+        (
+            F.repulsive_magnitude(d, K_REP, rho0, floor),
+            ref.repulsive_magnitude(d, K_REP, rho0, floor),
+        ),
+        (
+            F.improved_repulsive_magnitude(d, K_REP, rho0, floor),
+            ref.improved_repulsive_magnitude(d, K_REP, rho0, floor),
+        ),
+    ):
+        assert engine.shape == oracle.shape
+        np.testing.assert_allclose(engine, oracle, rtol=1e-12, atol=1e-12)
+    # scalars in, scalars out, as numpy's
+    assert F.eta(float(d[-1]), rho0).shape == ()
+
+
+vec3 = st.tuples(st.floats(-2, 2), st.floats(-2, 2), st.floats(-2, 2)).map(np.array)
+
+
+@given(rho, st.data(), vec3, vec3, vec3, st.booleans())
+def test_resultant_forces_agree_with_the_numpy_references(
+    rho0: float, data: st.DataObject, p: np.ndarray, att: np.ndarray, u: np.ndarray, walls: bool
+) -> None:
+    d = data.draw(distances(rho0))
+    k = len(d)
+    normals = np.array(data.draw(st.lists(vec3, min_size=k, max_size=k))).reshape(k, 3)
+    nn = np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = np.where(nn > 1e-3, normals / np.maximum(nn, 1e-3), np.array([0.0, 0, 1]))
+    heading = u / np.linalg.norm(u) if np.linalg.norm(u) > 1e-3 else np.array([1.0, 0, 0])
+    floor = FLOOR * rho0
+    np.testing.assert_allclose(
+        F.approach_factor(d, normals, heading, rho0),
+        ref.approach_factor(d, normals, heading, rho0),
+        rtol=1e-12, atol=1e-12,
+    )  # fmt: skip
+    lo, hi = np.full(3, -2.5), np.full(3, 2.5)
+    w1 = F.wall_force(p, lo, hi, K_REP, rho0, floor) if walls else None
+    w2 = ref.wall_force(p, lo, hi, K_REP, rho0, floor) if walls else None
+    if walls:
+        np.testing.assert_allclose(w1, w2, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(
+        F.traditional_force(p, att, d, normals, K_ATT, K_REP, rho0, floor, w1),
+        ref.traditional_force(p, att, d, normals, K_ATT, K_REP, rho0, floor, w2),
+        rtol=1e-12, atol=1e-9,
+    )  # fmt: skip
+    goal = att + 0.5
+    a1 = F.approach_factor(d, normals, heading, rho0)
+    a2 = ref.approach_factor(d, normals, heading, rho0)
+    for shield in (None, 1.0):
+        np.testing.assert_allclose(
+            F.improved_force(p, att, goal, d, normals, K_ATT, K_REP, rho0, floor, shield, w1, a1),
+            ref.improved_force(p, att, goal, d, normals, K_ATT, K_REP, rho0, floor, shield, w2, a2),
+            rtol=1e-12, atol=1e-9,
+        )  # fmt: skip

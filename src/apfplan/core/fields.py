@@ -1,5 +1,11 @@
 """Potential fields of the paper (eqs 1-10) as pure vectorised functions.
 
+The formulas the roll-outs use (eta, lambda, the repulsion's magnitude, the approach
+factor) are computed by the engine's scalar helpers (``apfplan._engine.kernels``,
+applied element by element by ``apfplan._engine.fieldmath``), so these functions and
+the compiled flight share one implementation; the rest, and the resultants, compose
+them in numpy. Their numpy references are in ``tests/reference_maths.py``.
+
 Notation (see ``docs/model.md`` for every reading of the paper):
 
 * ``d``   -- distance from the UAV to an obstacle's *inflated* surface, m
@@ -22,6 +28,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from apfplan.core.geometry import FloatArray
+
+
+def _shaped(flat: FloatArray, like: FloatArray) -> FloatArray:
+    """The engine's values of the flattened ``like``, in the shape of ``like``."""
+    return np.asarray(flat).reshape(like.shape)
 
 
 def attractive_potential(p: ArrayLike, goal: ArrayLike, k_att: float) -> FloatArray:
@@ -65,9 +76,10 @@ def repulsive_magnitude(d: ArrayLike, k_rep: float, rho0: float, floor: float) -
     >>> float(repulsive_magnitude(0.25, 3.0, 0.5, 0.025))
     192.0
     """
-    de = np.maximum(np.asarray(d, dtype=np.float64), floor)
-    mag = 2.0 * k_rep * (1.0 / de - 1.0 / rho0) / (de * de)
-    return np.where(de < rho0, mag, 0.0)
+    from apfplan._engine import fieldmath
+
+    x = np.asarray(d, dtype=np.float64)
+    return _shaped(fieldmath.rep_mag(x.ravel(), float(k_rep), float(rho0), float(floor)), x)
 
 
 def eta(d: ArrayLike, rho0: float) -> FloatArray:
@@ -79,9 +91,10 @@ def eta(d: ArrayLike, rho0: float) -> FloatArray:
     >>> eta([-0.1, 0.0, 0.25, 0.5, 2.0], 0.5).round(12).tolist()
     [0.0, 0.0, 0.5, 1.0, 1.0]
     """
-    d = np.asarray(d, dtype=np.float64)
-    trans = 0.5 * (np.sin(np.pi * d / rho0 - np.pi / 2.0) + 1.0)
-    return np.where(d < 0.0, 0.0, np.where(d < rho0, trans, 1.0))
+    from apfplan._engine import fieldmath
+
+    x = np.asarray(d, dtype=np.float64)
+    return _shaped(fieldmath.eta(x.ravel(), float(rho0)), x)
 
 
 def lam(d: ArrayLike, rho0: float) -> FloatArray:
@@ -93,9 +106,10 @@ def lam(d: ArrayLike, rho0: float) -> FloatArray:
     >>> lam([0.1, 0.5, 0.75, 1.0, 3.0], 0.5).round(12).tolist()
     [1.0, 1.0, 0.5, 0.0, 0.0]
     """
-    d = np.asarray(d, dtype=np.float64)
-    trans = 0.5 * (np.cos(np.pi * (d - rho0) / rho0) + 1.0)
-    return np.where(d < rho0, 1.0, np.where(d <= 2.0 * rho0, trans, 0.0))
+    from apfplan._engine import fieldmath
+
+    x = np.asarray(d, dtype=np.float64)
+    return _shaped(fieldmath.lam(x.ravel(), float(rho0)), x)
 
 
 def improved_repulsive_potential(d: ArrayLike, k_rep: float, rho0: float) -> FloatArray:
@@ -137,14 +151,16 @@ def approach_factor(
     along a wall is still pushed off it before it touches (docs/model.md, Reading 18).
     A coefficient like eta and lambda: not differentiated.
 
-    >>> approach_factor([1.0, 1.0, 0.25], [[-1.0, 0, 0], [0, 1.0, 0], [0, 1.0, 0]],
+    >>> approach_factor([1.0, 1.0, 0.25], [[-1.0, 0, 0], [1.0, 0, 0], [0, 1.0, 0]],
     ...                 [1.0, 0, 0], 0.5).tolist()
     [1.0, 0.0, 0.5]
     """
-    dist = np.asarray(d, dtype=np.float64)
-    facing = -(np.asarray(normals, dtype=np.float64) @ np.asarray(heading, dtype=np.float64))
-    near = 1.0 - dist / rho0
-    return np.minimum(1.0, np.maximum(np.maximum(facing, near), 0.0))
+    from apfplan._engine import fieldmath
+
+    x = np.asarray(d, dtype=np.float64)
+    n = np.ascontiguousarray(np.asarray(normals, dtype=np.float64).reshape(-1, 3))
+    u = np.ascontiguousarray(heading, dtype=np.float64)
+    return _shaped(fieldmath.approach(x.ravel(), n, u, float(rho0)), x)
 
 
 def goal_shield(d_g: ArrayLike, radius: float) -> FloatArray:
