@@ -16,7 +16,14 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from reference_maths import approach_factor, improved_force, traditional_force, wall_force
+from reference_maths import (
+    approach_factor,
+    goal_in_turn_circle,
+    heading_step,
+    improved_force,
+    traditional_force,
+    wall_force,
+)
 
 from apfplan.core.geometry import (
     FloatArray,
@@ -26,7 +33,7 @@ from apfplan.core.geometry import (
 )
 from apfplan.core.params import ResolvedParams
 from apfplan.core.result import RRTResult, Status
-from apfplan.core.vehicle import goal_in_turn_circle, gradient_step, heading_step, homing
+from apfplan.core.vehicle import gradient_step, homing
 from apfplan.core.world import World
 from apfplan.planning.planners import (
     Strategy,

@@ -11,6 +11,8 @@ eigenvalues) where the engine bisects its slope.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -120,3 +122,79 @@ def improved_force(
         dg = float(np.linalg.norm(p - goal))
         f = f + (1.0 if shield is None else float(goal_shield(dg, shield))) * rep
     return f
+
+
+# ------------------------------------------------------------------ vehicle
+
+_TINY = 1e-12
+
+
+def _unit(v: FloatArray) -> FloatArray:
+    return v / math.sqrt(float(v @ v))
+
+
+def perpendicular(u: FloatArray) -> FloatArray:
+    """numpy reference of :func:`apfplan.core.vehicle.perpendicular`."""
+    c = np.cross(u, np.array([0.0, 0.0, 1.0]))
+    if float(c @ c) < 1e-6:
+        c = np.cross(u, np.array([1.0, 0.0, 0.0]))
+    return _unit(c)
+
+
+def heading_step(
+    p: FloatArray,
+    heading: FloatArray,
+    force: FloatArray,
+    speed: float,
+    dt: float,
+    max_turn_rate: float,
+    full_rate: bool = False,
+    backward_turn: bool = True,
+) -> tuple[FloatArray, FloatArray]:
+    """numpy reference of :func:`apfplan.core.vehicle.heading_step`."""
+    along = float(force @ heading)
+    f_perp = force - along * heading
+    n_perp = math.sqrt(float(f_perp @ f_perp))
+    fmag = math.sqrt(float(force @ force))
+    if n_perp <= 1e-9 * max(fmag, _TINY):
+        if along >= 0.0 or fmag <= _TINY or not backward_turn:
+            return p + (speed * dt) * heading, heading
+        e_perp = perpendicular(heading)
+        target = math.pi
+        rate = max_turn_rate
+    else:
+        e_perp = f_perp / n_perp
+        target = math.atan2(n_perp, along)
+        fast = (along < 0.0 and backward_turn) or full_rate
+        rate = max_turn_rate if fast else min(n_perp / speed, max_turn_rate)
+    theta = min(rate * dt, target)
+    u = _unit(math.cos(theta) * heading + math.sin(theta) * e_perp)
+    return p + (speed * dt) * u, u
+
+
+def goal_in_turn_circle(
+    p: FloatArray,
+    heading: FloatArray,
+    goal: FloatArray,
+    attractor: FloatArray,
+    dmin: float,
+    influence: float,
+    speed: float,
+    max_turn_rate: float,
+    lo: FloatArray,
+    hi: FloatArray,
+    margin: float = 0.0,
+) -> bool:
+    """numpy reference of :func:`apfplan.core.vehicle.goal_in_turn_circle`."""
+    if float(np.linalg.norm(attractor - goal)) > 0.0 or not dmin > influence:
+        return False
+    radius = speed / max_turn_rate
+    g = goal - p
+    along = float(g @ heading)
+    gg = float(g @ g)
+    perp = math.sqrt(max(gg - along * along, 0.0))
+    # |goal - centre| < radius + margin, the centre a radius off the heading, goal side
+    if not gg < 2.0 * radius * perp + (2.0 * radius + margin) * margin:
+        return False
+    ahead = p + 2.0 * radius * heading
+    return bool(np.all(ahead >= lo + influence) and np.all(ahead <= hi - influence))

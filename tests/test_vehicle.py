@@ -6,10 +6,11 @@ import math
 
 import numpy as np
 import pytest
+import reference_maths as ref
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apfplan.core.vehicle import gradient_step, heading_step, homing
+from apfplan.core.vehicle import gradient_step, heading_step, homing, perpendicular
 
 vec = st.tuples(*[st.floats(-100, 100)] * 3).map(np.array)
 
@@ -77,7 +78,6 @@ def test_goal_in_turn_circle_means_inside_the_full_rate_circle(
     dmin: float,
     margin: float,
 ) -> None:
-    from apfplan._engine import kernels as K
     from apfplan.core.vehicle import goal_in_turn_circle
 
     h = np.asarray(heading) / np.linalg.norm(heading)
@@ -85,7 +85,7 @@ def test_goal_in_turn_circle_means_inside_the_full_rate_circle(
     lo, hi = np.full(3, -100.0), np.full(3, 100.0)
     args = (p, h, g, g, dmin, 1.0, speed, turn, lo, hi, margin)
     inside = goal_in_turn_circle(*args)
-    assert inside == K.goal_in_turn_circle(*args)  # numpy and compiled twins agree
+    assert inside == ref.goal_in_turn_circle(*args)  # the engine and its numpy reference
     if not dmin > 1.0:
         assert not inside  # never with an obstacle inside the influence radius
     radius = speed / turn
@@ -164,3 +164,23 @@ def test_homing_needs_the_goal_as_attractor_and_free_space() -> None:
     assert homing(g.copy(), g, math.inf, 0.5)
     assert not homing(g + 1e-9, g, math.inf, 0.5)
     assert not homing(g.copy(), g, 0.5, 0.5)  # an obstacle at the influence radius
+
+
+@given(vec, vec, st.floats(0.1, 10), st.floats(0.01, 0.5), st.floats(0.1, 10))
+@settings(max_examples=200)
+def test_heading_step_agrees_with_the_numpy_reference(
+    h: np.ndarray, f: np.ndarray, v: float, dt: float, rate: float
+) -> None:
+    """The engine's turn (``kernels._heading_turn``, behind :func:`heading_step`) and the
+    numpy implementation it replaced, on every branch: aligned, opposed (the
+    deterministic perpendicular), proportional, full rate, the paper's law."""
+    u = unit(h)
+    p = np.array([1.0, -2.0, 0.5])
+    for force in (f, -3.0 * u, 2.0 * u, np.zeros(3)):
+        for full, backward in ((False, True), (True, True), (False, False)):
+            p1, u1 = heading_step(p, u, force, v, dt, rate, full, backward)
+            p2, u2 = ref.heading_step(p, u, force, v, dt, rate, full, backward)
+            np.testing.assert_allclose(u1, u2, rtol=0, atol=1e-12)
+            np.testing.assert_allclose(p1, p2, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(perpendicular(u), ref.perpendicular(u), rtol=0, atol=1e-15)
+    assert perpendicular(np.array([0.0, 0, 1])).tolist() == [0.0, 1.0, 0.0]

@@ -5,6 +5,12 @@
   turns the heading, at most ``max_turn_rate``; the speed never changes.
 
 Both are pure functions of the state; speed is exactly ``v`` after every step.
+
+:func:`heading_step`, :func:`perpendicular` and :func:`goal_in_turn_circle` are
+computed by the roll-out's own compiled helpers (``apfplan._engine.kernels``:
+``_heading_turn``, ``_perpendicular``, ``goal_in_turn_circle``); their numpy references
+are in ``tests/reference_maths.py``. :func:`gradient_step` and :func:`homing` are numpy:
+the roll-out (``kernels.uav_fly``) writes those two steps inline.
 """
 
 from __future__ import annotations
@@ -16,10 +22,6 @@ import numpy as np
 from apfplan.core.geometry import FloatArray
 
 _TINY = 1e-12
-
-
-def _unit(v: FloatArray) -> FloatArray:
-    return v / math.sqrt(float(v @ v))
 
 
 def gradient_step(
@@ -44,10 +46,10 @@ def perpendicular(u: FloatArray) -> FloatArray:
     >>> perpendicular(np.array([1.0, 0, 0])).tolist()
     [0.0, -1.0, 0.0]
     """
-    c = np.cross(u, np.array([0.0, 0.0, 1.0]))
-    if float(c @ c) < 1e-6:
-        c = np.cross(u, np.array([1.0, 0.0, 0.0]))
-    return _unit(c)
+    from apfplan._engine import fieldmath
+
+    out: FloatArray = fieldmath.perpendicular(np.asarray(u, dtype=np.float64))
+    return out
 
 
 def heading_step(
@@ -77,23 +79,17 @@ def heading_step(
     >>> round(float(np.degrees(np.arctan2(u[1], u[0]))), 6)
     5.729578
     """
-    along = float(force @ heading)
-    f_perp = force - along * heading
-    n_perp = math.sqrt(float(f_perp @ f_perp))
-    fmag = math.sqrt(float(force @ force))
-    if n_perp <= 1e-9 * max(fmag, _TINY):
-        if along >= 0.0 or fmag <= _TINY or not backward_turn:
-            return p + (speed * dt) * heading, heading
-        e_perp = perpendicular(heading)
-        target = math.pi
-        rate = max_turn_rate
-    else:
-        e_perp = f_perp / n_perp
-        target = math.atan2(n_perp, along)
-        fast = (along < 0.0 and backward_turn) or full_rate
-        rate = max_turn_rate if fast else min(n_perp / speed, max_turn_rate)
-    theta = min(rate * dt, target)
-    u = _unit(math.cos(theta) * heading + math.sin(theta) * e_perp)
+    from apfplan._engine import fieldmath
+
+    u: FloatArray = fieldmath.heading_turn(
+        np.asarray(heading, dtype=np.float64),
+        np.asarray(force, dtype=np.float64),
+        float(speed),
+        float(dt),
+        float(max_turn_rate),
+        bool(full_rate),
+        bool(backward_turn),
+    )
     return p + (speed * dt) * u, u
 
 
@@ -120,7 +116,8 @@ def goal_in_turn_circle(
     UAV flies out, so that turn starts clear of the circle (docs/model.md, Reading 19).
     Applies only with the goal as the attractor, no obstacle within ``influence`` (m)
     and two turning radii of straight flight left inside the bounds ``lo``/``hi``, each
-    at least ``influence`` from a face. The numpy twin of ``_kernels.goal_in_turn_circle``.
+    at least ``influence`` from a face. Computed by the roll-out's own test,
+    ``kernels.goal_in_turn_circle``.
 
     >>> z = np.zeros(3)
     >>> lo, hi = np.full(3, -10.0), np.full(3, 10.0)
@@ -132,18 +129,17 @@ def goal_in_turn_circle(
     ...                     np.array([0, 3.0, 0]), *args)
     False
     """
-    if float(np.linalg.norm(attractor - goal)) > 0.0 or not dmin > influence:
-        return False
-    radius = speed / max_turn_rate
-    g = goal - p
-    along = float(g @ heading)
-    gg = float(g @ g)
-    perp = math.sqrt(max(gg - along * along, 0.0))
-    # |goal - centre| < radius + margin, the centre a radius off the heading, goal side
-    if not gg < 2.0 * radius * perp + (2.0 * radius + margin) * margin:
-        return False
-    ahead = p + 2.0 * radius * heading
-    return bool(np.all(ahead >= lo + influence) and np.all(ahead <= hi - influence))
+    from apfplan._engine import kernels
+
+    f = np.float64
+    return bool(
+        kernels.goal_in_turn_circle(
+            np.asarray(p, dtype=f), np.asarray(heading, dtype=f), np.asarray(goal, dtype=f),
+            np.asarray(attractor, dtype=f), float(dmin), float(influence), float(speed),
+            float(max_turn_rate), np.asarray(lo, dtype=f), np.asarray(hi, dtype=f),
+            float(margin),
+        )
+    )  # fmt: skip
 
 
 def homing(attractor: FloatArray, goal: FloatArray, dmin: float, influence: float) -> bool:
@@ -154,7 +150,7 @@ def homing(attractor: FloatArray, goal: FloatArray, dmin: float, influence: floa
     proportional rate ``|F_perp| / v`` of a spring attraction ``k r`` only balances the
     centripetal ``v^2 / r`` at ``r = v / sqrt(k)``, so a UAV that passes its goal
     closer than that cannot turn onto it and circles it (docs/model.md, Reading 19).
-    The numpy twin of the kernels' test.
+    The roll-out (``kernels.uav_fly``) makes the same test inline.
 
     >>> g = np.array([1.0, 2.0, 3.0])
     >>> homing(g.copy(), g, np.inf, 0.5), homing(g + 1.0, g, np.inf, 0.5), homing(g, g, 0.2, 0.5)
