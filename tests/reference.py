@@ -6,7 +6,9 @@ Python (the package's own twins until issue 17), and the tests compare the two o
 built-in and random worlds: to rounding for the distances and the roll-out, bit for
 bit for the trees. A reference's world queries (``World.segments_free``,
 ``World.obstacles_near``) are the world's own, as they were for the twins; the shape
-queries below, on :mod:`apfplan.core.geometry`'s numpy distances, are their references.
+queries below, on the numpy distances of ``reference_maths.py``, are their references,
+and the roll-out's fields and turns are ``reference_maths.py``'s too (the gradient step
+and the homing test are :mod:`apfplan.core.vehicle`'s, numpy as the package has them).
 """
 
 from __future__ import annotations
@@ -21,16 +23,13 @@ from reference_maths import (
     goal_in_turn_circle,
     heading_step,
     improved_force,
+    segment_distance,
+    signed_distance_and_gradient,
     traditional_force,
     wall_force,
 )
 
-from apfplan.core.geometry import (
-    FloatArray,
-    ShapeArrays,
-    segment_distance,
-    signed_distance_and_gradient,
-)
+from apfplan.core.geometry import FloatArray, ShapeArrays
 from apfplan.core.params import ResolvedParams
 from apfplan.core.result import RRTResult, Status
 from apfplan.core.vehicle import gradient_step, homing

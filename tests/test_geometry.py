@@ -4,11 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import reference_maths as ref
 from conftest import inside, obstacles, points, surface_samples
 from hypothesis import given
 from hypothesis import strategies as st
 
-from apfplan.core.geometry import Box, Cylinder, Obstacle, Sphere
+from apfplan.core.geometry import (
+    Box,
+    Cylinder,
+    Obstacle,
+    Sphere,
+    pack,
+    paired_signed_distance_and_gradient,
+    segment_distance,
+    signed_distance_and_gradient,
+)
 
 
 def test_hand_values() -> None:
@@ -110,3 +120,32 @@ def test_rim_distance_at_a_double_root_of_the_quartic() -> None:
     o = Cylinder(center=(0.0011699146753301193, 0.5), radius=0.25, z_min=-0.5, z_max=0.5)
     a, b = np.array([[1.0, 0.0, 1.0]]), np.array([[0.0, 0.0, 1.0]])
     assert abs(o.segment_distance(a, b)[0] - np.hypot(0.25, 0.5)) < 1e-12
+
+
+@given(st.lists(obstacles(), min_size=1, max_size=5), st.integers(0, 2**31))
+def test_distances_agree_with_the_numpy_references(obs: list[Obstacle], seed: int) -> None:
+    """The public distances (the engine's ``_sd_grad_one`` and ``segment_distance_pairs``)
+    against the numpy implementations they replaced (``tests/reference_maths.py``: a
+    broadcast formula, and a quartic on the cylinders' rim pieces)."""
+    shapes = pack(obs)
+    rng = np.random.default_rng(seed)
+    # random points, the shapes' centres (medial points) and points on their axes
+    pts = np.concatenate([rng.uniform(-3, 3, (12, 3)), shapes.center, shapes.center + 0.3])
+    d1, g1 = signed_distance_and_gradient(pts, shapes)
+    d2, g2 = ref.signed_distance_and_gradient(pts, shapes)
+    assert d1.shape == d2.shape and g1.shape == g2.shape
+    np.testing.assert_allclose(d1, d2, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(g1, g2, rtol=0, atol=1e-12)
+    k = len(shapes)
+    q = rng.uniform(-3, 3, (k, 3))
+    for engine, oracle in zip(
+        paired_signed_distance_and_gradient(q, shapes),
+        ref.paired_signed_distance_and_gradient(q, shapes),
+        strict=True,
+    ):
+        np.testing.assert_allclose(engine, oracle, rtol=0, atol=1e-12)
+    a, b = rng.uniform(-3, 3, (k, 3)), rng.uniform(-3, 3, (k, 3))
+    b[0] = a[0]  # a point
+    np.testing.assert_allclose(
+        segment_distance(a, b, shapes), ref.segment_distance(a, b, shapes), rtol=0, atol=1e-9
+    )

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from apfplan import Status
 from apfplan._engine import kernels as K
 from apfplan.core import world as W
-from apfplan.core.geometry import Obstacle, pack
+from apfplan.core.geometry import Obstacle, pack, segment_distance
 from apfplan.planning.planners import PLANNERS, plan, rollout
 from apfplan.scenario.schema import load_scenario
 
@@ -32,7 +32,7 @@ def test_point_and_segment_kernels_agree(obs: list[Obstacle], seed: int) -> None
     k = len(shapes)
     a, b = rng.uniform(-3, 3, (k, 3)), rng.uniform(-3, 3, (k, 3))
     assert np.allclose(
-        W._segment_distance_pairs(a, b, shapes),
+        segment_distance(a, b, shapes),
         ref_np.segment_distance_pairs(a, b, shapes),
         atol=1e-9,
     )

@@ -25,6 +25,7 @@ from apfplan.core.geometry import (
     ShapeArrays,
     pack,
     paired_signed_distance_and_gradient,
+    segment_distance,
 )
 
 if TYPE_CHECKING:
@@ -211,7 +212,7 @@ class World:
         pairs_seg, pairs_obs = self._segment_candidates(a2, b2, margin)
         out = np.full(len(a2), np.inf)
         if len(pairs_seg):
-            d = _segment_distance_pairs(a2[pairs_seg], b2[pairs_seg], self.shapes.take(pairs_obs))
+            d = segment_distance(a2[pairs_seg], b2[pairs_seg], self.shapes.take(pairs_obs))
             np.minimum.at(out, pairs_seg, d)
         return out
 
@@ -319,21 +320,6 @@ def _segments_min_distance(
         shapes.radial,
         brad,
         float(margin),
-    )
-    return out
-
-
-def _segment_distance_pairs(a: FloatArray, b: FloatArray, shapes: ShapeArrays) -> FloatArray:
-    """Exact distance (K,) from segment k to shape k, m."""
-    from apfplan._engine import kernels as _kernels
-
-    out: FloatArray = _kernels.segment_distance_pairs(
-        np.ascontiguousarray(a),
-        np.ascontiguousarray(b),
-        shapes.center,
-        shapes.half,
-        shapes.rounding,
-        shapes.radial,
     )
     return out
 
