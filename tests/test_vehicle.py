@@ -182,5 +182,11 @@ def test_heading_step_agrees_with_the_numpy_reference(
             p2, u2 = ref.heading_step(p, u, force, v, dt, rate, full, backward)
             np.testing.assert_allclose(u1, u2, rtol=0, atol=1e-12)
             np.testing.assert_allclose(p1, p2, rtol=0, atol=1e-11)
-    np.testing.assert_allclose(perpendicular(u), ref.perpendicular(u), rtol=0, atol=1e-15)
+    # and the fall-back axis of a (nearly) vertical heading
+    for w in (u, np.array([0.0, 0, 1]), np.array([0.0, 0, -1]), unit(np.array([3e-4, -2e-4, 1]))):
+        np.testing.assert_allclose(perpendicular(w), ref.perpendicular(w), rtol=0, atol=1e-15)
+        np.testing.assert_allclose(
+            heading_step(p, w, -w, v, dt, rate)[1], ref.heading_step(p, w, -w, v, dt, rate)[1],
+            rtol=0, atol=1e-12,
+        )  # fmt: skip
     assert perpendicular(np.array([0.0, 0, 1])).tolist() == [0.0, 1.0, 0.0]
