@@ -1,9 +1,10 @@
-"""Compiled hot loops (numba), behind the same maths as :mod:`apfplan.core.geometry`.
+"""Compiled hot loops (numba): the maths of :mod:`apfplan.core.geometry` and the fields.
 
 The one engine of the hot paths: the world's queries (:mod:`apfplan.core.world`), the
-roll-outs and the fleet step call these. The pure-numpy references of the same maths
-(:mod:`apfplan.core.geometry`, ``tests/reference.py``) are tested against them
-(``tests/test_kernels.py``).
+roll-outs and the fleet step call these, and :mod:`apfplan._engine.fieldmath` applies
+their scalar helpers to arrays for the public functions of :mod:`apfplan.core`. Their
+numpy references (``tests/reference.py``, ``tests/reference_maths.py``) are tested
+against them (``tests/test_kernels.py``, ``test_geometry.py``, ``test_fields.py``).
 
 All arrays are float64; shapes use the packed records of
 :class:`~apfplan.core.geometry.ShapeArrays` (centre, half extents, rounding, radial flag).
