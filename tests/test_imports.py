@@ -65,7 +65,12 @@ def test_numba_is_imported_by_the_kernel_modules_only() -> None:
                 names = [node.module]
             if any(n == "numba" or n.startswith("numba.") for n in names):
                 importers.add(path.relative_to(SRC).as_posix())
-    assert importers == {"_engine/kernels.py", "_engine/rrt_kernels.py", "_engine/fieldmath.py"}
+    assert importers == {
+        "_engine/kernels.py",
+        "_engine/rrt_kernels.py",
+        "_engine/fieldmath.py",
+        "_engine/jit.py",
+    }
 
 
 def test_cli_plan_loads_only_the_kernels_it_calls(tmp_path: Path) -> None:

@@ -29,7 +29,7 @@ from apfplan._version import __version__
 from apfplan.bench.command import add_bench_parser, add_tune_parser, choice, cmd_bench, cmd_tune
 from apfplan.core.errors import InputError, ScenarioError
 from apfplan.core.params import REMOVED, ParameterError, PlannerParams, did_you_mean
-from apfplan.core.result import PlanResult
+from apfplan.core.result import Metrics, PlanResult
 from apfplan.io.output import prepare_out
 from apfplan.planning.planners import PLANNERS, as_written, plan, vehicle_model
 from apfplan.scenario.schema import load_scenario, parse_yaml_value
@@ -352,7 +352,7 @@ def _cmd_plan(
     )
     from apfplan.io.viz import plot_plan
 
-    result = _timed_plan(scenario, planner, seed, overrides)
+    result = plan(scenario, planner, seed=seed, **overrides)
     write_trajectory_csv(result, out / "trajectory.csv")
     write_preplan_csvs(result, out)
     write_json(result_summary(result), out / "result.json")
@@ -365,25 +365,19 @@ def _cmd_plan(
     print(
         f"{scenario.name}: {planner} {result.status.value} "
         f"length {m.length:.2f} m, min clearance {m.min_clearance:.3f} m, "
-        f"{m.turns} turns, {1e3 * m.planning_time:.1f} ms{source} -> {out}"
+        f"{m.turns} turns, {_clock_text(m)}{source} -> {out}"
     )
     return EXIT_OK if result.reached else EXIT_FAILED
 
 
-def _timed_plan(
-    scenario: Scenario, planner: str, seed: int | None, overrides: dict[str, Any]
-) -> PlanResult:
-    """``plan(scenario, planner, ...)`` with numba's one-off work outside its clock.
-
-    The same plan runs twice (a plan is a function of its seed): the first run loads
-    the kernels it calls from numba's cache (or compiles them, the first time) and
-    runs their machine code once; the second, the one returned, is timed warm. Only
-    the kernels this plan calls are loaded, not every planner's and the fleets' (as
-    :func:`apfplan.fleet.warmup.warm_up` does): for a plan of a few ms, doing it twice
-    costs less than loading the rest.
-    """
-    plan(scenario, planner, seed=seed, **overrides)
-    return plan(scenario, planner, seed=seed, **overrides)
+def _clock_text(m: Metrics) -> str:
+    """The planning clock for the one-line summary, ms, and numba's one-off work
+    (loading the kernels the plan calls from its cache, or compiling them the first
+    time: ``Metrics.jit_time``) beside it when the call had any, s."""
+    text = f"{1e3 * m.planning_time:.1f} ms"
+    if m.jit_time > 0.0:
+        text += f" (+{m.jit_time:.2f} s loading or compiling kernels)"
+    return text
 
 
 def _write_view(out: Path) -> None:
@@ -508,7 +502,7 @@ def _cmd_compare(
         given = {**extra, **overrides}
         if paper_only:
             given = as_written(scenario, **given)
-        results[name] = _timed_plan(scenario, planner, seed, given)
+        results[name] = plan(scenario, planner, seed=seed, **given)
     rows = compare_rows(results)
     with (out / "compare.csv").open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=COMPARE_COLUMNS)

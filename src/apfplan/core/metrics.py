@@ -74,8 +74,11 @@ def min_clearance(world: World, positions: ArrayLike) -> float:
     return float(min(sampled, float(np.min(exact))))
 
 
-def compute_metrics(world: World, positions: ArrayLike, planning_time: float) -> Metrics:
-    """All :class:`~apfplan.core.result.Metrics` of a trajectory."""
+def compute_metrics(
+    world: World, positions: ArrayLike, planning_time: float, jit_time: float = 0.0
+) -> Metrics:
+    """All :class:`~apfplan.core.result.Metrics` of a trajectory; ``planning_time`` and
+    ``jit_time`` (s) as the planner measured them."""
     p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
     length = float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1))) if len(p) > 1 else 0.0
     angles = turn_angles(p)
@@ -86,4 +89,5 @@ def compute_metrics(world: World, positions: ArrayLike, planning_time: float) ->
         max_curvature=max_curvature(p),
         planning_time=planning_time,
         steps=max(len(p) - 1, 0),
+        jit_time=jit_time,
     )

@@ -45,8 +45,11 @@ class Metrics:
         real obstacle surface, m (``inf`` without obstacles).
     turns : number of heading changes over 15 degrees between consecutive segments.
     max_curvature : largest discrete curvature (turn angle / mean segment length), 1/m.
-    planning_time : wall time of the whole plan (RRT and roll-out), s.
+    planning_time : wall time of the whole plan (RRT and roll-out), s, less ``jit_time``.
     steps : number of simulation steps.
+    jit_time : wall time numba spent in that window compiling kernels or loading them
+        from its cache, s (0 once every kernel the plan calls is in memory; the first
+        call of a process pays it).
     """
 
     length: float
@@ -55,6 +58,7 @@ class Metrics:
     max_curvature: float
     planning_time: float
     steps: int
+    jit_time: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form; infinities become None so that JSON stays valid."""

@@ -149,9 +149,11 @@ class FleetMetrics:
     arrival_times : per UAV, s (None: did not arrive).
     path_lengths : per UAV, m.
     total_path_length : m.
-    planning_time : wall time of the RRT pre-plans, s.
-    simulation_time : wall time of the simulation loop, s.
+    planning_time : wall time of the RRT pre-plans, s, less numba's one-off work in it.
+    simulation_time : wall time of the simulation loop, s, less numba's one-off work in it.
     uav_steps : flying UAV-steps simulated.
+    jit_time : wall time numba spent in those two clocks compiling kernels or loading
+        them from its cache, s (0 once they are in memory).
     """
 
     reached: int
@@ -167,6 +169,7 @@ class FleetMetrics:
     planning_time: float
     simulation_time: float
     uav_steps: int
+    jit_time: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form (infinities become None)."""
@@ -254,9 +257,15 @@ def simulate(
     goals = np.array([u.goal for u in fleet], dtype=np.float64)
 
     prepare(world)
+    # the clocks leave numba's one-off work out (compiling kernels, loading them from its
+    # cache), reported as jit_time, as plan()'s do
+    from apfplan._engine.jit import jit_seconds
+
+    jit0 = jit_seconds()
     t0 = time.perf_counter()
     pre = tuple(preplan(world, starts[i], goals[i], params, streams[i]) for i in range(n))
-    planning_time = time.perf_counter() - t0
+    jit_plan = jit_seconds() - jit0
+    planning_time = time.perf_counter() - t0 - jit_plan
     wp_off = np.concatenate([[0], np.cumsum([len(r.waypoints) for r in pre])]).astype(np.intp)
     wps = np.concatenate([r.waypoints.reshape(-1, 3) for r in pre]).reshape(-1, 3)
     # per waypoint, the shape that hid it at the last string-pull (the kernel's hint)
@@ -305,6 +314,7 @@ def simulate(
     in_interval = np.zeros(n)
     fly_count = np.zeros(n)
     uav_steps = 0
+    jit1 = jit_seconds()
     t_sim = time.perf_counter()
     k = 0
     while k < max_steps and flying.any():
@@ -362,7 +372,8 @@ def simulate(
         velocity = np.where(flying[:, None], speed * H, 0.0)
         vel_log.append(velocity)
         obs_log.append(mstate.center.copy())
-    simulation_time = time.perf_counter() - t_sim
+    jit_sim = jit_seconds() - jit1
+    simulation_time = time.perf_counter() - t_sim - jit_sim
     final = tuple(s if s is not None else Status.TIMEOUT for s in status)
     positions = np.array(pos_log)
     lengths = tuple(float(path_length(positions[:, i])) for i in range(n))
@@ -381,6 +392,7 @@ def simulate(
         planning_time=planning_time,
         simulation_time=simulation_time,
         uav_steps=uav_steps,
+        jit_time=jit_plan + jit_sim,
     )
     radius = np.linalg.norm(mstate.half, axis=1) + mstate.rounding
     return FleetResult(

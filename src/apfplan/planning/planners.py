@@ -227,6 +227,11 @@ def plan(
     # its clock); flights with other parameters (fallback, retry) pack theirs
     prm = kernel_params(params, strategy, world)
     probe = _probe_setup(world, start, goal, params, strategy)
+    # numba's one-off work in the call (compiling kernels, loading them from its cache)
+    # is timed apart: the planning clock is the call's time with warm kernels
+    from apfplan._engine.jit import jit_seconds
+
+    jit0 = jit_seconds()
     t0 = time.perf_counter()
     pre: RRTResult | None = None
     flown: Flight | None = None
@@ -264,6 +269,7 @@ def plan(
             world, start, goal, waypoints, params, strategy, notes, full_k_rep=full_k_rep
         )
     elapsed = time.perf_counter() - t0
+    jit = jit_seconds() - jit0
     # the roll-out checks every step exactly; this re-check (not timed, like the
     # benchmark's certification of other planners) guards the guarantee itself
     if status is Status.REACHED and not world.path_free(pos):
@@ -275,7 +281,7 @@ def plan(
         # the last step may be partial: its time follows from the distance at speed v
         last = float(np.linalg.norm(pos[-1] - pos[-2]))
         times[-1] = times[-2] + last / params.vehicle.speed
-    metrics = compute_metrics(world, pos, elapsed)
+    metrics = compute_metrics(world, pos, elapsed - jit, jit)
     return PlanResult(
         status=status,
         planner=planner,
