@@ -100,3 +100,26 @@ def test_cli_plan_loads_only_the_kernels_it_calls(tmp_path: Path) -> None:
     assert not any(
         used[k] for k in ("fleet_step", "connect_flown", "connect", "overflight_flown")
     ), used
+
+
+def test_the_planning_clock_leaves_numba_s_one_off_work_out() -> None:
+    # a fresh interpreter loads the plan's kernels from numba's cache (or compiles them)
+    # inside plan()'s window: that time is jit_time, not planning_time; the same plan
+    # again loads nothing
+    probe = (
+        "import json, time\n"
+        "from apfplan import load_scenario, plan\n"
+        "sc = load_scenario('paper')\n"
+        "t = time.perf_counter(); a = plan(sc, 'improved'); wall = time.perf_counter() - t\n"
+        "b = plan(sc, 'improved')\n"
+        "print(json.dumps([wall, a.metrics.planning_time, a.metrics.jit_time,"
+        " b.metrics.planning_time, b.metrics.jit_time]))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True, timeout=600
+    )
+    wall, clock_a, jit_a, clock_b, jit_b = json.loads(proc.stdout.splitlines()[-1])
+    assert jit_a > 0.0 and jit_b == 0.0, (jit_a, jit_b)
+    assert clock_a > 0.0 and clock_a + jit_a < wall, (clock_a, jit_a, wall)
+    # loading (let alone compiling) the kernels takes far longer than the warm plan
+    assert jit_a > 10 * clock_b > 0.0, (jit_a, clock_b)
