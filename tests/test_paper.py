@@ -213,8 +213,9 @@ def _one_step(p: Any, heading: Any, goal: Any, *obstacles: Any, **overrides: Any
     none = np.zeros((0, 3))
     rows = np.empty((2, 3))
     K.uav_fly(
-        0, 0, 1, False, F, Z, CAND, none, np.zeros(0, dtype=np.int64), np.array([0, 0]),
-        world.geo, *edge_grid(world), mark, np.empty((0, 4)), 0, work, prm, rows, rows.copy(),
+        0, 0, 1, False, (F, Z, CAND), (none, np.zeros(0, dtype=np.int64), np.array([0, 0])),
+        (world.geo, *edge_grid(world)), (mark, work), np.empty((0, 4)), 0, prm,
+        (rows, rows.copy()),
     )  # fmt: skip
     return np.asarray(F[0, K.F_HN : K.F_HN + 3]).copy()
 

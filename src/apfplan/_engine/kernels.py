@@ -12,6 +12,7 @@ All arrays are float64; shapes use the packed records of
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -30,7 +31,7 @@ _EPS = 1e-12
 # drop it, compilation fails loudly, and the fix is to make ``_leaf`` a plain
 # ``njit(cache=True)`` (same results, only slower). Callees that do not set ``_nrt``
 # inherit the caller's setting, so a leaf must call only leaves or scalar functions.
-# (uav_fly qualifies too: it calls only leaves and inlined scalar helpers.)
+# (uav_fly qualifies too: it calls only leaves and helpers inlined into it.)
 _leaf = njit(cache=True, _nrt=False)  # type: ignore[call-overload]  # not in numba's stubs
 
 
@@ -1105,11 +1106,66 @@ def _goal_on_step(p, e0, e1, e2, goal, tol, reach2):
     return t if math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) <= tol else -1.0
 
 
+# The constants of one flight, read once from the parameter vector (:func:`_flight`):
+# the helpers of :func:`uav_fly` take them as one argument. Distances in m, times in s.
+_Flight = namedtuple(
+    "_Flight",
+    [
+        # the fields (eqs 1-10): gains, rho0, the force floor, the goal shield's radius
+        "k_att", "k_rep", "rho0", "floor", "shield",
+        # the vehicle: speed, time step, turn rate (rad/s), step length v dt
+        "speed", "dt", "max_turn", "step_len",
+        # the goal tolerance and its squared reach from a step's start (_goal_out_of_reach)
+        "goal_tol", "goal_reach2",
+        # the shock test: window (steps), progress fraction; the waypoints' reach,
+        # string-pull look-ahead (waypoints), escape reach (waypoints)
+        "window", "progress", "reach_wp", "follow", "escape",
+        # the world: bounds, clearance, exact tests' pad, the walls' reach (the scale L)
+        "lo", "hi", "clearance", "qpad", "wall_reach",
+        # the switches
+        "improved", "guided", "heading", "by_approach", "homing", "walls", "shielding",
+        "capture", "backward",
+        # radii: influence (rho0, or rho1 = 2 rho0 improved), the goal line's skin, the
+        # force list's skin; free flight's step (with a pad) and look ahead
+        "influence", "skin", "skin0", "cruise_step", "cruise_look",
+    ],
+)  # fmt: skip
+
+
 @njit(cache=True, inline="always")
-def _cruise_step(
-    i, k1, F, Z, wps, w0, nwp, guided, improved, k_att, speed, step_len, influence, lo, hi,
-    window, hs, goal_reach2, prm, p, heading, att, goal, pn, positions, velocities,
-):  # fmt: skip
+def _flight(prm):
+    """The constants of a flight (:data:`_Flight`) from the parameter vector ``prm``
+    (``P_*``)."""
+    speed, dt = prm[P_SPEED], prm[P_DT]
+    step_len = speed * dt
+    improved = prm[P_IMPROVED] > 0.5
+    rho0 = prm[P_RHO0]
+    influence = 2.0 * rho0 if improved else rho0
+    return _Flight(
+        k_att=prm[P_K_ATT], k_rep=prm[P_K_REP], rho0=rho0, floor=prm[P_FLOOR],
+        shield=prm[P_SHIELD], speed=speed, dt=dt, max_turn=prm[P_TURN], step_len=step_len,
+        goal_tol=prm[P_GOAL_TOL],
+        # a step from p cannot end its flight at the goal from farther than this
+        goal_reach2=((prm[P_GOAL_TOL] + step_len) * (1.0 + 1e-9)) ** 2,
+        window=int(prm[P_WINDOW]), progress=prm[P_PROGRESS], reach_wp=prm[P_REACH_WP],
+        follow=int(prm[P_FOLLOW]), escape=int(prm[P_ESCAPE]),
+        lo=prm[P_LO : P_LO + 3], hi=prm[P_HI : P_HI + 3], clearance=prm[P_CLEAR],
+        qpad=prm[P_QPAD], wall_reach=prm[P_SCALE],
+        improved=improved, guided=prm[P_GUIDED] > 0.5, heading=prm[P_HEADING] > 0.5,
+        # read in the improved branch only (kernel_params sets it for improved fields only)
+        by_approach=prm[P_APPROACH] > 0.5, homing=prm[P_HOMING] > 0.5,
+        walls=prm[P_WALLS] > 0.5, shielding=prm[P_SHIELDING] > 0.5,
+        capture=prm[P_CAPTURE] > 0.5, backward=prm[P_BACKWARD] > 0.5,
+        influence=influence, skin=max(influence, 10.0 * step_len),
+        # the force's neighbour list comes from the grid, so it can be refreshed often
+        # and kept small: a skin of a quarter of the influence radius
+        skin0=max(0.25 * influence, 2.0 * step_len),
+        cruise_step=step_len * (1.0 + 1e-9), cruise_look=20.0 * step_len,
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _cruise_step(i, k1, F, Z, wps, w0, nwp, hs, c, p, heading, att, goal, pn, rec):
     """Step ``k1`` of :func:`uav_fly` in free flight, when its caller knows that no shape
     is within the influence radius and no face within the walls' reach here (so every
     repulsion term is exactly zero) and that ``k1`` is no string-pull step: the full
@@ -1118,10 +1174,13 @@ def _cruise_step(
     it is and the step ends in none of the events the full step handles (leaving the
     bounds, the goal, a waypoint reached or switched, a shock): then it writes what the
     full step would, bit for bit. Otherwise False, with nothing written."""
+    positions, velocities = rec
+    lo, hi = c.lo, c.hi
+    step_len = c.step_len
     p0, p1, p2 = p[0], p[1], p[2]
     u0, u1, u2 = heading[0], heading[1], heading[2]
     # the full step's force with zero repulsion and walls (e = 1 beyond rho0)
-    ek = k_att if improved else 2.0 * k_att
+    ek = c.k_att if c.improved else 2.0 * c.k_att
     f0 = ek * (att[0] - p0) + 0.0 + F[i, F_EXTRA]
     f1 = ek * (att[1] - p1) + 0.0 + F[i, F_EXTRA + 1]
     f2 = ek * (att[2] - p2) + 0.0 + F[i, F_EXTRA + 2]
@@ -1133,42 +1192,415 @@ def _cruise_step(
     if not (n_perp <= 1e-9 * max(fmag, 1e-12) and (along >= 0.0 or fmag <= 1e-12)):
         return False
     if _dist(att, goal) == 0.0 and goal_in_turn_circle(
-        p, heading, goal, att, np.inf, influence, speed, prm[P_TURN], lo, hi, 0.0
+        p, heading, goal, att, np.inf, c.influence, c.speed, c.max_turn, lo, hi, 0.0
     ):
         return False
     e0, e1, e2 = p0 + step_len * u0, p1 + step_len * u1, p2 + step_len * u2
     if e0 < lo[0] or e0 > hi[0] or e1 < lo[1] or e1 > hi[1] or e2 < lo[2] or e2 > hi[2]:
         return False
-    if _goal_on_step(p, e0, e1, e2, goal, prm[P_GOAL_TOL], goal_reach2) >= 0.0:
+    if _goal_on_step(p, e0, e1, e2, goal, c.goal_tol, c.goal_reach2) >= 0.0:
         return False
     pn[0], pn[1], pn[2] = e0, e1, e2
     wp = Z[i, Z_WP]
-    if (guided and Z[i, Z_FOLLOW] != 0) and (
-        wp == nwp - 1 or _dist_row(wps, w0 + wp, pn) < prm[P_REACH_WP]
+    if (c.guided and Z[i, Z_FOLLOW] != 0) and (
+        wp == nwp - 1 or _dist_row(wps, w0 + wp, pn) < c.reach_wp
     ):
         return False
     slot = F_HIST + k1 % hs
     d_att = _dist(att, pn)
+    window = c.window
     if k1 - Z[i, Z_LAST] >= window:
         back = slot - window
         while back < F_HIST:
             back += hs
-        if F[i, back] - d_att < prm[P_PROGRESS] * window * step_len:
+        if F[i, back] - d_att < c.progress * window * step_len:
             return False
     F[i, slot] = d_att
     for a in range(3):
         F[i, F_HN + a] = heading[a]
-        velocities[k1, a] = speed * heading[a]
+        velocities[k1, a] = c.speed * heading[a]
         positions[k1, a] = pn[a]
         F[i, F_P + a] = pn[a]
     return True
 
 
+@njit(cache=True, inline="always")
+def _perceive(i, free, p, cache0, cand0, Z, world, mark, c):
+    """Perceive: UAV ``i``'s force neighbour list ``cand0`` (``Z[i, Z_NC]`` long), the
+    shapes within the influence radius plus the skin ``c.skin0`` of its centre
+    ``cache0``, rebuilt from the grid (:func:`_near_grid_into`) once ``p`` has drifted
+    farther than the skin from there. ``free`` (a free-flight margin left): no shape is
+    within the influence radius, the list is neither needed nor refreshed. Returns
+    ``(drift, nc)``: ``p``'s distance from the list's centre (0 when ``free``) and the
+    number of shapes to sense (0 when ``free``)."""
+    drift = 0.0 if free else _dist(p, cache0)  # from the force list's centre
+    if drift > c.skin0:
+        geo, fpar, ipar, cstart, citems = world
+        for a in range(3):
+            cache0[a] = p[a]
+        drift = 0.0
+        Z[i, Z_NC] = _near_grid_into(
+            cand0, p, geo, c.influence + c.clearance + c.skin0, fpar, ipar, cstart, citems, mark
+        )
+    nc = 0 if free else Z[i, Z_NC]
+    return drift, nc
+
+
+@njit(cache=True, inline="always")
+def _repulsion(p0, p1, p2, u0, u1, u2, geo, cand0, nc, moving, ne, c):
+    """The summed repulsion at ``p`` of the listed static shapes ``cand0[:nc]`` (signed
+    distance less the clearance, outward gradient) and of the perceived moving obstacles
+    ``moving[:ne]``: traditional |F_rep| (eq 4) within rho0, or improved lambda(d)
+    |F_rep| (eqs 9-10) within rho1 = 2 rho0, for static shapes scaled by Reading 18's
+    approach factor (heading ``u``) when ``c.by_approach``. Returns ``(r0, r1, r2, dmin,
+    dmin_static)``: the force and the least distance to the inflated surface of every
+    sensed obstacle and of the static ones (inf: none)."""
+    k_rep, rho0, floor = c.k_rep, c.rho0, c.floor
+    improved, by_approach, clearance = c.improved, c.by_approach, c.clearance
+    dmin = np.inf
+    dmin_static = np.inf
+    r0 = r1 = r2 = 0.0
+    for j in range(nc):
+        s = cand0[j]
+        sd, g0, g1, g2 = _sd_grad_one(
+            p0, p1, p2, geo[s, 0], geo[s, 1], geo[s, 2],
+            geo[s, 3], geo[s, 4], geo[s, 5], geo[s, 6], geo[s, 8] != 0.0,
+        )  # fmt: skip
+        dj = sd - clearance
+        dmin = min(dmin, dj)
+        dmin_static = min(dmin_static, dj)
+        if improved:
+            w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
+            if by_approach:
+                w = w * _approach(dj, g0, g1, g2, u0, u1, u2, rho0)
+        else:
+            w = _rep_mag(dj, k_rep, rho0, floor)
+        r0 += w * g0
+        r1 += w * g1
+        r2 += w * g2
+    for j in range(ne):
+        dj = moving[j, 0]
+        dmin = min(dmin, dj)
+        if improved:
+            w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
+        else:
+            w = _rep_mag(dj, k_rep, rho0, floor)
+        r0 += w * moving[j, 1]
+        r1 += w * moving[j, 2]
+        r2 += w * moving[j, 3]
+    return r0, r1, r2, dmin, dmin_static
+
+
+@njit(cache=True, inline="always")
+def _walls(p0, p1, p2, c):
+    """The repulsion of the bounds' six faces at ``p`` (``fields.wall_force``): eq 4's
+    shape at the distance to each face, within the walls' reach ``c.wall_reach``; zero
+    without walls (``c.walls`` off, as in the paper)."""
+    wall0 = wall1 = wall2 = 0.0
+    if c.walls:
+        lo, hi, k_rep, reach, floor = c.lo, c.hi, c.k_rep, c.wall_reach, c.floor
+        wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, reach, floor)
+        wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, reach, floor)
+        wall1 = 0.0 + _rep_mag(p1 - lo[1], k_rep, reach, floor)
+        wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, reach, floor)
+        wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, reach, floor)
+        wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, reach, floor)
+    return wall0, wall1, wall2
+
+
+@njit(cache=True, inline="always")
+def _force(i, F, p, heading, att, goal, geo, cand0, nc, moving, ne, c):
+    """Force: the resultant on UAV ``i`` at ``p`` towards the attractor ``att``.
+
+    Traditional (eq 5): the attraction 2 k_att (X_a - X_u) (eq 2) plus the repulsion
+    (:func:`_repulsion`, eq 4) and the walls (:func:`_walls`). Improved: eta(d_min)
+    k_att (X_a - X_u) (eqs 7-8; eta 1 with nothing sensed) plus the repulsion (eqs 9-10)
+    and the walls, both faded by the goal shield's r^2 (``c.shielding``). Then the extra
+    force of ``F[i, F_EXTRA:]`` (other UAVs). Component by component, in the numpy
+    reference's order of operations. Returns ``(f0, f1, f2, dmin, dmin_static)``
+    (:func:`_repulsion`)."""
+    p0, p1, p2 = p[0], p[1], p[2]
+    u0, u1, u2 = heading[0], heading[1], heading[2]
+    r0, r1, r2, dmin, dmin_static = _repulsion(
+        p0, p1, p2, u0, u1, u2, geo, cand0, nc, moving, ne, c
+    )
+    # the bounds' faces repel like obstacle surfaces (not part of eta)
+    wall0, wall1, wall2 = _walls(p0, p1, p2, c)
+    k_att = c.k_att
+    sensed = nc + ne > 0
+    if c.improved:
+        e = _eta(dmin, c.rho0) if sensed else 1.0
+        r = min(_dist(p, goal) / c.shield, 1.0) if c.shielding else 1.0
+        ek = e * k_att
+        rr = r * r
+        if sensed:
+            f0 = ek * (att[0] - p0) + rr * (r0 + wall0)
+            f1 = ek * (att[1] - p1) + rr * (r1 + wall1)
+            f2 = ek * (att[2] - p2) + rr * (r2 + wall2)
+        else:
+            f0 = ek * (att[0] - p0) + rr * wall0
+            f1 = ek * (att[1] - p1) + rr * wall1
+            f2 = ek * (att[2] - p2) + rr * wall2
+    else:
+        if sensed:
+            f0 = 2.0 * k_att * (att[0] - p0) + r0 + wall0
+            f1 = 2.0 * k_att * (att[1] - p1) + r1 + wall1
+            f2 = 2.0 * k_att * (att[2] - p2) + r2 + wall2
+        else:
+            f0 = 2.0 * k_att * (att[0] - p0) + wall0
+            f1 = 2.0 * k_att * (att[1] - p1) + wall1
+            f2 = 2.0 * k_att * (att[2] - p2) + wall2
+    f0 = f0 + F[i, F_EXTRA]
+    f1 = f1 + F[i, F_EXTRA + 1]
+    f2 = f2 + F[i, F_EXTRA + 2]
+    return f0, f1, f2, dmin, dmin_static
+
+
+@njit(cache=True, inline="always")
+def _steer(i, Z, p, heading, att, goal, f0, f1, f2, dmin, c):
+    """Steer: UAV ``i``'s new unit heading under the force ``f``.
+
+    Heading kinematics (paper 3.2, last paragraph; ``vehicle.heading_step``): the force's
+    normal component turns the heading at most ``max_turn`` (:func:`_heading_turn`,
+    with Reading 9's backward rules when ``c.backward``); Reading 15 (``c.capture``):
+    straight on while the goal is inside the turning circle (``Z[i, Z_OUT]`` set, kept
+    until the goal is a step outside it with Reading 19's homing, which also turns at
+    the full rate towards the goal in free space). Gradient kinematics: the force's
+    direction (a zero force keeps the heading)."""
+    h0, h1, h2 = heading[0], heading[1], heading[2]
+    if c.heading:
+        # Reading 19: once flying out of the turning circle, out until the goal is a
+        # step outside it, so the turn that follows meets the goal
+        margin = c.step_len if c.homing and Z[i, Z_OUT] != 0 else 0.0
+        if c.capture and goal_in_turn_circle(
+            p, heading, goal, att, dmin, c.influence, c.speed, c.max_turn, c.lo, c.hi, margin
+        ):
+            Z[i, Z_OUT] = 1
+        else:
+            Z[i, Z_OUT] = 0
+            # and homing on the goal in free space turns at the full rate
+            homing = c.homing and _dist(att, goal) == 0.0 and dmin > c.influence
+            h0, h1, h2 = _heading_turn(
+                h0, h1, h2, f0, f1, f2, c.speed, c.dt, c.max_turn, homing, c.backward
+            )
+    else:
+        fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+        if fn > 1e-12:
+            h0, h1, h2 = f0 / fn, f1 / fn, f2 / fn
+    return h0, h1, h2
+
+
+@njit(cache=True, inline="always")
+def _free_margin(cruise, k, look_at, free, drift, dmin_static, straight, p, cand2, world, mark, c):
+    """Perceive, for free flight: the free-flight margin left after this step (m), how
+    far the UAV at ``p`` can still fly in a straight line with no shape within the
+    influence radius and no face within the walls' reach (a lower bound), and the step
+    of the next look ahead. ``cruise``: the margin before the step; ``free``: the step
+    sensed no shapes (a margin was left); ``drift`` and ``dmin_static``: the force
+    list's drift and the least static distance (:func:`_perceive`, :func:`_repulsion`);
+    ``straight``: the heading did not turn. Returns ``(cruise, look_at)``.
+
+    The margin from ``p``: what is left of the earlier one or, after a step that
+    measured its shapes, the listed ones by their distance and the unlisted ones
+    (beyond the list's radius from its centre) by the skin left, whichever is larger;
+    on a straight course with little of it, one look farther out (:func:`_near_grid_min`
+    into ``cand2``; about as dear as a step, and it buys tens); then the faces by the
+    walls' reach."""
+    qpad, influence, cruise_look = c.qpad, c.influence, c.cruise_look
+    room = cruise + qpad
+    if not free:
+        room = max(room, min(dmin_static - influence, c.skin0 - drift))
+    if room < 0.25 * cruise_look and k >= look_at and straight:
+        geo, fpar, ipar, cstart, citems = world
+        far = _near_grid_min(
+            cand2, p, geo, influence + c.clearance + cruise_look, c.clearance, fpar, ipar,
+            cstart, citems, mark,
+        ) - influence  # fmt: skip
+        room = max(room, far)
+        # where a look finds little (among many shapes), fewer of them
+        look_at = k + (10 if room >= 0.25 * cruise_look else 50)
+    for a in range(3):
+        room = min(room, p[a] - c.lo[a] - c.wall_reach, c.hi[a] - p[a] - c.wall_reach)
+    # less this step and a pad for rounding
+    return room - c.cruise_step - qpad, look_at
+
+
+@njit(cache=True, inline="always")
+def _step_end(p, h0, h1, h2, pn, goal, geo, cand0, nc, dmin_static, work, c):
+    """The step from ``p`` along the heading ``h``: its end point into ``pn`` and its
+    code: OUT_OF_BOUNDS past the bounds, COLLIDED when it comes within the clearance of
+    a listed shape (exact segment test, asked only with a shape within a step), REACHED
+    when it passes within the goal tolerance (``pn`` then the step's closest point to
+    the goal), else FLYING."""
+    p0, p1, p2 = p[0], p[1], p[2]
+    step_len = c.step_len
+    pn[0], pn[1], pn[2] = p0 + step_len * h0, p1 + step_len * h1, p2 + step_len * h2
+    code = FLYING
+    for j in range(3):
+        if pn[j] < c.lo[j] or pn[j] > c.hi[j]:
+            code = OUT_OF_BOUNDS
+    if (
+        code == FLYING
+        and nc > 0
+        and dmin_static <= step_len
+        and not _segment_clear(p, pn, geo, cand0, nc, c.clearance, c.qpad, work)
+    ):
+        code = COLLIDED
+    if code == FLYING:
+        t = _goal_on_step(p, pn[0], pn[1], pn[2], goal, c.goal_tol, c.goal_reach2)
+        if t >= 0.0:
+            s0, s1, s2 = pn[0] - p0, pn[1] - p1, pn[2] - p2
+            pn[0], pn[1], pn[2] = p0 + t * s0, p1 + t * s1, p2 + t * s2
+            code = REACHED
+    return code
+
+
+@njit(cache=True, inline="always")
+def _string_pull(k1, pn, wp, last, wps, wblock, w0, nwp, world, mark, work, c):
+    """The farthest of the next ``c.follow`` waypoints after ``wp`` in plain sight from
+    ``pn`` (exact test with the clearance; the grid's edge test looks only at the shapes
+    along each segment), so the flight cuts the corners of the waypoint chain where it
+    can. ``wblock``: the shape that hid each waypoint at the last pull, updated. Returns
+    ``(wp, last)``, ``last`` set to ``k1`` on a switch."""
+    geo, fpar, ipar, cstart, citems = world
+    clearance = c.clearance
+    top = min(nwp - 1, wp + c.follow)
+    for j in range(top, wp, -1):
+        # first, with scalars, the shape that hid this waypoint at the last pull and the
+        # one that blocked the last edge test: the sight lines move little between
+        # pulls, and most pass through the obstacle being rounded
+        wj = w0 + j
+        if _hint_blocks(pn, wps[wj], geo, wblock[wj], clearance):
+            continue
+        last_blocker = mark[geo.shape[0] + 1]
+        if last_blocker != wblock[wj] and _hint_blocks(pn, wps[wj], geo, last_blocker, clearance):
+            wblock[wj] = last_blocker
+            continue
+        if _edge_free(pn, wps[wj], geo, fpar, ipar, cstart, citems, mark, work):
+            return j, k1
+        wblock[wj] = mark[geo.shape[0] + 1]
+    return wp, last
+
+
+@njit(cache=True, inline="always")
+def _goal_line_clear(i, Z, pn, goal, cache1, cand1, geo, work, c):
+    """True when the segment from ``pn`` to the goal stays clear by the clearance plus
+    the influence radius (along it no repulsion acts at all). Tested against UAV
+    ``i``'s list [1] ``cand1`` (``Z[i, Z_NC + 1]`` long): the shapes whose bounding
+    sphere comes within that margin plus the skin ``c.skin`` of the segment from its
+    centre ``cache1`` to the goal, rebuilt when ``pn`` is farther than the skin from
+    there (from any point within ``skin`` of there, the segment to the goal is within
+    ``skin`` of that one); its front (the last blocker) first, with scalars."""
+    margin = c.clearance + c.influence
+    if _dist(pn, cache1) > c.skin:
+        for a in range(3):
+            cache1[a] = pn[a]
+        Z[i, Z_NC + 1] = _near_segment_into(cand1, pn, goal, geo, margin + c.skin)
+    n1 = Z[i, Z_NC + 1]
+    return not (n1 > 0 and _hint_blocks(pn, goal, geo, cand1[0], margin)) and (
+        _segment_clear(pn, goal, geo, cand1, n1, margin, c.qpad, work, True)
+    )
+
+
+@njit(cache=True, inline="always")
+def _follow(i, k1, Z, pn, att, goal, cache1, cand1, route, w0, nwp, world, mark, work, c):
+    """The attractor at the step's end ``pn`` for a guided UAV following its waypoints:
+    waypoints closer than ``c.reach_wp`` passed, every PULL_EVERY steps the string-pull
+    (:func:`_string_pull`) and the goal line (:func:`_goal_line_clear`, which gives the
+    goal back as the attractor), and the goal once the last waypoint is current. Writes
+    ``att``; returns ``(following, wp, last)``: still following, the waypoint index and
+    the step of the last attractor switch (the state of ``Z[i]`` to be written)."""
+    following = Z[i, Z_FOLLOW] != 0
+    wp = Z[i, Z_WP]
+    last = Z[i, Z_LAST]
+    if c.guided and following:
+        wps, wblock, _ = route
+        while wp < nwp - 1 and _dist_row(wps, w0 + wp, pn) < c.reach_wp:
+            wp += 1
+            last = k1
+        if k1 % PULL_EVERY == 0 and c.follow > 0:
+            wp, last = _string_pull(k1, pn, wp, last, wps, wblock, w0, nwp, world, mark, work, c)
+        for a in range(3):
+            att[a] = wps[w0 + wp, a]
+        if k1 % PULL_EVERY == 0:
+            if _goal_line_clear(i, Z, pn, goal, cache1, cand1, world[0], work, c):
+                following = False
+                for a in range(3):
+                    att[a] = goal[a]
+                last = k1
+            elif wp == nwp - 1:
+                following = False
+                for a in range(3):
+                    att[a] = goal[a]
+        elif wp == nwp - 1:
+            following = False
+            for a in range(3):
+                att[a] = goal[a]
+    return following, wp, last
+
+
+@njit(cache=True, inline="always")
+def _escape_waypoint(pn, wp, following, wps, w0, nwp, geo, cand0, work, c):
+    """The waypoint a shocked guided UAV at ``pn`` turns to (docs/model.md, Shock): the
+    one after the nearest (while following, the next one), unless a farther waypoint
+    within ``c.escape`` of it either side is in plain sight: then the farthest such.
+    One behind a wall pulls the UAV into that wall (a cup trap), so it never aims past
+    what it can see. Returns ``(wp, True)``: the new index, following."""
+    if following:
+        wp = min(wp + 1, nwp - 1)
+    else:
+        best = 0
+        bestd = np.inf
+        for j in range(nwp):
+            dd = _dist_row(wps, w0 + j, pn)
+            if dd < bestd:
+                bestd = dd
+                best = j
+        wp = min(best + 1, nwp - 1)
+        following = True
+    top = min(nwp - 1, wp + c.escape)
+    bottom = max(0, wp - c.escape)
+    for j in range(top, bottom - 1, -1):
+        if _segment_clear(pn, wps[w0 + j], geo, cand0, -1, c.clearance, c.qpad, work):
+            wp = j
+            break
+    return wp, following
+
+
+@njit(cache=True, inline="always")
+def _stuck_escape(i, k1, F, Z, pn, att, hs, following, wp, last, wps, w0, nwp, geo, cand0, work, c):
+    """Stuck/escape: the shock test (docs/model.md, Shock) of UAV ``i`` at the step's end
+    ``pn``, and the escape. Records the attractor distance in the ring ``F[i, F_HIST:]``
+    (``hs`` long); once ``c.window`` steps have passed since the last attractor switch,
+    a shock is progress towards the attractor of less than ``c.progress`` of the
+    distance flown over the window. A shock ends an unguided flight STUCK, as it does a
+    guided one after ``nwp + 3`` escapes; otherwise the attractor becomes the waypoint
+    of :func:`_escape_waypoint` (``att`` written). Returns ``(code, following, wp,
+    last)``: STUCK or FLYING, and the following state."""
+    # the ring's slots of steps k1 and k1 - window: one integer division a step, not
+    # three (a 64-bit division costs tens of cycles)
+    window = c.window
+    slot = F_HIST + k1 % hs
+    F[i, slot] = _dist(att, pn)
+    if k1 - last >= window:
+        back = slot - window
+        while back < F_HIST:
+            back += hs
+        progress = F[i, back] - F[i, slot]
+        if progress < c.progress * window * c.step_len:
+            if (not c.guided) or Z[i, Z_ESC] >= nwp + 3 or nwp == 0:
+                return STUCK, following, wp, last
+            Z[i, Z_ESC] += 1
+            wp, following = _escape_waypoint(pn, wp, following, wps, w0, nwp, geo, cand0, work, c)
+            for a in range(3):
+                att[a] = wps[w0 + wp, a]
+            last = k1
+            F[i, slot] = _dist(att, pn)
+    return FLYING, following, wp, last
+
+
 @_leaf
-def uav_fly(
-    i, k, k_end, commit, F, Z, CAND, wps, wblock, wp_off, geo, fpar, ipar, cstart, citems, mark,
-    moving, ne, work, prm, positions, velocities,
-):  # fmt: skip
+def uav_fly(i, k, k_end, commit, state, route, world, scr, moving, ne, prm, rec):
     """Fly UAV ``i`` from step ``k``; the planner logic of every roll-out. Returns ``(code,
     k)``: the last step's code (FLYING or a final status) and the step reached.
 
@@ -1176,24 +1608,35 @@ def uav_fly(
     heading to ``F[i, F_HN:]`` (position and heading stay); on REACHED the end point is
     the closest point of the step to the goal. ``commit`` True (one UAV): steps until a
     final status or step ``k_end``, each taken (position and heading updated) and
-    recorded as row k of ``positions`` / ``velocities`` (row 0: the first heading).
+    recorded as row k of ``rec = (positions, velocities)`` (row 0: the first heading).
     One call flies the whole roll-out: each array argument of a compiled call costs
     reference counting, which per step weighed more than the step's arithmetic.
 
-    ``F`` / ``Z`` / ``CAND``: the per-UAV state (layouts above, :func:`new_uav_state`);
-    ``wps`` / ``wp_off``: every UAV's waypoints, UAV i's are ``wps[wp_off[i]:wp_off[i +
-    1]]``; ``wblock`` (int, one per waypoint, -1 at first): the shape that hid each
-    waypoint at the last string-pull (a hint only, checked before use); ``geo``: the
-    static shapes (``World.geo``); ``fpar`` ... ``citems``: their edge test grid
-    (``world.packed_shapes``), ``mark`` its scratch (:func:`scratch`, with ``work``: 16
-    floats); ``moving[:ne]`` (E, 4): distance to the inflated surface and normal of the
-    extra (moving) obstacles the UAV perceives; ``prm``: parameters (``P_*``). The extra
-    force (other UAVs) is read from ``F[i, F_EXTRA:]``.
+    ``state = (F, Z, CAND)``: the per-UAV state (layouts above, :func:`new_uav_state`);
+    ``route = (wps, wblock, wp_off)``: every UAV's waypoints, UAV i's are
+    ``wps[wp_off[i]:wp_off[i + 1]]``, and ``wblock`` (int, one per waypoint, -1 at
+    first) the shape that hid each waypoint at the last string-pull (a hint only,
+    checked before use); ``world = (geo, fpar, ipar, cstart, citems)``: the static
+    shapes (``World.geo``) and their edge test grid (``world.packed_shapes``); ``scr = (mark,
+    work)``: its scratch (:func:`scratch`); ``moving[:ne]`` (E, 4): distance to the
+    inflated surface and normal of the extra (moving) obstacles the UAV perceives;
+    ``prm``: parameters (``P_*``). The extra force (other UAVs) is read from ``F[i,
+    F_EXTRA:]``.
 
-    One UAV in heading kinematics tracks a free-flight margin (no shape within the
-    influence radius, no face within the walls' reach); while it lasts, steps skip the
-    shape lists and the repulsion, and most take :func:`_cruise_step`, with the same
-    results to the last bit (``prm[P_CRUISE]`` 0 turns this off; docs/model.md).
+    Each step: perceive (:func:`_perceive`), force (:func:`_force`), steer
+    (:func:`_steer`), the step's end (:func:`_step_end`), the attractor
+    (:func:`_follow`) and stuck/escape (:func:`_stuck_escape`). The helpers are
+    inlined (numba's ``inline="always"``) into this one compiled function: a roll-out
+    step as fast as before the split, a fleet step (one call per UAV) about 5 % slower,
+    measured (``benchmarks/swarm_speed.py``); as separate compiled calls they compiled in
+    about 17 % less CPU time, but the roll-out took 1.7-1.9 times as long per step on
+    the forest-150, urban and trap sets (``benchmarks/rollout_speed.py``).
+
+    One UAV in heading kinematics tracks a free-flight margin (:func:`_free_margin`: no
+    shape within the influence radius, no face within the walls' reach); while it lasts,
+    steps skip the shape lists and the repulsion, and most take :func:`_cruise_step`,
+    with the same results to the last bit (``prm[P_CRUISE]`` 0 turns this off;
+    docs/model.md).
 
     Per-UAV shape lists in ``CAND[i]`` (``Z[i, Z_NC + l]`` long, built around ``F[i,
     F_CACHE + 4 l:]``): [0] the shapes within the influence radius plus a skin (the
@@ -1201,28 +1644,11 @@ def uav_fly(
     what its query would find by brute force, so the result is the same. [2] is the
     scratch of free flight's look ahead.
     """
-    k_att, k_rep, rho0, floor = prm[P_K_ATT], prm[P_K_REP], prm[P_RHO0], prm[P_FLOOR]
-    speed, dt, max_turn = prm[P_SPEED], prm[P_DT], prm[P_TURN]
-    clearance, qpad = prm[P_CLEAR], prm[P_QPAD]
-    wall_reach = prm[P_SCALE]
-    # read in the improved branch only (kernel_params sets it for improved fields only)
-    by_approach = prm[P_APPROACH] > 0.5
-    lo = prm[P_LO : P_LO + 3]
-    hi = prm[P_HI : P_HI + 3]
-    improved = prm[P_IMPROVED] > 0.5
-    homing_on = prm[P_HOMING] > 0.5
-    walls_on = prm[P_WALLS] > 0.5
-    shielding = prm[P_SHIELDING] > 0.5
-    capture = prm[P_CAPTURE] > 0.5
-    backward = prm[P_BACKWARD] > 0.5
-    guided = prm[P_GUIDED] > 0.5
-    window = int(prm[P_WINDOW])
-    step_len = speed * dt
-    influence = 2.0 * rho0 if improved else rho0
-    skin = max(influence, 10.0 * step_len)
-    # the force's neighbour list comes from the grid, so it can be refreshed often and
-    # kept small: a skin of a quarter of the influence radius
-    skin0 = max(0.25 * influence, 2.0 * step_len)
+    F, Z, CAND = state
+    wps, _, wp_off = route
+    geo = world[0]
+    mark, work = scr
+    c = _flight(prm)
     p = F[i, F_P : F_P + 3]
     goal = F[i, F_GOAL : F_GOAL + 3]
     att = F[i, F_ATT : F_ATT + 3]
@@ -1239,290 +1665,60 @@ def uav_fly(
     # free flight (one UAV, heading kinematics): the distance the UAV can still fly in
     # a straight line with no shape within the influence radius and no face within the
     # walls' reach (a lower bound, set by each full step); while it lasts, a step whose
-    # heading the force would leave unchanged takes the short path below
+    # heading the force would leave unchanged takes the short path (_cruise_step)
     can_cruise = (
-        commit and ne == 0 and prm[P_HEADING] > 0.5 and influence > step_len
-        and prm[P_CRUISE] > 0.5
-    )  # fmt: skip
+        commit and ne == 0 and c.heading and c.influence > c.step_len and prm[P_CRUISE] > 0.5
+    )
     cruise = -1.0
-    cruise_step = step_len * (1.0 + 1e-9)
-    cruise_look = 20.0 * step_len
     look_at = 0
-    # a step from p cannot end its flight at the goal from farther than this (squared)
-    goal_reach2 = ((prm[P_GOAL_TOL] + step_len) * (1.0 + 1e-9)) ** 2
     hs = F.shape[1] - F_HIST
     while True:
         k1 = k + 1
         if (cruise > 0.0 and k1 % PULL_EVERY != 0 and Z[i, Z_OUT] == 0) and _cruise_step(
-            i, k1, F, Z, wps, w0, nwp, guided, improved, k_att, speed, step_len, influence,
-            lo, hi, window, hs, goal_reach2, prm, p, heading, att, goal, pn, positions,
-            velocities,
-        ):  # fmt: skip
-            cruise -= cruise_step
+            i, k1, F, Z, wps, w0, nwp, hs, c, p, heading, att, goal, pn, rec
+        ):
+            cruise -= c.cruise_step
             k = k1
             if k >= k_end:
                 return FLYING, k
             continue
-        p0, p1, p2 = p[0], p[1], p[2]
         # with a free-flight margin left no shape is within the influence radius: every
         # repulsion term is zero, and the shape list is neither needed nor refreshed
         free = cruise > 0.0
-        drift = 0.0 if free else _dist(p, cache0)  # from the force list's centre
-        if drift > skin0:
-            for a in range(3):
-                cache0[a] = p[a]
-            drift = 0.0
-            Z[i, Z_NC] = _near_grid_into(
-                cand0, p, geo, influence + clearance + skin0, fpar, ipar, cstart, citems, mark
-            )
-        nc = 0 if free else Z[i, Z_NC]
-        dmin = np.inf
-        dmin_static = np.inf
-        r0 = r1 = r2 = 0.0
-        u0, u1, u2 = heading[0], heading[1], heading[2]
-        for j in range(nc):
-            c = cand0[j]
-            sd, g0, g1, g2 = _sd_grad_one(
-                p0, p1, p2, geo[c, 0], geo[c, 1], geo[c, 2],
-                geo[c, 3], geo[c, 4], geo[c, 5], geo[c, 6], geo[c, 8] != 0.0,
-            )  # fmt: skip
-            dj = sd - clearance
-            dmin = min(dmin, dj)
-            dmin_static = min(dmin_static, dj)
-            if improved:
-                w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
-                if by_approach:
-                    w = w * _approach(dj, g0, g1, g2, u0, u1, u2, rho0)
-            else:
-                w = _rep_mag(dj, k_rep, rho0, floor)
-            r0 += w * g0
-            r1 += w * g1
-            r2 += w * g2
-        for j in range(ne):
-            dj = moving[j, 0]
-            dmin = min(dmin, dj)
-            if improved:
-                w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
-            else:
-                w = _rep_mag(dj, k_rep, rho0, floor)
-            r0 += w * moving[j, 1]
-            r1 += w * moving[j, 2]
-            r2 += w * moving[j, 3]
-        # the bounds' faces repel like obstacle surfaces (not part of eta)
-        wall0 = wall1 = wall2 = 0.0
-        if walls_on:
-            wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, wall_reach, floor)
-            wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, wall_reach, floor)
-            wall1 = 0.0 + _rep_mag(p1 - lo[1], k_rep, wall_reach, floor)
-            wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, wall_reach, floor)
-            wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, wall_reach, floor)
-            wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, wall_reach, floor)
-        # component by component, in the numpy reference's order of operations
-        sensed = nc + ne > 0
-        if improved:
-            e = _eta(dmin, rho0) if sensed else 1.0
-            r = min(_dist(p, goal) / prm[P_SHIELD], 1.0) if shielding else 1.0
-            ek = e * k_att
-            rr = r * r
-            if sensed:
-                f0 = ek * (att[0] - p0) + rr * (r0 + wall0)
-                f1 = ek * (att[1] - p1) + rr * (r1 + wall1)
-                f2 = ek * (att[2] - p2) + rr * (r2 + wall2)
-            else:
-                f0 = ek * (att[0] - p0) + rr * wall0
-                f1 = ek * (att[1] - p1) + rr * wall1
-                f2 = ek * (att[2] - p2) + rr * wall2
-        else:
-            if sensed:
-                f0 = 2.0 * k_att * (att[0] - p0) + r0 + wall0
-                f1 = 2.0 * k_att * (att[1] - p1) + r1 + wall1
-                f2 = 2.0 * k_att * (att[2] - p2) + r2 + wall2
-            else:
-                f0 = 2.0 * k_att * (att[0] - p0) + wall0
-                f1 = 2.0 * k_att * (att[1] - p1) + wall1
-                f2 = 2.0 * k_att * (att[2] - p2) + wall2
-        f0 = f0 + F[i, F_EXTRA]
-        f1 = f1 + F[i, F_EXTRA + 1]
-        f2 = f2 + F[i, F_EXTRA + 2]
-        h0, h1, h2 = u0, u1, u2
-        if prm[P_HEADING] > 0.5:
-            # Reading 19: once flying out of the turning circle, out until the goal is a
-            # step outside it, so the turn that follows meets the goal
-            margin = step_len if homing_on and Z[i, Z_OUT] != 0 else 0.0
-            if capture and goal_in_turn_circle(
-                p, heading, goal, att, dmin, influence, speed, max_turn, lo, hi, margin
-            ):
-                Z[i, Z_OUT] = 1
-            else:
-                Z[i, Z_OUT] = 0
-                # and homing on the goal in free space turns at the full rate
-                homing = homing_on and _dist(att, goal) == 0.0 and dmin > influence
-                h0, h1, h2 = _heading_turn(
-                    h0, h1, h2, f0, f1, f2, speed, dt, max_turn, homing, backward
-                )
-        else:
-            fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
-            if fn > 1e-12:
-                h0, h1, h2 = f0 / fn, f1 / fn, f2 / fn
+        drift, nc = _perceive(i, free, p, cache0, cand0, Z, world, mark, c)
+        f0, f1, f2, dmin, dmin_static = _force(
+            i, F, p, heading, att, goal, geo, cand0, nc, moving, ne, c
+        )
+        h0, h1, h2 = _steer(i, Z, p, heading, att, goal, f0, f1, f2, dmin, c)
         F[i, F_HN], F[i, F_HN + 1], F[i, F_HN + 2] = h0, h1, h2
         if can_cruise:
-            # the free-flight margin from p: what is left of the earlier one or, after a
-            # step that measured its shapes, the listed ones by their distance and the
-            # unlisted ones (beyond the list's radius from its centre) by the skin
-            # left, whichever is larger; on a straight course with little of it, one
-            # look farther out (about as dear as a step, and it buys tens); then the
-            # faces by the walls' reach
-            room = cruise + qpad
-            if not free:
-                room = max(room, min(dmin_static - influence, skin0 - drift))
-            if room < 0.25 * cruise_look and k >= look_at and h0 == u0 and h1 == u1 and h2 == u2:
-                far = _near_grid_min(
-                    cand2, p, geo, influence + clearance + cruise_look, clearance, fpar,
-                    ipar, cstart, citems, mark,
-                ) - influence  # fmt: skip
-                room = max(room, far)
-                # where a look finds little (among many shapes), fewer of them
-                look_at = k + (10 if room >= 0.25 * cruise_look else 50)
-            for a in range(3):
-                room = min(room, p[a] - lo[a] - wall_reach, hi[a] - p[a] - wall_reach)
-            # less this step and a pad for rounding
-            cruise = room - cruise_step - qpad
-        pn[0], pn[1], pn[2] = p0 + step_len * h0, p1 + step_len * h1, p2 + step_len * h2
-        code = FLYING
-        for j in range(3):
-            if pn[j] < lo[j] or pn[j] > hi[j]:
-                code = OUT_OF_BOUNDS
-        if (
-            code == FLYING
-            and nc > 0
-            and dmin_static <= step_len
-            and not _segment_clear(p, pn, geo, cand0, nc, clearance, qpad, work)
-        ):
-            code = COLLIDED
-        if code == FLYING:
-            t = _goal_on_step(p, pn[0], pn[1], pn[2], goal, prm[P_GOAL_TOL], goal_reach2)
-            if t >= 0.0:
-                s0, s1, s2 = pn[0] - p0, pn[1] - p1, pn[2] - p2
-                pn[0], pn[1], pn[2] = p0 + t * s0, p1 + t * s1, p2 + t * s2
-                code = REACHED
+            straight = h0 == heading[0] and h1 == heading[1] and h2 == heading[2]
+            cruise, look_at = _free_margin(
+                cruise, k, look_at, free, drift, dmin_static, straight, p, cand2, world, mark, c
+            )
+        code = _step_end(p, h0, h1, h2, pn, goal, geo, cand0, nc, dmin_static, work, c)
         if code == FLYING:
             # from here on the UAV is at the step's end
-            following = Z[i, Z_FOLLOW] != 0
-            wp = Z[i, Z_WP]
-            last = Z[i, Z_LAST]
-            if guided and following:
-                while wp < nwp - 1 and _dist_row(wps, w0 + wp, pn) < prm[P_REACH_WP]:
-                    wp += 1
-                    last = k1
-                look = int(prm[P_FOLLOW])
-                if k1 % PULL_EVERY == 0 and look > 0:
-                    # string-pull: aim at the farthest of the next `look` waypoints in plain
-                    # sight (exact test with the clearance), so the flight cuts the corners of
-                    # the waypoint chain where it can; the grid's edge test looks only at the
-                    # shapes along each segment
-                    top = min(nwp - 1, wp + look)
-                    for j in range(top, wp, -1):
-                        # first, with scalars, the shape that hid this waypoint at the last
-                        # pull and the one that blocked the last edge test: the sight
-                        # lines move little between pulls, and most pass through the
-                        # obstacle being rounded
-                        wj = w0 + j
-                        if _hint_blocks(pn, wps[wj], geo, wblock[wj], clearance):
-                            continue
-                        last_blocker = mark[geo.shape[0] + 1]
-                        if last_blocker != wblock[wj] and _hint_blocks(
-                            pn, wps[wj], geo, last_blocker, clearance
-                        ):
-                            wblock[wj] = last_blocker
-                            continue
-                        if _edge_free(pn, wps[wj], geo, fpar, ipar, cstart, citems, mark, work):
-                            wp = j
-                            last = k1
-                            break
-                        wblock[wj] = mark[geo.shape[0] + 1]
-                for a in range(3):
-                    att[a] = wps[w0 + wp, a]
-                if k1 % PULL_EVERY == 0:
-                    # list [1]: shapes whose bounding sphere comes within margin + skin of the
-                    # segment from its point to the goal; from any point within `skin` of
-                    # there, the segment to the goal is within `skin` of that one
-                    margin = clearance + influence
-                    if _dist(pn, cache1) > skin:
-                        for a in range(3):
-                            cache1[a] = pn[a]
-                        Z[i, Z_NC + 1] = _near_segment_into(cand1, pn, goal, geo, margin + skin)
-                    # the list's front (the last blocker) first, with scalars
-                    n1 = Z[i, Z_NC + 1]
-                    if not (n1 > 0 and _hint_blocks(pn, goal, geo, cand1[0], margin)) and (
-                        _segment_clear(pn, goal, geo, cand1, n1, margin, qpad, work, True)
-                    ):
-                        following = False
-                        for a in range(3):
-                            att[a] = goal[a]
-                        last = k1
-                    elif wp == nwp - 1:
-                        following = False
-                        for a in range(3):
-                            att[a] = goal[a]
-                elif wp == nwp - 1:
-                    following = False
-                    for a in range(3):
-                        att[a] = goal[a]
-            # the ring's slots of steps k1 and k1 - window: one integer division a step,
-            # not three (a 64-bit division costs tens of cycles)
-            slot = F_HIST + k1 % hs
-            F[i, slot] = _dist(att, pn)
-            if k1 - last >= window:
-                back = slot - window
-                while back < F_HIST:
-                    back += hs
-                progress = F[i, back] - F[i, slot]
-                if progress < prm[P_PROGRESS] * window * step_len:
-                    if (not guided) or Z[i, Z_ESC] >= nwp + 3 or nwp == 0:
-                        code = STUCK
-                    else:
-                        Z[i, Z_ESC] += 1
-                        if following:
-                            wp = min(wp + 1, nwp - 1)
-                        else:
-                            best = 0
-                            bestd = np.inf
-                            for j in range(nwp):
-                                dd = _dist_row(wps, w0 + j, pn)
-                                if dd < bestd:
-                                    bestd = dd
-                                    best = j
-                            wp = min(best + 1, nwp - 1)
-                            following = True
-                        # prefer the farthest waypoint in plain sight: one behind a wall pulls the
-                        # UAV into that wall (a cup trap), so never aim past what it can see; the
-                        # search spans escape_reach waypoints either side of the candidate
-                        reach = int(prm[P_ESCAPE])
-                        top = min(nwp - 1, wp + reach)
-                        bottom = max(0, wp - reach)
-                        for j in range(top, bottom - 1, -1):
-                            if _segment_clear(
-                                pn, wps[w0 + j], geo, cand0, -1, clearance, qpad, work
-                            ):
-                                wp = j
-                                break
-                        for a in range(3):
-                            att[a] = wps[w0 + wp, a]
-                        last = k1
-                        F[i, slot] = _dist(att, pn)
+            following, wp, last = _follow(
+                i, k1, Z, pn, att, goal, cache1, cand1, route, w0, nwp, world, mark, work, c
+            )
+            code, following, wp, last = _stuck_escape(
+                i, k1, F, Z, pn, att, hs, following, wp, last, wps, w0, nwp, geo, cand0, work, c
+            )
             Z[i, Z_FOLLOW] = 1 if following else 0
             Z[i, Z_WP] = wp
             Z[i, Z_LAST] = last
         if not commit:
             return code, k
+        positions, velocities = rec
         if k == 0:
             for a in range(3):
-                velocities[0, a] = speed * F[i, F_HN + a]
+                velocities[0, a] = c.speed * F[i, F_HN + a]
         if code in (OUT_OF_BOUNDS, COLLIDED):
             return code, k
         k = k1
         for a in range(3):
-            velocities[k, a] = speed * F[i, F_HN + a]
+            velocities[k, a] = c.speed * F[i, F_HN + a]
             positions[k, a] = F[i, F_PN + a]
             F[i, F_H + a] = F[i, F_HN + a]
             F[i, F_P + a] = F[i, F_PN + a]
@@ -1601,8 +1797,9 @@ def rollout(start, goal, waypoints, geo, fpar, ipar, cstart, citems, prm, max_st
     status, k = TIMEOUT, 0
     if max_steps > 0:
         code, k = uav_fly(
-            0, 0, max_steps, True, F, Z, CAND, waypoints, wblock, wp_off, geo, fpar, ipar, cstart,
-            citems, mark, moving, 0, work, prm, positions, velocities,
+            0, 0, max_steps, True, (F, Z, CAND), (waypoints, wblock, wp_off),
+            (geo, fpar, ipar, cstart, citems), (mark, work), moving, 0, prm,
+            (positions, velocities),
         )  # fmt: skip
         status = TIMEOUT if code == FLYING else code
     n = k + 1
@@ -1694,47 +1891,92 @@ def interval_force(i, p, goal, others, valid, fly, edges, sep):
     return out
 
 
+@njit(cache=True, inline="always")
+def _moving_reach(mc0, mc1, m_half, m_round):
+    """Per moving obstacle (boxes): its radial flag (none is a cylinder), its bounding
+    radius and how far it moves over the step (from ``mc0`` to ``mc1``), m."""
+    nm = mc0.shape[0]
+    m_radial = np.zeros(nm, dtype=np.bool_)
+    m_brad = np.empty(nm)
+    m_moved = np.empty(nm)
+    for m in range(nm):
+        m_brad[m] = _norm3(m_half[m]) + m_round[m]
+        m_moved[m] = _dist(mc1[m], mc0[m])
+    return m_radial, m_brad, m_moved
+
+
+@njit(cache=True, inline="always")
+def _beliefs(i, F, flying, central, alive, t, BT, BPOS, BVEL, BFLY, stale, others, valid, fly):
+    """Perceive the other UAVs: what UAV ``i`` believes of each, into ``others`` (N, 3),
+    ``valid`` (believed in) and ``fly`` (believed flying). With ``central`` the true
+    positions of the ``alive`` others; otherwise row i of the tables ``[receiver,
+    sender]`` extrapolated at constant velocity to ``t``, dropped when older than
+    ``stale`` (s)."""
+    for j in range(F.shape[0]):
+        if central:
+            valid[j] = alive[j] and j != i
+            fly[j] = valid[j] and flying[j]
+            for c in range(3):
+                others[j, c] = F[j, F_P + c]
+        else:
+            age = t - BT[i, j]
+            valid[j] = age <= stale
+            fly[j] = valid[j] and BFLY[i, j]
+            for c in range(3):
+                others[j, c] = BPOS[i, j, c] + BVEL[i, j, c] * age if valid[j] else 0.0
+
+
+@njit(cache=True, inline="always")
+def _sense_moving(p, mc0, m_half, m_round, m_radial, sense, clearance, moving):
+    """Perceive the moving obstacles (their state ``mc0`` at the start of the step)
+    within the sensing range ``sense`` of ``p``: their distance to the inflated surface
+    and outward normal into the rows of ``moving`` (E, 4); returns their count."""
+    # int64 from the start: typed first as the literal 0, uav_fly compiled once more
+    ne = np.int64(0)
+    if mc0.shape[0] > 0:
+        dm, gm = sd_grad_point(p, mc0, m_half, m_round, m_radial)
+        for m in range(mc0.shape[0]):
+            if dm[m] <= sense:
+                moving[ne, 0] = dm[m] - clearance
+                for c in range(3):
+                    moving[ne, 1 + c] = gm[m, c]
+                ne += 1
+    return ne
+
+
+@njit(cache=True, inline="always")
+def _hits_moving(p, p_new, mc0, mc1, m_half, m_round, m_brad, m_moved, clearance, step_len, zero):
+    """True when the step ``p`` -> ``p_new`` comes within the clearance of a moving
+    obstacle moving from ``mc0`` to ``mc1`` over it: in the obstacle's frame the UAV's
+    relative motion is a segment, tested exactly (:func:`_box_sqdist`) against the
+    obstacles whose bounding sphere it can reach (``zero``: the origin, (3,))."""
+    for m in range(mc0.shape[0]):
+        if _dist(p, mc0[m]) - m_brad[m] > clearance + step_len + m_moved[m]:
+            continue
+        a = p - mc0[m]
+        b = p_new - mc1[m]
+        sq = _box_sqdist(a, b, zero, m_half[m])
+        if not math.sqrt(max(sq, 0.0)) - m_round[m] > clearance:
+            return True
+    return False
+
+
 @njit(cache=True)
 def fleet_step(
-    k,
-    F,
-    Z,
-    CAND,
-    flying,
-    wps,
-    wblock,
-    wp_off,
-    geo,
-    fpar,
-    ipar,
-    cstart,
-    citems,
-    prm,
-    mc0,
-    mc1,
-    m_half,
-    m_round,
-    t,
-    central,
-    alive,
-    BT,
-    BPOS,
-    BVEL,
-    BFLY,
-    stale,
-    EDGES,
-    refresh,
-    sep,
-):
+    k, F, Z, CAND, flying, wps, wblock, wp_off, geo, fpar, ipar, cstart, citems, prm,
+    mc0, mc1, m_half, m_round, t, central, alive, BT, BPOS, BVEL, BFLY, stale, EDGES,
+    refresh, sep,
+):  # fmt: skip
     """One step of every flying UAV; returns (codes (N,), P_new (N, 3), H_new, hit_moving).
 
     Each UAV perceives the moving obstacles within the sensing range (their state at the
-    start of the step, ``mc0``), feels the inter-UAV interval forces from its *beliefs*
-    of the others (pulling along its RNG edges ``EDGES``, re-chosen when ``refresh``),
-    and runs :func:`uav_fly` for one step (``wblock``: its string-pull hints, kept
-    across steps). Its step is then checked against every moving obstacle
-    continuously (relative motion, exact segment test). ``F`` / ``Z`` / ``CAND``: the
-    fleet's state (:func:`new_uav_state`); positions and headings are not updated here.
+    start of the step, ``mc0``; :func:`_sense_moving`), feels the inter-UAV interval
+    forces from its *beliefs* of the others (:func:`_beliefs`; pulling along its RNG
+    edges ``EDGES``, re-chosen when ``refresh``), and runs :func:`uav_fly` for one step
+    (``wblock``: its string-pull hints, kept across steps). Its step is then checked
+    against every moving obstacle continuously (:func:`_hits_moving`). ``F`` / ``Z`` /
+    ``CAND``: the fleet's state (:func:`new_uav_state`); positions and headings are not
+    updated here.
 
     Beliefs: with ``central`` every UAV reads the true position of the ``alive`` others;
     otherwise row i of the tables ``[receiver, sender]`` (time sent ``BT``, position,
@@ -1742,7 +1984,6 @@ def fleet_step(
     than ``stale`` (s).
     """
     n = F.shape[0]
-    nm = mc0.shape[0]
     clearance = prm[P_CLEAR]
     codes = np.full(n, FLYING)
     for i in range(n):
@@ -1750,47 +1991,23 @@ def fleet_step(
             F[i, F_PN + a] = F[i, F_P + a]
             F[i, F_HN + a] = F[i, F_H + a]
     hit_moving = np.zeros(n, dtype=np.bool_)
-    m_radial = np.zeros(nm, dtype=np.bool_)
-    m_brad = np.empty(nm)
-    m_moved = np.empty(nm)
-    for m in range(nm):
-        m_brad[m] = _norm3(m_half[m]) + m_round[m]
-        m_moved[m] = _dist(mc1[m], mc0[m])
-    zero = np.zeros((1, 3))
+    m_radial, m_brad, m_moved = _moving_reach(mc0, mc1, m_half, m_round)
     step_len = prm[P_SPEED] * prm[P_DT]
     others = np.empty((n, 3))
     valid = np.zeros(n, dtype=np.bool_)
     fly = np.zeros(n, dtype=np.bool_)
-    moving = np.empty((nm, 4))
-    mark, work = scratch(geo.shape[0])
+    moving = np.empty((mc0.shape[0], 4))
+    zero = np.zeros((1, 3))
     none = np.empty((0, 3))  # no recording: the fleet loop commits the steps
+    rec = (none, none)
+    state, route = (F, Z, CAND), (wps, wblock, wp_off)
+    world, scr = (geo, fpar, ipar, cstart, citems), scratch(geo.shape[0])
     for i in range(n):
         if not flying[i]:
             continue
         p = F[i, F_P : F_P + 3]
-        for j in range(n):
-            if central:
-                valid[j] = alive[j] and j != i
-                fly[j] = valid[j] and flying[j]
-                for c in range(3):
-                    others[j, c] = F[j, F_P + c]
-            else:
-                age = t - BT[i, j]
-                valid[j] = age <= stale
-                fly[j] = valid[j] and BFLY[i, j]
-                for c in range(3):
-                    others[j, c] = BPOS[i, j, c] + BVEL[i, j, c] * age if valid[j] else 0.0
-        # moving obstacles within the sensing range
-        # int64 from the start: typed first as the literal 0, uav_fly compiled once more
-        ne = np.int64(0)
-        if nm > 0:
-            dm, gm = sd_grad_point(p, mc0, m_half, m_round, m_radial)
-            for m in range(nm):
-                if dm[m] <= sep[S_SENSE]:
-                    moving[ne, 0] = dm[m] - clearance
-                    for c in range(3):
-                        moving[ne, 1 + c] = gm[m, c]
-                    ne += 1
+        _beliefs(i, F, flying, central, alive, t, BT, BPOS, BVEL, BFLY, stale, others, valid, fly)
+        ne = _sense_moving(p, mc0, m_half, m_round, m_radial, sep[S_SENSE], clearance, moving)
         # the safe interval, from what i believes of the others
         if refresh:
             EDGES[i] = rng_edges_row(i, p, others, valid, fly, sep[S_DMAX])
@@ -1798,23 +2015,13 @@ def fleet_step(
         extra = interval_force(i, p, goal, others, valid, fly, EDGES[i], sep)
         for c in range(3):
             F[i, F_EXTRA + c] = extra[c]
-        code, _ = uav_fly(
-            i, k, k + 1, False, F, Z, CAND, wps, wblock, wp_off, geo, fpar, ipar, cstart, citems,
-            mark, moving, ne, work, prm, none, none,
-        )  # fmt: skip
+        code, _ = uav_fly(i, k, k + 1, False, state, route, world, scr, moving, ne, prm, rec)
         p_new = F[i, F_PN : F_PN + 3]
-        if code in (FLYING, REACHED, STUCK):
-            for m in range(nm):
-                if _dist(p, mc0[m]) - m_brad[m] > clearance + step_len + m_moved[m]:
-                    continue
-                a = p - mc0[m]
-                b = p_new - mc1[m]
-                # in the obstacle's frame the UAV's relative motion is a segment
-                sq = _box_sqdist(a, b, zero[0], m_half[m])
-                if not math.sqrt(max(sq, 0.0)) - m_round[m] > clearance:
-                    code = COLLIDED
-                    hit_moving[i] = True
-                    break
+        if code in (FLYING, REACHED, STUCK) and _hits_moving(
+            p, p_new, mc0, mc1, m_half, m_round, m_brad, m_moved, clearance, step_len, zero[0]
+        ):
+            code = COLLIDED
+            hit_moving[i] = True
         codes[i] = code
     return codes, F[:, F_PN : F_PN + 3].copy(), F[:, F_HN : F_HN + 3].copy(), hit_moving
 
