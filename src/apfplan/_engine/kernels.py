@@ -1309,7 +1309,7 @@ def _walls(p0, p1, p2, c):
 
 
 @njit(cache=True, inline="always")
-def _force(i, F, p, heading, att, goal, geo, cand0, nc, moving, ne, c):
+def _force(i, F, p, p0, p1, p2, u0, u1, u2, att, goal, geo, cand0, nc, moving, ne, c):
     """Force: the resultant on UAV ``i`` at ``p`` towards the attractor ``att``.
 
     Traditional (eq 5): the attraction 2 k_att (X_a - X_u) (eq 2) plus the repulsion
@@ -1318,9 +1318,8 @@ def _force(i, F, p, heading, att, goal, geo, cand0, nc, moving, ne, c):
     and the walls, both faded by the goal shield's r^2 (``c.shielding``). Then the extra
     force of ``F[i, F_EXTRA:]`` (other UAVs). Component by component, in the numpy
     reference's order of operations. Returns ``(f0, f1, f2, dmin, dmin_static)``
-    (:func:`_repulsion`)."""
-    p0, p1, p2 = p[0], p[1], p[2]
-    u0, u1, u2 = heading[0], heading[1], heading[2]
+    (:func:`_repulsion`). ``p0``-``p2``, ``u0``-``u2``: ``p`` and the heading, read once
+    by the caller."""
     r0, r1, r2, dmin, dmin_static = _repulsion(
         p0, p1, p2, u0, u1, u2, geo, cand0, nc, moving, ne, c
     )
@@ -1357,7 +1356,7 @@ def _force(i, F, p, heading, att, goal, geo, cand0, nc, moving, ne, c):
 
 
 @njit(cache=True, inline="always")
-def _steer(i, Z, p, heading, att, goal, f0, f1, f2, dmin, c):
+def _steer(i, Z, p, heading, u0, u1, u2, att, goal, f0, f1, f2, dmin, c):
     """Steer: UAV ``i``'s new unit heading under the force ``f``.
 
     Heading kinematics (paper 3.2, last paragraph; ``vehicle.heading_step``): the force's
@@ -1367,7 +1366,7 @@ def _steer(i, Z, p, heading, att, goal, f0, f1, f2, dmin, c):
     until the goal is a step outside it with Reading 19's homing, which also turns at
     the full rate towards the goal in free space). Gradient kinematics: the force's
     direction (a zero force keeps the heading)."""
-    h0, h1, h2 = heading[0], heading[1], heading[2]
+    h0, h1, h2 = u0, u1, u2  # the heading (``heading``), read once by the caller
     if c.heading:
         # Reading 19: once flying out of the turning circle, out until the goal is a
         # step outside it, so the turn that follows meets the goal
@@ -1426,13 +1425,12 @@ def _free_margin(cruise, k, look_at, free, drift, dmin_static, straight, p, cand
 
 
 @njit(cache=True, inline="always")
-def _step_end(p, h0, h1, h2, pn, goal, geo, cand0, nc, dmin_static, work, c):
+def _step_end(p, p0, p1, p2, h0, h1, h2, pn, goal, geo, cand0, nc, dmin_static, work, c):
     """The step from ``p`` along the heading ``h``: its end point into ``pn`` and its
     code: OUT_OF_BOUNDS past the bounds, COLLIDED when it comes within the clearance of
     a listed shape (exact segment test, asked only with a shape within a step), REACHED
     when it passes within the goal tolerance (``pn`` then the step's closest point to
-    the goal), else FLYING."""
-    p0, p1, p2 = p[0], p[1], p[2]
+    the goal), else FLYING. ``p0``-``p2``: ``p``, read once by the caller."""
     step_len = c.step_len
     pn[0], pn[1], pn[2] = p0 + step_len * h0, p1 + step_len * h1, p2 + step_len * h2
     code = FLYING
@@ -1685,18 +1683,22 @@ def uav_fly(i, k, k_end, commit, state, route, world, scr, moving, ne, prm, rec)
         # with a free-flight margin left no shape is within the influence radius: every
         # repulsion term is zero, and the shape list is neither needed nor refreshed
         free = cruise > 0.0
+        # p and the heading read once a step, into registers: the stores between the
+        # helpers (F, Z) would make each helper read them again
+        p0, p1, p2 = p[0], p[1], p[2]
+        u0, u1, u2 = heading[0], heading[1], heading[2]
         drift, nc = _perceive(i, free, p, cache0, cand0, Z, world, mark, c)
         f0, f1, f2, dmin, dmin_static = _force(
-            i, F, p, heading, att, goal, geo, cand0, nc, moving, ne, c
+            i, F, p, p0, p1, p2, u0, u1, u2, att, goal, geo, cand0, nc, moving, ne, c
         )
-        h0, h1, h2 = _steer(i, Z, p, heading, att, goal, f0, f1, f2, dmin, c)
+        h0, h1, h2 = _steer(i, Z, p, heading, u0, u1, u2, att, goal, f0, f1, f2, dmin, c)
         F[i, F_HN], F[i, F_HN + 1], F[i, F_HN + 2] = h0, h1, h2
         if can_cruise:
-            straight = h0 == heading[0] and h1 == heading[1] and h2 == heading[2]
+            straight = h0 == u0 and h1 == u1 and h2 == u2
             cruise, look_at = _free_margin(
                 cruise, k, look_at, free, drift, dmin_static, straight, p, cand2, world, mark, c
             )
-        code = _step_end(p, h0, h1, h2, pn, goal, geo, cand0, nc, dmin_static, work, c)
+        code = _step_end(p, p0, p1, p2, h0, h1, h2, pn, goal, geo, cand0, nc, dmin_static, work, c)
         if code == FLYING:
             # from here on the UAV is at the step's end
             following, wp, last = _follow(
@@ -1905,7 +1907,7 @@ def _moving_reach(mc0, mc1, m_half, m_round):
     return m_radial, m_brad, m_moved
 
 
-@njit(cache=True, inline="always")
+@_leaf
 def _beliefs(i, F, flying, central, alive, t, BT, BPOS, BVEL, BFLY, stale, others, valid, fly):
     """Perceive the other UAVs: what UAV ``i`` believes of each, into ``others`` (N, 3),
     ``valid`` (believed in) and ``fly`` (believed flying). With ``central`` the true
@@ -1926,36 +1928,43 @@ def _beliefs(i, F, flying, central, alive, t, BT, BPOS, BVEL, BFLY, stale, other
                 others[j, c] = BPOS[i, j, c] + BVEL[i, j, c] * age if valid[j] else 0.0
 
 
-@njit(cache=True, inline="always")
+@_leaf
 def _sense_moving(p, mc0, m_half, m_round, m_radial, sense, clearance, moving):
     """Perceive the moving obstacles (their state ``mc0`` at the start of the step)
     within the sensing range ``sense`` of ``p``: their distance to the inflated surface
-    and outward normal into the rows of ``moving`` (E, 4); returns their count."""
-    # int64 from the start: typed first as the literal 0, uav_fly compiled once more
+    and outward normal (:func:`sd_grad_point`'s, one obstacle at a time) into the rows
+    of ``moving`` (E, 4); returns their count."""
     ne = np.int64(0)
-    if mc0.shape[0] > 0:
-        dm, gm = sd_grad_point(p, mc0, m_half, m_round, m_radial)
-        for m in range(mc0.shape[0]):
-            if dm[m] <= sense:
-                moving[ne, 0] = dm[m] - clearance
-                for c in range(3):
-                    moving[ne, 1 + c] = gm[m, c]
-                ne += 1
+    for m in range(mc0.shape[0]):
+        dm, g0, g1, g2 = _sd_grad_one(
+            p[0], p[1], p[2], mc0[m, 0], mc0[m, 1], mc0[m, 2],
+            m_half[m, 0], m_half[m, 1], m_half[m, 2], m_round[m], m_radial[m],
+        )  # fmt: skip
+        if dm <= sense:
+            moving[ne, 0] = dm - clearance
+            moving[ne, 1] = g0
+            moving[ne, 2] = g1
+            moving[ne, 3] = g2
+            ne += 1
     return ne
 
 
-@njit(cache=True, inline="always")
-def _hits_moving(p, p_new, mc0, mc1, m_half, m_round, m_brad, m_moved, clearance, step_len, zero):
+@_leaf
+def _hits_moving(
+    p, p_new, mc0, mc1, m_half, m_round, m_brad, m_moved, clearance, step_len, zero, ab, work
+):  # fmt: skip
     """True when the step ``p`` -> ``p_new`` comes within the clearance of a moving
     obstacle moving from ``mc0`` to ``mc1`` over it: in the obstacle's frame the UAV's
-    relative motion is a segment, tested exactly (:func:`_box_sqdist`) against the
+    relative motion is a segment (into ``ab``, (2, 3)), tested exactly
+    (:func:`_box_sqdist`'s test, with the scratch ``work``: 16 floats) against the
     obstacles whose bounding sphere it can reach (``zero``: the origin, (3,))."""
     for m in range(mc0.shape[0]):
         if _dist(p, mc0[m]) - m_brad[m] > clearance + step_len + m_moved[m]:
             continue
-        a = p - mc0[m]
-        b = p_new - mc1[m]
-        sq = _box_sqdist(a, b, zero, m_half[m])
+        for c in range(3):
+            ab[0, c] = p[c] - mc0[m, c]
+            ab[1, c] = p_new[c] - mc1[m, c]
+        sq = _box_pieces(ab[0], ab[1], zero, m_half[m], work, 0.0, 0.0, False)
         if not math.sqrt(max(sq, 0.0)) - m_round[m] > clearance:
             return True
     return False
@@ -1997,7 +2006,9 @@ def fleet_step(
     valid = np.zeros(n, dtype=np.bool_)
     fly = np.zeros(n, dtype=np.bool_)
     moving = np.empty((mc0.shape[0], 4))
-    zero = np.zeros((1, 3))
+    origin = np.zeros(3)
+    ab = np.empty((2, 3))  # a step relative to a moving obstacle, and its test's scratch
+    box_work = np.empty(16)
     none = np.empty((0, 3))  # no recording: the fleet loop commits the steps
     rec = (none, none)
     state, route = (F, Z, CAND), (wps, wblock, wp_off)
@@ -2018,8 +2029,9 @@ def fleet_step(
         code, _ = uav_fly(i, k, k + 1, False, state, route, world, scr, moving, ne, prm, rec)
         p_new = F[i, F_PN : F_PN + 3]
         if code in (FLYING, REACHED, STUCK) and _hits_moving(
-            p, p_new, mc0, mc1, m_half, m_round, m_brad, m_moved, clearance, step_len, zero[0]
-        ):
+            p, p_new, mc0, mc1, m_half, m_round, m_brad, m_moved, clearance, step_len, origin,
+            ab, box_work,
+        ):  # fmt: skip
             code = COLLIDED
             hit_moving[i] = True
         codes[i] = code
