@@ -1624,11 +1624,14 @@ def uav_fly(i, k, k_end, commit, state, route, world, scr, moving, ne, prm, rec)
     Each step: perceive (:func:`_perceive`), force (:func:`_force`), steer
     (:func:`_steer`), the step's end (:func:`_step_end`), the attractor
     (:func:`_follow`) and stuck/escape (:func:`_stuck_escape`). The helpers are
-    inlined (numba's ``inline="always"``) into this one compiled function: a roll-out
-    step as fast as before the split, a fleet step (one call per UAV) about 5 % slower,
-    measured (``benchmarks/swarm_speed.py``); as separate compiled calls they compiled in
-    about 17 % less CPU time, but the roll-out took 1.7-1.9 times as long per step on
-    the forest-150, urban and trap sets (``benchmarks/rollout_speed.py``).
+    inlined (numba's ``inline="always"``) into this one compiled function, a leaf (no
+    reference counting, so an inlined helper's array arguments cost nothing), and take
+    ``p`` and the heading as scalars read once a step: a roll-out step as fast as before
+    the split (paired runs of ``benchmarks/rollout_speed.py``'s cases, the ten default
+    sets within -3 % to +1.3 % per step, best of five runs), the compilation about 10-13 %
+    more CPU time (``warm_up`` from an empty cache). As separate compiled calls the
+    helpers compiled in about 17 % less CPU time, but the roll-out took 1.7-1.9 times as
+    long per step on the forest-150, urban and trap sets.
 
     One UAV in heading kinematics tracks a free-flight margin (:func:`_free_margin`: no
     shape within the influence radius, no face within the walls' reach); while it lasts,
@@ -1991,6 +1994,14 @@ def fleet_step(
     otherwise row i of the tables ``[receiver, sender]`` (time sent ``BT``, position,
     velocity, flying) extrapolated at constant velocity to ``t``, dropped when older
     than ``stale`` (s).
+
+    The per-UAV helpers are leaves (:data:`_leaf`), not inlined: this function
+    allocates, so it counts references, and an inlined helper's array arguments were
+    increfed and decrefed on every call, once per UAV (a fleet step 2-3 % slower,
+    measured); a leaf call passes them without. ``_sense_moving`` and ``_hits_moving``
+    allocate nothing (:func:`sd_grad_point`'s and :func:`_box_sqdist`'s arithmetic, one
+    obstacle at a time, on scratch): a fleet step about 4 % faster than before the
+    split (paired runs).
     """
     n = F.shape[0]
     clearance = prm[P_CLEAR]
