@@ -7,8 +7,8 @@ built-in and random worlds: to rounding for the distances and the roll-out, bit 
 bit for the trees. A reference's world queries (``World.segments_free``,
 ``World.obstacles_near``) are the world's own, as they were for the twins; the shape
 queries below, on the numpy distances of ``reference_maths.py``, are their references,
-and the roll-out's fields and turns are ``reference_maths.py``'s too (the gradient step
-and the homing test are :mod:`apfplan.core.vehicle`'s, numpy as the package has them).
+and the roll-out's fields, turns, gradient step and homing test are
+``reference_maths.py``'s too.
 """
 
 from __future__ import annotations
@@ -21,7 +21,9 @@ from numpy.typing import ArrayLike, NDArray
 from reference_maths import (
     approach_factor,
     goal_in_turn_circle,
+    gradient_step,
     heading_step,
+    homing,
     improved_force,
     segment_distance,
     signed_distance_and_gradient,
@@ -32,7 +34,6 @@ from reference_maths import (
 from apfplan.core.geometry import FloatArray, ShapeArrays
 from apfplan.core.params import ResolvedParams
 from apfplan.core.result import RRTResult, Status
-from apfplan.core.vehicle import gradient_step, homing
 from apfplan.core.world import World
 from apfplan.planning.planners import (
     Strategy,

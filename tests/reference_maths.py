@@ -16,10 +16,21 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from apfplan.core.fields import attractive_force, goal_shield
 from apfplan.core.geometry import FloatArray, ShapeArrays, _as_points
 
-# ------------------------------------------------------------ fields (eqs 4, 8-10)
+# ------------------------------------------------------------ fields (eqs 2, 4, 8-10)
+
+
+def attractive_force(p: ArrayLike, goal: ArrayLike, k_att: float) -> FloatArray:
+    """numpy reference of :func:`apfplan.core.fields.attractive_force`."""
+    diff = np.asarray(goal, dtype=np.float64) - np.asarray(p, dtype=np.float64)
+    return 2.0 * k_att * diff
+
+
+def goal_shield(d_g: ArrayLike, radius: float) -> FloatArray:
+    """numpy reference of :func:`apfplan.core.fields.goal_shield`."""
+    r = np.minimum(np.asarray(d_g, dtype=np.float64) / radius, 1.0)
+    return np.asarray(r * r)
 
 
 def repulsive_magnitude(d: ArrayLike, k_rep: float, rho0: float, floor: float) -> FloatArray:
@@ -131,6 +142,20 @@ _TINY = 1e-12
 
 def _unit(v: FloatArray) -> FloatArray:
     return v / math.sqrt(float(v @ v))
+
+
+def gradient_step(
+    p: FloatArray, heading: FloatArray, force: FloatArray, speed: float, dt: float
+) -> tuple[FloatArray, FloatArray]:
+    """numpy reference of :func:`apfplan.core.vehicle.gradient_step`."""
+    norm = math.sqrt(float(force @ force))
+    u = force / norm if norm > 1e-12 else heading
+    return p + (speed * dt) * u, u
+
+
+def homing(attractor: FloatArray, goal: FloatArray, dmin: float, influence: float) -> bool:
+    """numpy reference of :func:`apfplan.core.vehicle.homing`."""
+    return float(np.linalg.norm(attractor - goal)) == 0.0 and dmin > influence
 
 
 def perpendicular(u: FloatArray) -> FloatArray:

@@ -254,3 +254,18 @@ def test_resultant_forces_agree_with_the_numpy_references(
             ref.improved_force(p, att, goal, d, normals, K_ATT, K_REP, rho0, floor, shield, w2, a2),
             rtol=1e-12, atol=1e-9,
         )  # fmt: skip
+
+
+@given(
+    st.lists(st.floats(-50, 50), min_size=6, max_size=6),
+    st.floats(0.1, 20.0),
+    st.lists(st.floats(0.0, 30.0), min_size=1, max_size=8),
+)
+def test_attraction_and_goal_shield_agree_with_their_references(
+    xyz: list[float], radius: float, d_g: list[float]
+) -> None:
+    p, g = np.array(xyz[:3]), np.array(xyz[3:])
+    assert np.allclose(F.attractive_force(p, g, K_ATT), ref.attractive_force(p, g, K_ATT))
+    pts = np.stack([p, g, p + g])
+    assert np.allclose(F.attractive_force(pts, g, K_ATT), ref.attractive_force(pts, g, K_ATT))
+    assert np.allclose(F.goal_shield(d_g, radius), ref.goal_shield(d_g, radius))

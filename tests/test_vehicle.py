@@ -190,3 +190,32 @@ def test_heading_step_agrees_with_the_numpy_reference(
             rtol=0, atol=1e-12,
         )  # fmt: skip
     assert perpendicular(np.array([0.0, 0, 1])).tolist() == [0.0, 1.0, 0.0]
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(st.floats(-10, 10), min_size=3, max_size=3),
+    st.lists(st.floats(-10, 10), min_size=3, max_size=3),
+    st.sampled_from([0.0, 1e-13, 1.0]),
+)
+def test_gradient_step_agrees_with_its_reference(
+    heading: list[float], force: list[float], scale: float
+) -> None:
+    # the engine's direction of the force (a near-zero force keeps the heading)
+    u = np.array(heading)
+    f = scale * np.array(force)
+    p0 = np.array([1.0, 2.0, 3.0])
+    got = gradient_step(p0, u, f, 2.0, 0.05)
+    want = ref.gradient_step(p0, u, f, 2.0, 0.05)
+    assert np.allclose(got[0], want[0], rtol=1e-12, atol=1e-12)
+    assert np.allclose(got[1], want[1], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("att", "dmin", "influence"),
+    [([1.0, 2.0, 3.0], np.inf, 0.5), ([1.0, 2.0, 3.5], np.inf, 0.5), ([1.0, 2.0, 3.0], 0.5, 0.5)],
+)
+def test_homing_agrees_with_its_reference(att: list[float], dmin: float, influence: float) -> None:
+    goal = np.array([1.0, 2.0, 3.0])
+    a = np.array(att)
+    assert homing(a, goal, dmin, influence) is ref.homing(a, goal, dmin, influence)

@@ -22,12 +22,17 @@ from numba import njit
 
 from apfplan._engine.kernels import (
     _approach,
+    _attraction,
     _eta,
+    _force_direction,
+    _goal_shield,
     _heading_turn,
+    _homes,
     _lam,
     _perpendicular,
     _rep_mag,
     _sd_grad_one,
+    _wall_force,
 )
 
 
@@ -38,6 +43,49 @@ def eta(d, rho0):
     for i in range(d.shape[0]):
         out[i] = _eta(d[i], rho0)
     return out
+
+
+@njit(cache=True)
+def attraction(p, goal, k_att):
+    """``fields.attractive_force`` (eq 2) at each of the points ``p`` (N, 3), m, towards
+    ``goal`` (3,): ``kernels._attraction`` per axis."""
+    out = np.empty((p.shape[0], 3))
+    for i in range(p.shape[0]):
+        for k in range(3):
+            out[i, k] = _attraction(k_att, goal[k], p[i, k])
+    return out
+
+
+@njit(cache=True)
+def goal_shield(d_g, radius):
+    """``fields.goal_shield`` of each of the goal distances ``d_g`` (N,), m:
+    ``kernels._goal_shield``."""
+    out = np.empty(d_g.shape[0])
+    for i in range(d_g.shape[0]):
+        out[i] = _goal_shield(d_g[i], radius)
+    return out
+
+
+@njit(cache=True)
+def wall_force(p, lo, hi, k_rep, reach, floor):
+    """``fields.wall_force`` (3,) at ``p`` (3,), m: ``kernels._wall_force``."""
+    out = np.empty(3)
+    out[0], out[1], out[2] = _wall_force(p[0], p[1], p[2], lo, hi, k_rep, reach, floor)
+    return out
+
+
+@njit(cache=True)
+def force_direction(h, f):
+    """``vehicle.gradient_step``'s new unit heading (3,): ``kernels._force_direction``."""
+    out = np.empty(3)
+    out[0], out[1], out[2] = _force_direction(h[0], h[1], h[2], f[0], f[1], f[2])
+    return out
+
+
+@njit(cache=True)
+def homing(att, goal, dmin, influence):
+    """``vehicle.homing``: ``kernels._homes``."""
+    return _homes(att, goal, dmin, influence)
 
 
 @njit(cache=True)

@@ -509,6 +509,44 @@ def _rep_mag(d, k_rep, radius, floor):
 
 
 @njit(cache=True, inline="always")
+def _attraction(k_att, a, p):
+    """Eq 2's attraction ``2 k_att (X_a - X_u)`` along one axis (``fields.attractive_force``):
+    attractor coordinate ``a``, UAV coordinate ``p``, m."""
+    return 2.0 * k_att * (a - p)
+
+
+@njit(cache=True, inline="always")
+def _goal_shield(d_g, radius):
+    """The goal shield's repulsion scale ``min(1, d_g / radius)^2`` (``fields.goal_shield``)
+    at the distance ``d_g`` (m) to the goal."""
+    r = min(d_g / radius, 1.0)
+    return r * r
+
+
+@njit(cache=True, inline="always")
+def _wall_force(p0, p1, p2, lo, hi, k_rep, reach, floor):
+    """The repulsion of the bounds' six faces at ``p`` (``fields.wall_force``): eq 4's
+    shape at the distance to each face (m), within ``reach`` (m) of it."""
+    wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, reach, floor)
+    wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, reach, floor)
+    wall1 = 0.0 + _rep_mag(p1 - lo[1], k_rep, reach, floor)
+    wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, reach, floor)
+    wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, reach, floor)
+    wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, reach, floor)
+    return wall0, wall1, wall2
+
+
+@njit(cache=True, inline="always")
+def _force_direction(h0, h1, h2, f0, f1, f2):
+    """The gradient kinematics' new heading (``vehicle.gradient_step``): the force's
+    direction; a (near) zero force keeps the heading ``h``."""
+    fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+    if fn > 1e-12:
+        return f0 / fn, f1 / fn, f2 / fn
+    return h0, h1, h2
+
+
+@njit(cache=True, inline="always")
 def _approach(d, n0, n1, n2, u0, u1, u2, rho0):
     """Reading 18's factor (``fields.approach_factor``) of one shape: normal ``n``,
     heading ``u``, distance ``d``."""
@@ -521,6 +559,14 @@ def _dist(a, b):
     """|a - b| for 3-vectors, without allocating a temporary."""
     e0, e1, e2 = a[0] - b[0], a[1] - b[1], a[2] - b[2]
     return math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
+
+
+@njit(cache=True, inline="always")
+def _homes(att, goal, dmin, influence):
+    """Reading 19's test (``vehicle.homing``): the heading kinematics home on the goal at
+    the full rate when it is the attractor ``att`` and no obstacle lies within
+    ``influence`` (m; ``dmin``, m, the nearest one's distance)."""
+    return _dist(att, goal) == 0.0 and dmin > influence
 
 
 @njit(cache=True, inline="always")
@@ -1297,16 +1343,9 @@ def _walls(p0, p1, p2, c):
     """The repulsion of the bounds' six faces at ``p`` (``fields.wall_force``): eq 4's
     shape at the distance to each face, within the walls' reach ``c.wall_reach``; zero
     without walls (``c.walls`` off, as in the paper)."""
-    wall0 = wall1 = wall2 = 0.0
     if c.walls:
-        lo, hi, k_rep, reach, floor = c.lo, c.hi, c.k_rep, c.wall_reach, c.floor
-        wall0 = 0.0 + _rep_mag(p0 - lo[0], k_rep, reach, floor)
-        wall0 += -1.0 * _rep_mag(hi[0] - p0, k_rep, reach, floor)
-        wall1 = 0.0 + _rep_mag(p1 - lo[1], k_rep, reach, floor)
-        wall1 += -1.0 * _rep_mag(hi[1] - p1, k_rep, reach, floor)
-        wall2 = 0.0 + _rep_mag(p2 - lo[2], k_rep, reach, floor)
-        wall2 += -1.0 * _rep_mag(hi[2] - p2, k_rep, reach, floor)
-    return wall0, wall1, wall2
+        return _wall_force(p0, p1, p2, c.lo, c.hi, c.k_rep, c.wall_reach, c.floor)
+    return 0.0, 0.0, 0.0
 
 
 @njit(cache=True, inline="always")
@@ -1330,9 +1369,8 @@ def _force(i, F, p, p0, p1, p2, u0, u1, u2, att, goal, geo, cand0, nc, moving, n
     sensed = nc + ne > 0
     if c.improved:
         e = _eta(dmin, c.rho0) if sensed else 1.0
-        r = min(_dist(p, goal) / c.shield, 1.0) if c.shielding else 1.0
+        rr = _goal_shield(_dist(p, goal), c.shield) if c.shielding else 1.0
         ek = e * k_att
-        rr = r * r
         if sensed:
             f0 = ek * (att[0] - p0) + rr * (r0 + wall0)
             f1 = ek * (att[1] - p1) + rr * (r1 + wall1)
@@ -1343,13 +1381,13 @@ def _force(i, F, p, p0, p1, p2, u0, u1, u2, att, goal, geo, cand0, nc, moving, n
             f2 = ek * (att[2] - p2) + rr * wall2
     else:
         if sensed:
-            f0 = 2.0 * k_att * (att[0] - p0) + r0 + wall0
-            f1 = 2.0 * k_att * (att[1] - p1) + r1 + wall1
-            f2 = 2.0 * k_att * (att[2] - p2) + r2 + wall2
+            f0 = _attraction(k_att, att[0], p0) + r0 + wall0
+            f1 = _attraction(k_att, att[1], p1) + r1 + wall1
+            f2 = _attraction(k_att, att[2], p2) + r2 + wall2
         else:
-            f0 = 2.0 * k_att * (att[0] - p0) + wall0
-            f1 = 2.0 * k_att * (att[1] - p1) + wall1
-            f2 = 2.0 * k_att * (att[2] - p2) + wall2
+            f0 = _attraction(k_att, att[0], p0) + wall0
+            f1 = _attraction(k_att, att[1], p1) + wall1
+            f2 = _attraction(k_att, att[2], p2) + wall2
     f0 = f0 + F[i, F_EXTRA]
     f1 = f1 + F[i, F_EXTRA + 1]
     f2 = f2 + F[i, F_EXTRA + 2]
@@ -1379,14 +1417,12 @@ def _steer(i, Z, p, heading, u0, u1, u2, att, goal, f0, f1, f2, dmin, c):
         else:
             Z[i, Z_OUT] = 0
             # and homing on the goal in free space turns at the full rate
-            homing = c.homing and _dist(att, goal) == 0.0 and dmin > c.influence
+            homing = c.homing and _homes(att, goal, dmin, c.influence)
             h0, h1, h2 = _heading_turn(
                 h0, h1, h2, f0, f1, f2, c.speed, c.dt, c.max_turn, homing, c.backward
             )
     else:
-        fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
-        if fn > 1e-12:
-            h0, h1, h2 = f0 / fn, f1 / fn, f2 / fn
+        h0, h1, h2 = _force_direction(h0, h1, h2, f0, f1, f2)
     return h0, h1, h2
 
 

@@ -51,8 +51,12 @@ def attractive_force(p: ArrayLike, goal: ArrayLike, k_att: float) -> FloatArray:
     >>> attractive_force([1.0, 0, 0], [0, 0, 0], 5.0).tolist()
     [-10.0, 0.0, 0.0]
     """
-    diff = np.asarray(goal, dtype=np.float64) - np.asarray(p, dtype=np.float64)
-    return 2.0 * k_att * diff
+    from apfplan._engine import fieldmath
+
+    x = np.asarray(p, dtype=np.float64)
+    g = np.ascontiguousarray(goal, dtype=np.float64).reshape(3)
+    flat = fieldmath.attraction(np.ascontiguousarray(x.reshape(-1, 3)), g, float(k_att))
+    return np.asarray(flat).reshape(x.shape)
 
 
 def repulsive_potential(d: ArrayLike, k_rep: float, rho0: float) -> FloatArray:
@@ -171,8 +175,10 @@ def goal_shield(d_g: ArrayLike, radius: float) -> FloatArray:
     >>> goal_shield([0.0, 0.5, 1.0, 4.0], 1.0).tolist()
     [0.0, 0.25, 1.0, 1.0]
     """
-    r = np.minimum(np.asarray(d_g, dtype=np.float64) / radius, 1.0)
-    return np.asarray(r * r)
+    from apfplan._engine import fieldmath
+
+    x = np.asarray(d_g, dtype=np.float64)
+    return _shaped(fieldmath.goal_shield(x.ravel(), float(radius)), x)
 
 
 def wall_force(
@@ -196,9 +202,14 @@ def wall_force(
     ...            3.0, 0.5, 0.025).tolist()
     [192.0, 0.0, 0.0]
     """
-    out = np.zeros(3)
-    for side, dist in ((1.0, p - lo), (-1.0, hi - p)):
-        out = out + side * repulsive_magnitude(dist, k_rep, radius, floor)
+    from apfplan._engine import fieldmath
+
+    def vec(x: ArrayLike) -> FloatArray:
+        return np.ascontiguousarray(x, dtype=np.float64).reshape(3)
+
+    out: FloatArray = fieldmath.wall_force(
+        vec(p), vec(lo), vec(hi), float(k_rep), float(radius), float(floor)
+    )
     return out
 
 

@@ -8,20 +8,16 @@ Both are pure functions of the state; speed is exactly ``v`` after every step.
 
 :func:`heading_step`, :func:`perpendicular` and :func:`goal_in_turn_circle` are
 computed by the roll-out's own compiled helpers (``apfplan._engine.kernels``:
-``_heading_turn``, ``_perpendicular``, ``goal_in_turn_circle``); their numpy references
-are in ``tests/reference_maths.py``. :func:`gradient_step` and :func:`homing` are numpy:
-the roll-out (``kernels.uav_fly``) writes those two steps inline.
+``_heading_turn``, ``_perpendicular``, ``goal_in_turn_circle``), and so are
+:func:`gradient_step`'s direction (``_force_direction``) and :func:`homing`
+(``_homes``); their numpy references are in ``tests/reference_maths.py``.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from apfplan.core.geometry import FloatArray
-
-_TINY = 1e-12
 
 
 def gradient_step(
@@ -35,8 +31,12 @@ def gradient_step(
     >>> p.tolist(), u.tolist()
     ([0.0, 0.5, 0.0], [0.0, 1.0, 0.0])
     """
-    norm = math.sqrt(float(force @ force))
-    u = force / norm if norm > _TINY else heading
+    from apfplan._engine import fieldmath
+
+    u: FloatArray = fieldmath.force_direction(
+        np.ascontiguousarray(heading, dtype=np.float64),
+        np.ascontiguousarray(force, dtype=np.float64),
+    )
     return p + (speed * dt) * u, u
 
 
@@ -75,7 +75,7 @@ def heading_step(
     ``|F_perp| / v`` (the paper's law; an exactly opposed force leaves it as it is).
 
     >>> p, u = heading_step(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]),
-    ...                     1.0, 0.1, math.pi)
+    ...                     1.0, 0.1, np.pi)
     >>> round(float(np.degrees(np.arctan2(u[1], u[0]))), 6)
     5.729578
     """
@@ -150,10 +150,18 @@ def homing(attractor: FloatArray, goal: FloatArray, dmin: float, influence: floa
     proportional rate ``|F_perp| / v`` of a spring attraction ``k r`` only balances the
     centripetal ``v^2 / r`` at ``r = v / sqrt(k)``, so a UAV that passes its goal
     closer than that cannot turn onto it and circles it (docs/model.md, Reading 19).
-    The roll-out (``kernels.uav_fly``) makes the same test inline.
 
     >>> g = np.array([1.0, 2.0, 3.0])
     >>> homing(g.copy(), g, np.inf, 0.5), homing(g + 1.0, g, np.inf, 0.5), homing(g, g, 0.2, 0.5)
     (True, False, False)
     """
-    return float(np.linalg.norm(attractor - goal)) == 0.0 and dmin > influence
+    from apfplan._engine import fieldmath
+
+    return bool(
+        fieldmath.homing(
+            np.ascontiguousarray(attractor, dtype=np.float64),
+            np.ascontiguousarray(goal, dtype=np.float64),
+            float(dmin),
+            float(influence),
+        )
+    )
