@@ -269,3 +269,19 @@ def test_attraction_and_goal_shield_agree_with_their_references(
     pts = np.stack([p, g, p + g])
     assert np.allclose(F.attractive_force(pts, g, K_ATT), ref.attractive_force(pts, g, K_ATT))
     assert np.allclose(F.goal_shield(d_g, radius), ref.goal_shield(d_g, radius))
+
+
+@given(st.integers(1, 6), st.integers(0, 4), st.integers(0, 2**32 - 1))
+def test_the_field_s_force_is_the_reference_resultant_at_each_point(
+    n: int, m: int, seed: int
+) -> None:
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(-2, 2, (n, 3))
+    goal = rng.uniform(-2, 2, 3)
+    sd = rng.uniform(-0.2, 1.5, (n, m))
+    normals = rng.normal(size=(n, m, 3))
+    normals /= np.maximum(np.linalg.norm(normals, axis=2, keepdims=True), 1e-9)
+    _, f = F.traditional_field(pts, goal, sd, normals, K_ATT, K_REP, RHO0, FLOOR)
+    for i in range(n):
+        want = ref.traditional_force(pts[i], goal, sd[i], normals[i], K_ATT, K_REP, RHO0, FLOOR)
+        np.testing.assert_allclose(f[i], want, rtol=1e-12, atol=1e-9)

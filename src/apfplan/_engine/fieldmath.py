@@ -23,6 +23,7 @@ from numba import njit
 from apfplan._engine.kernels import (
     _approach,
     _attraction,
+    _dist,
     _eta,
     _force_direction,
     _goal_shield,
@@ -31,6 +32,8 @@ from apfplan._engine.kernels import (
     _lam,
     _perpendicular,
     _rep_mag,
+    _rep_weight,
+    _resultant,
     _sd_grad_one,
     _wall_force,
 )
@@ -108,6 +111,16 @@ def rep_mag(d, k_rep, radius, floor):
 
 
 @njit(cache=True)
+def rep_weight(d, improved, k_rep, rho0, floor):
+    """``fields.improved_repulsive_magnitude`` (eqs 9-10; ``improved`` False: eq 4's
+    within rho0) of each of the distances ``d`` (N,), m: ``kernels._rep_weight``."""
+    out = np.empty(d.shape[0])
+    for i in range(d.shape[0]):
+        out[i] = _rep_weight(d[i], improved, k_rep, rho0, floor)
+    return out
+
+
+@njit(cache=True)
 def approach(d, n, u, rho0):
     """``fields.approach_factor`` (Reading 18) of each shape: distances ``d`` (K,), m,
     normals ``n`` (K, 3), unit heading ``u`` (3,): ``kernels._approach``."""
@@ -165,3 +178,60 @@ def sd_grad_pairs(points, center, half, rounding, radial):
             center[i, 2], half[i, 0], half[i, 1], half[i, 2], rounding[i], radial[i],
         )  # fmt: skip
     return d, g
+
+
+@njit(cache=True)
+def resultant(improved, p, att, goal, d, n, k_att, k_rep, rho0, floor, shield, walls, approach):
+    """``fields.traditional_force`` (eq 5) or, ``improved``, ``fields.improved_force``
+    (3,) at ``p`` (3,), m, towards the attractor ``att``: :func:`_resultant_into`."""
+    out = np.empty(3)
+    _resultant_into(
+        out, improved, p, att, goal, d, n, k_att, k_rep, rho0, floor, shield, walls, approach
+    )
+    return out
+
+
+@njit(cache=True)
+def traditional_forces(points, goal, sd, n, k_att, k_rep, rho0, floor):
+    """``fields.traditional_field``'s force (N, 3) at the points (N, 3), m: the
+    distances ``sd`` (N, M), m, and normals ``n`` (N, M, 3) of every point to every
+    obstacle, :func:`_resultant_into` at each point (no walls)."""
+    out = np.empty((points.shape[0], 3))
+    walls = np.zeros(3)
+    ones = np.ones(sd.shape[1])
+    for i in range(points.shape[0]):
+        _resultant_into(
+            out[i], False, points[i], goal, goal, sd[i], n[i], k_att, k_rep, rho0, floor,
+            -1.0, walls, ones,
+        )  # fmt: skip
+    return out
+
+
+@njit(cache=True)
+def _resultant_into(
+    out, improved, p, att, goal, d, n, k_att, k_rep, rho0, floor, shield, walls, approach
+):  # fmt: skip
+    """The resultant force at ``p`` (3,), m, towards the attractor ``att``, into ``out``
+    (3,): the obstacles' distances ``d`` (K,), m, and outward normals ``n`` (K, 3),
+    weighted by ``kernels._rep_weight`` (and, ``improved``, by the approach factors
+    ``approach`` (K,)), summed shape by shape as the flight's ``_force`` sums them, plus
+    the walls' force ``walls`` (3,), composed by ``kernels._resultant``; ``shield`` <= 0:
+    no goal shield."""
+    r0 = r1 = r2 = 0.0
+    dmin = np.inf
+    for j in range(d.shape[0]):
+        dmin = min(dmin, d[j])
+        w = _rep_weight(d[j], improved, k_rep, rho0, floor)
+        if improved:
+            w = w * approach[j]
+        r0 += w * n[j, 0]
+        r1 += w * n[j, 1]
+        r2 += w * n[j, 2]
+    sensed = d.shape[0] > 0
+    e = rr = 1.0
+    if improved:
+        e = _eta(dmin, rho0) if sensed else 1.0
+        rr = _goal_shield(_dist(p, goal), shield) if shield > 0.0 else 1.0
+    out[0] = _resultant(improved, sensed, k_att, e, rr, att[0], p[0], r0, walls[0])
+    out[1] = _resultant(improved, sensed, k_att, e, rr, att[1], p[1], r1, walls[1])
+    out[2] = _resultant(improved, sensed, k_att, e, rr, att[2], p[2], r2, walls[2])

@@ -516,6 +516,33 @@ def _attraction(k_att, a, p):
 
 
 @njit(cache=True, inline="always")
+def _rep_weight(d, improved, k_rep, rho0, floor):
+    """One obstacle's repulsion magnitude at the distance ``d`` (m) to its inflated
+    surface: traditional |F_rep| (eq 4) within rho0, or improved lambda(d) |F_rep| (eqs
+    9-10) within rho1 = 2 rho0 (``fields.repulsive_magnitude``,
+    ``fields.improved_repulsive_magnitude``)."""
+    if improved:
+        return _lam(d, rho0) * _rep_mag(d, k_rep, 2.0 * rho0, floor)
+    return _rep_mag(d, k_rep, rho0, floor)
+
+
+@njit(cache=True, inline="always")
+def _resultant(improved, sensed, k_att, e, rr, a, p, r, wall):
+    """One axis of the resultant force (``fields.traditional_force``, eq 5;
+    ``fields.improved_force``): attractor coordinate ``a`` and UAV coordinate ``p`` (m),
+    summed repulsion ``r`` of the sensed obstacles (none: ``sensed`` False) and the
+    walls' ``wall``. Traditional: eq 2's attraction plus both. Improved: eta ``e`` times
+    k_att (X_a - X_u) (eqs 7-8) plus both scaled by the goal shield's ``rr``."""
+    if improved:
+        if sensed:
+            return e * k_att * (a - p) + rr * (r + wall)
+        return e * k_att * (a - p) + rr * wall
+    if sensed:
+        return _attraction(k_att, a, p) + r + wall
+    return _attraction(k_att, a, p) + wall
+
+
+@njit(cache=True, inline="always")
 def _goal_shield(d_g, radius):
     """The goal shield's repulsion scale ``min(1, d_g / radius)^2`` (``fields.goal_shield``)
     at the distance ``d_g`` (m) to the goal."""
@@ -1316,22 +1343,16 @@ def _repulsion(p0, p1, p2, u0, u1, u2, geo, cand0, nc, moving, ne, c):
         dj = sd - clearance
         dmin = min(dmin, dj)
         dmin_static = min(dmin_static, dj)
-        if improved:
-            w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
-            if by_approach:
-                w = w * _approach(dj, g0, g1, g2, u0, u1, u2, rho0)
-        else:
-            w = _rep_mag(dj, k_rep, rho0, floor)
+        w = _rep_weight(dj, improved, k_rep, rho0, floor)
+        if improved and by_approach:
+            w = w * _approach(dj, g0, g1, g2, u0, u1, u2, rho0)
         r0 += w * g0
         r1 += w * g1
         r2 += w * g2
     for j in range(ne):
         dj = moving[j, 0]
         dmin = min(dmin, dj)
-        if improved:
-            w = _lam(dj, rho0) * _rep_mag(dj, k_rep, 2.0 * rho0, floor)
-        else:
-            w = _rep_mag(dj, k_rep, rho0, floor)
+        w = _rep_weight(dj, improved, k_rep, rho0, floor)
         r0 += w * moving[j, 1]
         r1 += w * moving[j, 2]
         r2 += w * moving[j, 3]
@@ -1365,29 +1386,14 @@ def _force(i, F, p, p0, p1, p2, u0, u1, u2, att, goal, geo, cand0, nc, moving, n
     )
     # the bounds' faces repel like obstacle surfaces (not part of eta)
     wall0, wall1, wall2 = _walls(p0, p1, p2, c)
-    k_att = c.k_att
     sensed = nc + ne > 0
+    e = rr = 1.0
     if c.improved:
         e = _eta(dmin, c.rho0) if sensed else 1.0
         rr = _goal_shield(_dist(p, goal), c.shield) if c.shielding else 1.0
-        ek = e * k_att
-        if sensed:
-            f0 = ek * (att[0] - p0) + rr * (r0 + wall0)
-            f1 = ek * (att[1] - p1) + rr * (r1 + wall1)
-            f2 = ek * (att[2] - p2) + rr * (r2 + wall2)
-        else:
-            f0 = ek * (att[0] - p0) + rr * wall0
-            f1 = ek * (att[1] - p1) + rr * wall1
-            f2 = ek * (att[2] - p2) + rr * wall2
-    else:
-        if sensed:
-            f0 = _attraction(k_att, att[0], p0) + r0 + wall0
-            f1 = _attraction(k_att, att[1], p1) + r1 + wall1
-            f2 = _attraction(k_att, att[2], p2) + r2 + wall2
-        else:
-            f0 = _attraction(k_att, att[0], p0) + wall0
-            f1 = _attraction(k_att, att[1], p1) + wall1
-            f2 = _attraction(k_att, att[2], p2) + wall2
+    f0 = _resultant(c.improved, sensed, c.k_att, e, rr, att[0], p0, r0, wall0)
+    f1 = _resultant(c.improved, sensed, c.k_att, e, rr, att[1], p1, r1, wall1)
+    f2 = _resultant(c.improved, sensed, c.k_att, e, rr, att[2], p2, r2, wall2)
     f0 = f0 + F[i, F_EXTRA]
     f1 = f1 + F[i, F_EXTRA + 1]
     f2 = f2 + F[i, F_EXTRA + 2]

@@ -1,10 +1,11 @@
 """Potential fields of the paper (eqs 1-10) as pure vectorised functions.
 
-The formulas the roll-outs use (eta, lambda, the repulsion's magnitude, the approach
-factor) are computed by the engine's scalar helpers (``apfplan._engine.kernels``,
-applied element by element by ``apfplan._engine.fieldmath``), so these functions and
-the compiled flight share one implementation; the rest, and the resultants, compose
-them in numpy. Their numpy references are in ``tests/reference_maths.py``.
+The formulas the roll-outs use (the attraction, eta, lambda, the repulsion's magnitude,
+the approach factor, the goal shield, the walls' force and the resultants) are computed
+by the engine's scalar helpers (``apfplan._engine.kernels``, applied to arrays by
+``apfplan._engine.fieldmath``), so these functions and the compiled flight share one
+implementation; only the potentials, which no flight needs, are numpy here. Their numpy
+references are in ``tests/reference_maths.py``.
 
 Notation (see ``docs/model.md`` for every reading of the paper):
 
@@ -140,7 +141,11 @@ def improved_repulsive_magnitude(
     >>> float(improved_repulsive_magnitude(0.5, 3.0, 0.5, 0.025))
     24.0
     """
-    return lam(d, rho0) * repulsive_magnitude(d, k_rep, 2.0 * rho0, floor)
+    from apfplan._engine import fieldmath
+
+    x = np.asarray(d, dtype=np.float64)
+    flat = fieldmath.rep_weight(x.ravel(), True, float(k_rep), float(rho0), float(floor))
+    return _shaped(flat, x)
 
 
 def approach_factor(
@@ -232,12 +237,44 @@ def traditional_force(
     ...                   np.array([[0.0, 1, 0]]), 5.0, 3.0, 0.5, 0.025).tolist()
     [10.0, 192.0, 0.0]
     """
-    f = attractive_force(p, attractor, k_att)
-    if len(d):
-        f = f + repulsive_magnitude(d, k_rep, rho0, floor) @ normals
-    if walls is not None:
-        f = f + walls
-    return f
+    return _resultant(
+        False, p, attractor, attractor, d, normals, k_att, k_rep, rho0, floor, None, walls, None
+    )
+
+
+def _resultant(
+    improved: bool,
+    p: ArrayLike,
+    attractor: ArrayLike,
+    goal: ArrayLike,
+    d: ArrayLike,
+    normals: ArrayLike,
+    k_att: float,
+    k_rep: float,
+    rho0: float,
+    floor: float,
+    shield: float | None,
+    walls: ArrayLike | None,
+    approach: ArrayLike | None,
+) -> FloatArray:
+    """:func:`traditional_force` or :func:`improved_force` by the engine
+    (``fieldmath.resultant``, the flight's own composition)."""
+    from apfplan._engine import fieldmath
+
+    def vec(x: ArrayLike) -> FloatArray:
+        return np.ascontiguousarray(x, dtype=np.float64).reshape(3)
+
+    dist = np.ascontiguousarray(d, dtype=np.float64).reshape(-1)
+    k = len(dist)
+    out: FloatArray = fieldmath.resultant(
+        improved, vec(p), vec(attractor), vec(goal), dist,
+        np.ascontiguousarray(normals, dtype=np.float64).reshape(k, 3),
+        float(k_att), float(k_rep), float(rho0), float(floor),
+        -1.0 if shield is None else float(shield),
+        np.zeros(3) if walls is None else vec(walls),
+        np.ones(k) if approach is None else np.ascontiguousarray(approach, dtype=np.float64),
+    )  # fmt: skip
+    return out
 
 
 def improved_force(
@@ -268,18 +305,9 @@ def improved_force(
     ...                5.0, 3.0, 0.5, 0.025, 1.0).tolist()
     [10.0, 0.0, 0.0]
     """
-    e = float(eta(np.min(d), rho0)) if len(d) else 1.0
-    f = (e * k_att) * (attractor - p)
-    rep = None
-    if len(d):
-        mag = improved_repulsive_magnitude(d, k_rep, rho0, floor)
-        rep = (mag if approach is None else mag * approach) @ normals
-    if walls is not None:
-        rep = walls if rep is None else rep + walls
-    if rep is not None:
-        dg = float(np.linalg.norm(p - goal))
-        f = f + (1.0 if shield is None else float(goal_shield(dg, shield))) * rep
-    return f
+    return _resultant(
+        True, p, attractor, goal, d, normals, k_att, k_rep, rho0, floor, shield, walls, approach
+    )
 
 
 def traditional_field(
@@ -308,6 +336,13 @@ def traditional_field(
     u = attractive_potential(points, goal, k_att) + np.sum(
         repulsive_potential(de, k_rep, rho0), axis=1
     )
-    mag = repulsive_magnitude(sd, k_rep, rho0, floor)
-    f = attractive_force(points, goal, k_att) + np.einsum("nm,nmk->nk", mag, normals)
+    from apfplan._engine import fieldmath
+
+    pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+    dist = np.ascontiguousarray(sd, dtype=np.float64).reshape(len(pts), -1)
+    f = fieldmath.traditional_forces(
+        pts, np.ascontiguousarray(goal, dtype=np.float64).reshape(3), dist,
+        np.ascontiguousarray(normals, dtype=np.float64).reshape(len(pts), dist.shape[1], 3),
+        float(k_att), float(k_rep), float(rho0), float(floor),
+    )  # fmt: skip
     return np.asarray(u), np.asarray(f)
