@@ -31,6 +31,11 @@ from numpy.typing import ArrayLike
 from apfplan.core.geometry import FloatArray
 
 
+def _vec3(x: ArrayLike) -> FloatArray:
+    """``x`` as the contiguous float64 3-vector the engine takes."""
+    return np.ascontiguousarray(x, dtype=np.float64).reshape(3)
+
+
 def _shaped(flat: FloatArray, like: FloatArray) -> FloatArray:
     """The engine's values of the flattened ``like``, in the shape of ``like``."""
     return np.asarray(flat).reshape(like.shape)
@@ -55,8 +60,7 @@ def attractive_force(p: ArrayLike, goal: ArrayLike, k_att: float) -> FloatArray:
     from apfplan._engine import fieldmath
 
     x = np.asarray(p, dtype=np.float64)
-    g = np.ascontiguousarray(goal, dtype=np.float64).reshape(3)
-    flat = fieldmath.attraction(np.ascontiguousarray(x.reshape(-1, 3)), g, float(k_att))
+    flat = fieldmath.attraction(np.ascontiguousarray(x.reshape(-1, 3)), _vec3(goal), float(k_att))
     return np.asarray(flat).reshape(x.shape)
 
 
@@ -209,11 +213,8 @@ def wall_force(
     """
     from apfplan._engine import fieldmath
 
-    def vec(x: ArrayLike) -> FloatArray:
-        return np.ascontiguousarray(x, dtype=np.float64).reshape(3)
-
     out: FloatArray = fieldmath.wall_force(
-        vec(p), vec(lo), vec(hi), float(k_rep), float(radius), float(floor)
+        _vec3(p), _vec3(lo), _vec3(hi), float(k_rep), float(radius), float(floor)
     )
     return out
 
@@ -261,17 +262,14 @@ def _resultant(
     (``fieldmath.resultant``, the flight's own composition)."""
     from apfplan._engine import fieldmath
 
-    def vec(x: ArrayLike) -> FloatArray:
-        return np.ascontiguousarray(x, dtype=np.float64).reshape(3)
-
     dist = np.ascontiguousarray(d, dtype=np.float64).reshape(-1)
     k = len(dist)
     out: FloatArray = fieldmath.resultant(
-        improved, vec(p), vec(attractor), vec(goal), dist,
+        improved, _vec3(p), _vec3(attractor), _vec3(goal), dist,
         np.ascontiguousarray(normals, dtype=np.float64).reshape(k, 3),
         float(k_att), float(k_rep), float(rho0), float(floor),
         -1.0 if shield is None else float(shield),
-        np.zeros(3) if walls is None else vec(walls),
+        np.zeros(3) if walls is None else _vec3(walls),
         np.ones(k) if approach is None else np.ascontiguousarray(approach, dtype=np.float64),
     )  # fmt: skip
     return out
@@ -341,7 +339,7 @@ def traditional_field(
     pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
     dist = np.ascontiguousarray(sd, dtype=np.float64).reshape(len(pts), -1)
     f = fieldmath.traditional_forces(
-        pts, np.ascontiguousarray(goal, dtype=np.float64).reshape(3), dist,
+        pts, _vec3(goal), dist,
         np.ascontiguousarray(normals, dtype=np.float64).reshape(len(pts), dist.shape[1], 3),
         float(k_att), float(k_rep), float(rho0), float(floor),
     )  # fmt: skip
